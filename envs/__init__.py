@@ -1,0 +1,1 @@
+"""MuJoCo model generation, execution, gymnasium environments, rendering and video."""

@@ -1,0 +1,682 @@
+"""Permissible force-focus regions and stably supportable orientations (paper sec. 3).
+
+For contacts on edges ``e_i`` and ``e_k`` (ordered so that ``n_i x n_k > 0``) a force focus
+``c`` in the body frame is *permissible* when it satisfies
+
+* the **contact constraint** (sec. 3.2, Fig. 4): ``c`` projects onto the interior of both edges,
+  i.e. it lies strictly inside the strip bounded by the normal lines through each edge's ends;
+* the **equilibrium constraint** (Fig. 5, eq. 13): the line of action of gravity through the
+  centre of mass passes through ``c`` with gravity in the open negative span of the normals, so
+  ``c = -r (sin psi, cos psi)`` (eq. 12) with ``psi`` in ``(pi/2 - alpha_k, pi/2 - alpha_i)``;
+* the **tangential stability constraint** (eqs. 15-16): ``r < V . g_hat / 2``. For ``r > 0`` (the
+  focus on the gravity side of the centre of mass, "below" it) this is the open disk centred at
+  ``V / 4`` of radius ``l / 4``; for ``r < 0`` ("above") it is the outside of that disk, which for
+  a convex body containing its centre of mass holds everywhere in the equilibrium cone.
+
+Round finger tips of radius ``R`` are exact: each tip centre slides on the edge line offset
+outward by ``R``, so the theory applies to the offset lines. The contact strips and the
+equilibrium cone do not change; the virtual vertex ``V`` becomes the intersection of the offset
+lines.
+
+All membership tests here are exact (no polygon approximation of the stability circle). The
+``Region.shape`` polygons approximate the circle by an inscribed polygon, so a shape is a subset
+of its exact region; use them for drawing and planar intersections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import shapely
+
+from .polygon import ConvexPolygon, cross2
+
+__all__ = [
+    "ABOVE",
+    "BELOW",
+    "PairGeometry",
+    "Region",
+    "equilibrium_orientation",
+    "is_stable_support",
+    "pair_geometry",
+    "permissible_regions",
+    "supportable_orientations",
+    "unsupportable_orientations",
+]
+
+TWO_PI = 2.0 * math.pi
+
+BELOW = 1
+"""``Region.side`` of foci on the gravity side of the centre of mass (``r > 0`` in eq. 12)."""
+ABOVE = -1
+"""``Region.side`` of foci on the side opposite gravity (``r < 0`` in eq. 12)."""
+
+# Segments of the inscribed polygon that draws a whole stability circle.
+_CIRCLE_SEGMENTS = 1024
+# Interval end points closer than this (rad) are taken as the same angle.
+ANGLE_TOL = 1e-9
+
+
+def _wrap_pi(a: float | np.ndarray) -> float | np.ndarray:
+    """Wrap angles to [-pi, pi)."""
+    return np.mod(np.asarray(a) + math.pi, TWO_PI) - math.pi
+
+
+def gravity_direction(psi: float | np.ndarray) -> np.ndarray:
+    """The unit gravity direction in the body frame at orientation psi (paper eq. 1)."""
+    psi = np.asarray(psi, dtype=float)
+    return -np.stack([np.sin(psi), np.cos(psi)], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class PairGeometry:
+    """The fixed geometry of one edge pair ``(i, k)`` (``n_i x n_k > 0``) for a tip radius.
+
+    Attributes:
+        edges: ``(i, k)``.
+        normals: (2, 2) inward unit normals ``n_i``, ``n_k``.
+        tangents: (2, 2) unit edge directions (CCW) ``t_i``, ``t_k``.
+        extents: (2, 2) the tangent coordinates ``t_j . x`` of each edge's start and end vertex:
+            the contact strip of edge j is ``extents[j, 0] < t_j . c < extents[j, 1]``.
+        distances: (2,) distance from the centre of mass to each tip-centre line, ``d_j + R``.
+        virtual_vertex: (2,) the paper's ``V`` for the (offset) edge lines.
+        psi_lo, psi_span: the equilibrium range of eq. 13, ``[psi_lo, psi_lo + psi_span]`` with
+            ``psi_lo = pi/2 - alpha_k`` wrapped to ``[0, 2 pi)`` and ``psi_span`` in ``(0, pi)``.
+        finger_radius: tip radius ``R`` (m).
+    """
+
+    edges: tuple[int, int]
+    normals: np.ndarray
+    tangents: np.ndarray
+    extents: np.ndarray
+    distances: np.ndarray
+    virtual_vertex: np.ndarray
+    psi_lo: float
+    psi_span: float
+    finger_radius: float
+
+    @property
+    def l(self) -> float:
+        """The paper's ``l = |V|``."""
+        return float(np.hypot(*self.virtual_vertex))
+
+    @property
+    def gamma(self) -> float:
+        """The paper's ``gamma``: the angle of ``V`` in the body frame."""
+        return float(math.atan2(self.virtual_vertex[1], self.virtual_vertex[0]))
+
+    def cone_coordinates(self, focus: np.ndarray) -> np.ndarray:
+        """``(lam, mu)`` with ``focus = lam n_i + mu n_k`` (broadcasts over leading axes)."""
+        focus = np.asarray(focus, dtype=float)
+        return np.linalg.solve(self.normals.T, focus[..., None])[..., 0]
+
+    def orientation_of(self, focus: np.ndarray, side: int) -> np.ndarray:
+        """psi of foci on ``side`` (eq. 12), in ``psi_lo + [-pi, pi)``; no range check."""
+        focus = np.asarray(focus, dtype=float)
+        psi = np.arctan2(-side * focus[..., 0], -side * focus[..., 1])
+        return self.psi_lo + _wrap_pi(psi - self.psi_lo)
+
+    def in_psi_range(self, psi: float, closed: bool = False) -> bool:
+        """Whether psi (any representative mod 2 pi) is in the equilibrium range of eq. 13."""
+        d = float(np.mod(psi - self.psi_lo, TWO_PI))
+        if d > math.pi + self.psi_span / 2:
+            d -= TWO_PI
+        if closed:
+            return -ANGLE_TOL <= d <= self.psi_span + ANGLE_TOL
+        return 0.0 < d < self.psi_span
+
+    def chord(self, psi: float, side: int, closed: bool = False) -> tuple[float, float] | None:
+        """The permissible foci on the line of force at ``psi``: ``(rho_lo, rho_hi)`` or None.
+
+        The foci are ``rho * side * g_hat(psi)`` for ``rho_lo < rho < rho_hi``, ``rho > 0``, i.e.
+        ``r = side * rho`` in eq. 12. None when the line of force misses the region. ``closed``
+        admits the equilibrium-range end points (the unstable boundaries, paper sec. 5).
+        """
+        if not self.in_psi_range(psi, closed=closed):
+            return None
+        g = gravity_direction(psi)
+        w = side * g
+        lo, hi = 0.0, math.inf
+        for j in range(2):
+            tau = float(self.tangents[j] @ w)
+            a, b = self.extents[j]
+            if abs(tau) < 1e-15:
+                if not a < 0.0 < b:
+                    return None
+                continue
+            r1, r2 = a / tau, b / tau
+            if r1 > r2:
+                r1, r2 = r2, r1
+            lo, hi = max(lo, r1), min(hi, r2)
+        q = 0.5 * float(self.virtual_vertex @ g)  # eq. 16: r < V . g_hat / 2
+        if side == BELOW:
+            hi = min(hi, q)
+        else:
+            lo = max(lo, -q)
+        if not lo < hi:
+            return None
+        return lo, hi
+
+    def stable_mask(self, focus: np.ndarray, side: int | None = None) -> np.ndarray:
+        """Exact strict permissibility of foci (``(..., 2)`` array) for this pair.
+
+        ``side`` restricts the test to one region (BELOW or ABOVE); None accepts either.
+        """
+        c = np.asarray(focus, dtype=float)
+        lam_mu = self.cone_coordinates(c)
+        below = (lam_mu < 0).all(axis=-1)
+        above = (lam_mu > 0).all(axis=-1)
+        t = c @ self.tangents.T
+        contact = ((t > self.extents[:, 0]) & (t < self.extents[:, 1])).all(axis=-1)
+        # eq. 16 multiplied by r: |c|^2 < V.c / 2 below the COM, |c|^2 > V.c / 2 above it.
+        excess = np.sum(c * c, axis=-1) - 0.5 * (c @ self.virtual_vertex)
+        ok_below = below & (excess < 0)
+        ok_above = above & (excess > 0)
+        if side == BELOW:
+            ok = ok_below
+        elif side == ABOVE:
+            ok = ok_above
+        else:
+            ok = ok_below | ok_above
+        return ok & contact
+
+
+def pair_geometry(
+    poly: ConvexPolygon, edges: tuple[int, int], finger_radius: float = 0.0
+) -> PairGeometry:
+    """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
+    i, k = poly.edge_pair(*edges)
+    finger_radius = _check_radius(finger_radius)
+    idx = [i, k]
+    tangents = poly.tangents[idx]
+    starts = poly.vertices[idx]
+    ends = poly.vertices[[(i + 1) % poly.n, (k + 1) % poly.n]]
+    extents = np.stack([np.sum(tangents * starts, axis=1), np.sum(tangents * ends, axis=1)], axis=1)
+    alpha = poly.normal_angles
+    psi_lo = float(np.mod(math.pi / 2 - alpha[k], TWO_PI))
+    span = float(np.mod(alpha[k] - alpha[i], TWO_PI))
+    geom = PairGeometry(
+        edges=(i, k),
+        normals=poly.normals[idx].copy(),
+        tangents=tangents.copy(),
+        extents=extents,
+        distances=poly.distances[idx] + finger_radius,
+        virtual_vertex=poly.virtual_vertex(i, k, finger_radius),
+        psi_lo=psi_lo,
+        psi_span=span,
+        finger_radius=finger_radius,
+    )
+    return geom
+
+
+@dataclass(frozen=True)
+class Region:
+    """One permissible force-focus region of an edge pair (paper sec. 3.2, Fig. 7).
+
+    Attributes:
+        edges: ``(i, k)`` with ``n_i x n_k > 0``.
+        side: the sign of ``r`` in eq. 12: ``BELOW`` (+1, focus on the gravity side of the
+            centre of mass, bounded by the stability circle) or ``ABOVE`` (-1).
+        outline: (m, 2) boundary vertices in the body frame, CCW, the stability circle drawn as
+            an inscribed polygon (1024 segments a circle), so it lies inside the exact region.
+        shape: ``outline`` as a shapely Polygon.
+        psi: ``(lo, hi)``: the orientations whose line of force meets the region, radians,
+            ``lo`` in ``[0, 2 pi)``, ``hi = lo + span``.
+        closed: whether the unstable equilibrium boundaries are included (``include_boundaries``):
+            then ``psi`` is a closed interval where it reaches the range of eq. 13, else open.
+        geometry: the pair's exact geometry, used by the exact tests below.
+        base: (m, 2) the contact parallelogram clipped to the equilibrium cone (exact, CCW).
+    """
+
+    edges: tuple[int, int]
+    side: int
+    psi: tuple[float, float]
+    closed: bool
+    geometry: PairGeometry = field(repr=False, compare=False)
+    base: np.ndarray = field(repr=False, compare=False)
+
+    @cached_property
+    def outline(self) -> np.ndarray:
+        """(m, 2) CCW boundary in the body frame, built on first use (see the class doc)."""
+        return _region_outline(self.geometry, self.side, self.base)
+
+    @cached_property
+    def shape(self) -> shapely.Polygon:
+        """The region as a shapely Polygon in the body frame, built on first use."""
+        return shapely.Polygon(self.outline)
+
+    @property
+    def finger_radius(self) -> float:
+        """The tip radius the region was computed for (m)."""
+        return self.geometry.finger_radius
+
+    @property
+    def span(self) -> float:
+        """Width of the psi interval (rad)."""
+        return self.psi[1] - self.psi[0]
+
+    def contains(self, focus: np.ndarray) -> bool | np.ndarray:
+        """Exact strict membership of a focus (or an ``(N, 2)`` array of foci)."""
+        c = np.asarray(focus, dtype=float)
+        res = self.geometry.stable_mask(c, side=self.side)
+        return bool(res) if res.ndim == 0 else res
+
+    def psi_in(self, psi: float) -> bool:
+        """Whether the line of force at psi (any representative mod 2 pi) meets the region."""
+        return self.chord(psi) is not None
+
+    def unwrap_psi(self, psi: float) -> float:
+        """The representative of psi mod 2 pi nearest the middle of ``self.psi``."""
+        mid = 0.5 * (self.psi[0] + self.psi[1])
+        return float(mid + _wrap_pi(psi - mid))
+
+    def chord(self, psi: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """End points (body frame) of the region's intersection with the line of force at psi.
+
+        The paper's implementation (sec. 5) picks the midpoint of this chord as the focus.
+        """
+        ch = self.geometry.chord(psi, self.side, closed=self.closed)
+        if ch is None:
+            return None
+        w = self.side * gravity_direction(psi)
+        return ch[0] * w, ch[1] * w
+
+    def focus_at(self, psi: float, fraction: float = 0.5) -> np.ndarray | None:
+        """The focus a ``fraction`` of the way along the chord at psi (0.5: its midpoint)."""
+        ch = self.chord(psi)
+        if ch is None:
+            return None
+        return (1.0 - fraction) * ch[0] + fraction * ch[1]
+
+    def orientation(self, focus: np.ndarray) -> float:
+        """The equilibrium orientation (eq. 12) of a focus of this region, unwrapped near psi."""
+        return self.unwrap_psi(float(self.geometry.orientation_of(focus, self.side)))
+
+
+def _check_radius(finger_radius: float) -> float:
+    try:
+        r = float(finger_radius)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"finger_radius must be a number >= 0 (m), got {finger_radius!r}"
+        ) from None
+    if not math.isfinite(r) or r < 0:
+        raise ValueError(f"finger_radius must be a finite number >= 0 (m), got {finger_radius!r}")
+    return r
+
+
+def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """Sutherland-Hodgman: keep the part of a convex polygon with ``normal . x >= offset``."""
+    f = pts @ normal - offset
+    out = []
+    n = len(pts)
+    for idx in range(n):
+        jdx = (idx + 1) % n
+        if f[idx] >= 0:
+            out.append(pts[idx])
+        if (f[idx] >= 0) != (f[jdx] >= 0):
+            out.append(pts[idx] + (f[idx] / (f[idx] - f[jdx])) * (pts[jdx] - pts[idx]))
+    return np.array(out).reshape(-1, 2)
+
+
+def _solve2(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the 2x2 system ``m x = rhs`` (m invertible) by Cramer's rule."""
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    return (
+        np.array([rhs[0] * m[1, 1] - m[0, 1] * rhs[1], m[0, 0] * rhs[1] - rhs[0] * m[1, 0]]) / det
+    )
+
+
+def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
+    """Vertices (CCW) of the contact parallelogram clipped to the equilibrium cone of ``side``."""
+    t = geom.tangents
+    ext = geom.extents
+    corners = np.array(
+        [
+            _solve2(t, np.array([ext[0, ai], ext[1, ak]]))
+            for ai, ak in ((0, 0), (1, 0), (1, 1), (0, 1))
+        ]
+    )
+    if _area(corners) < 0:
+        corners = corners[::-1]
+    # c in the cone of side: c = -side (lam n_i + mu n_k), lam, mu >= 0, i.e.
+    # -side (n_i x c) >= 0 and -side (c x n_k) >= 0.
+    n_i, n_k = geom.normals
+    perp_i = np.array([-n_i[1], n_i[0]])  # n_i x c = perp_i . c
+    perp_k = np.array([n_k[1], -n_k[0]])  # c x n_k = perp_k . c
+    pts = _clip_halfplane(corners, -side * perp_i, 0.0)
+    if len(pts):
+        pts = _clip_halfplane(pts, -side * perp_k, 0.0)
+    return pts
+
+
+def _circle_params(p: np.ndarray, q: np.ndarray, centre: np.ndarray, radius: float) -> list[float]:
+    """Parameters s in [0, 1] where the segment p + s (q - p) crosses a circle, ascending."""
+    d = q - p
+    f = p - centre
+    a = float(d @ d)
+    if a == 0.0:
+        return []
+    b = 2.0 * float(f @ d)
+    c = float(f @ f) - radius * radius
+    disc = b * b - 4 * a * c
+    if disc <= 0:
+        return []
+    sq = math.sqrt(disc)
+    return [s for s in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)) if 0.0 <= s <= 1.0]
+
+
+def _disk_corners(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """Exact corners of (convex polygon) ∩ (disk): vertices inside and circle crossings."""
+    d = poly - centre
+    out = [poly[np.sum(d * d, axis=1) <= radius * radius]]
+    m = len(poly)
+    for idx in range(m):
+        p, q = poly[idx], poly[(idx + 1) % m]
+        for s in _circle_params(p, q, centre, radius):
+            out.append((p + s * (q - p))[None, :])
+    return np.concatenate(out)
+
+
+_UNIT_CIRCLE = np.column_stack(
+    [
+        np.cos(np.arange(_CIRCLE_SEGMENTS) * TWO_PI / _CIRCLE_SEGMENTS),
+        np.sin(np.arange(_CIRCLE_SEGMENTS) * TWO_PI / _CIRCLE_SEGMENTS),
+    ]
+)
+
+
+def _disk_outline(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """CCW outline of (convex CCW polygon) ∩ (disk), arcs drawn by the inscribed 1024-gon.
+
+    The intersection of convex sets is convex, so it is the convex hull of the exact corners
+    and the circle's sample points inside the polygon.
+    """
+    edge = np.roll(poly, -1, axis=0) - poly
+    inward = np.column_stack([-edge[:, 1], edge[:, 0]])
+    circle = centre + radius * _UNIT_CIRCLE
+    inside = (((circle[:, None, :] - poly[None, :, :]) * inward[None, :, :]).sum(axis=2) >= 0).all(
+        axis=1
+    )
+    cloud = np.concatenate([_disk_corners(poly, centre, radius), circle[inside]])
+    hull = shapely.MultiPoint(cloud).convex_hull
+    if hull.geom_type != "Polygon":
+        return np.empty((0, 2))
+    return np.asarray(shapely.orient_polygons(hull).exterior.coords[:-1])
+
+
+def _above_needs_cut(geom: PairGeometry) -> bool:
+    """Whether the stability disk reaches into the cone above the COM.
+
+    It does not when ``V . n_i <= 0`` and ``V . n_k <= 0``: then ``V . c <= 0`` on that cone while
+    the disk lies in ``V . c >= 0``. This is the case of every convex body (sec. 3.2).
+    """
+    v = geom.virtual_vertex
+    return float(v @ geom.normals[0]) > 0.0 or float(v @ geom.normals[1]) > 0.0
+
+
+def _region_outline(geom: PairGeometry, side: int, base: np.ndarray) -> np.ndarray:
+    centre, radius = 0.25 * geom.virtual_vertex, 0.25 * geom.l
+    if side == BELOW:
+        return _disk_outline(base, centre, radius)
+    if not _above_needs_cut(geom):
+        return base
+    disk = shapely.Polygon(centre + radius * _UNIT_CIRCLE)
+    shape = shapely.Polygon(base).difference(disk)
+    if shape.geom_type != "Polygon":
+        shape = max(shape.geoms, key=lambda g: g.area)
+    return np.asarray(shapely.orient_polygons(shape).exterior.coords[:-1])
+
+
+def _area(pts: np.ndarray) -> float:
+    return 0.5 * float(np.sum(cross2(pts, np.roll(pts, -1, axis=0))))
+
+
+def _region(geom: PairGeometry, side: int, closed: bool, scale: float) -> Region | None:
+    base = _contact_cone_polygon(geom, side)
+    if len(base) < 3 or _area(base) <= 1e-12 * scale * scale:
+        return None
+    if side == BELOW:
+        corners = _disk_corners(base, 0.25 * geom.virtual_vertex, 0.25 * geom.l)
+    elif not _above_needs_cut(geom):
+        corners = base
+    else:
+        corners = _region_outline(geom, side, base)
+    # Exact psi extent: the region's extreme lines of force pass through its exact corners
+    # (along a circle through the origin the direction seen from the origin is monotonic, so
+    # arcs are never extreme). Positive angular width implies positive area for convex sets.
+    corners = corners[np.hypot(corners[:, 0], corners[:, 1]) > 1e-12 * scale]
+    if not len(corners):
+        return None
+    psis = geom.orientation_of(corners, side) - geom.psi_lo
+    lo = float(np.clip(psis.min(), 0.0, geom.psi_span))
+    hi = float(np.clip(psis.max(), 0.0, geom.psi_span))
+    # Snap end points that lie on the equilibrium boundary to its exact value.
+    if lo < ANGLE_TOL:
+        lo = 0.0
+    if hi > geom.psi_span - ANGLE_TOL:
+        hi = geom.psi_span
+    if hi - lo <= ANGLE_TOL:
+        return None
+    plo = geom.psi_lo + lo
+    shift = math.floor(plo / TWO_PI) * TWO_PI
+    return Region(
+        edges=geom.edges,
+        side=side,
+        psi=(plo - shift, geom.psi_lo + hi - shift),
+        closed=closed,
+        geometry=geom,
+        base=base,
+    )
+
+
+def permissible_regions(
+    poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False
+) -> list[Region]:
+    """Every permissible force-focus region of every edge pair (paper sec. 3.2, Fig. 7).
+
+    For each pair with linearly independent normals (ordered ``n_i x n_k > 0``) the contact,
+    equilibrium and tangential stability constraints (eqs. 13, 16) are intersected into at most
+    two convex regions: one below the centre of mass (inside the stability circle) and one above.
+
+    Args:
+        poly: the body.
+        finger_radius: tip radius R >= 0 (m); the theory is applied to the edge lines offset
+            outward by R, which is exact for round tips. 0 is the paper's point contact.
+        include_boundaries: keep the unstable equilibrium boundaries (as the paper's
+            implementation does, sec. 5): the psi intervals become closed where they reach the
+            range of eq. 13, so that intervals sharing only an end point connect in the planning
+            graph.
+
+    Returns:
+        Regions sorted by ``(edges, side)``.
+
+    >>> sq = ConvexPolygon([[0, 0], [0.1, 0], [0.1, 0.1], [0, 0.1]])
+    >>> [(r.edges, r.side) for r in permissible_regions(sq)][:2]
+    [((0, 1), -1), ((0, 1), 1)]
+    """
+    if not isinstance(poly, ConvexPolygon):
+        raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
+    finger_radius = _check_radius(finger_radius)
+    scale = 2.0 * poly.circumradius
+    regions = []
+    for edges in poly.independent_pairs():
+        geom = pair_geometry(poly, edges, finger_radius)
+        for side in (ABOVE, BELOW):
+            reg = _region(geom, side, bool(include_boundaries), scale)
+            if reg is not None:
+                regions.append(reg)
+    return regions
+
+
+def _as_focus(focus: object) -> np.ndarray:
+    try:
+        c = np.asarray(focus, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"focus must be a point (x, y) or an (N, 2) array, got {focus!r}"
+        ) from None
+    if c.shape[-1:] != (2,) or c.ndim > 2:
+        raise ValueError(f"focus must have shape (2,) or (N, 2), got {c.shape}")
+    if not np.isfinite(c).all():
+        raise ValueError("focus must be finite (no NaN or inf)")
+    return c
+
+
+def is_stable_support(
+    poly: ConvexPolygon,
+    edges: tuple[int, int],
+    focus: np.ndarray,
+    finger_radius: float = 0.0,
+) -> bool | np.ndarray:
+    """Exact strict test: does ``focus`` (body frame) give a stable support on ``edges``?
+
+    True when the focus is strictly inside the contact strips (sec. 3.2), strictly inside the
+    equilibrium cone (eq. 13) and strictly satisfies the tangential stability constraint
+    (eq. 16) for edge lines offset by ``finger_radius``. Boundaries are unstable or undetermined
+    and return False; so do parallel edges (at best marginally stable). ``edges`` may be given
+    in either order; ``focus`` may be one point or an ``(N, 2)`` array (returns a bool array).
+    """
+    c = _as_focus(focus)
+    try:
+        i, k = poly.edge_pair(*edges)
+    except ValueError as exc:
+        if "parallel" not in str(exc):
+            raise
+        res = np.zeros(c.shape[:-1], dtype=bool)
+        return bool(res) if res.ndim == 0 else res
+    res = pair_geometry(poly, (i, k), finger_radius).stable_mask(c)
+    return bool(res) if res.ndim == 0 else res
+
+
+def equilibrium_orientation(
+    poly: ConvexPolygon, edges: tuple[int, int], focus: np.ndarray
+) -> float | None:
+    """The orientation psi at which ``focus`` balances gravity on ``edges`` (eqs. 12-13).
+
+    The line of action of gravity passes through the focus (eq. 4) with gravity in the closed
+    negative span of the two normals (eq. 2). Returns psi in the pair's equilibrium range
+    ``[psi_lo, psi_lo + span]`` (``psi_lo = pi/2 - alpha_k`` wrapped to ``[0, 2 pi)``), or None
+    when the focus lies outside the equilibrium cone or at the centre of mass (where every
+    orientation balances). Contact feasibility and stability are not checked here; see
+    ``is_stable_support``. The result does not depend on the tip radius.
+    """
+    c = _as_focus(focus)
+    if c.ndim != 1:
+        raise ValueError(f"focus must be a single point (x, y), got shape {c.shape}")
+    geom = pair_geometry(poly, edges)
+    norm = float(np.hypot(*c))
+    if norm <= 1e-12 * poly.circumradius:
+        return None
+    lam, mu = geom.cone_coordinates(c) / norm
+    tol = 1e-12
+    if lam >= -tol and mu >= -tol:
+        side = ABOVE
+    elif lam <= tol and mu <= tol:
+        side = BELOW
+    else:
+        return None
+    d = float(geom.orientation_of(c, side)) - geom.psi_lo
+    return geom.psi_lo + float(np.clip(d, 0.0, geom.psi_span))
+
+
+def _merge(
+    intervals: list[tuple[float, float]], closed: bool
+) -> tuple[list[tuple[float, float]], bool]:
+    """Union of intervals on the circle, as sorted (lo, hi) with lo in [0, 2 pi), and whether
+    the union is the whole circle (then the list is ``[(0, 2 pi)]``).
+
+    Open intervals that only touch stay separate (the shared end point is not covered); closed
+    ones merge.
+    """
+    if not intervals:
+        return [], False
+    ivs = sorted(
+        (float(np.mod(lo, TWO_PI)), float(np.mod(lo, TWO_PI)) + (hi - lo)) for lo, hi in intervals
+    )
+    # Unroll onto [0, 4 pi) so wrapping intervals merge with the ones they reach.
+    ext = ivs + [(lo + TWO_PI, hi + TWO_PI) for lo, hi in ivs]
+    merged: list[list[float]] = []
+    for lo, hi in ext:
+        joins = (
+            lo < merged[-1][1] - ANGLE_TOL or (closed and lo <= merged[-1][1] + ANGLE_TOL)
+            if merged
+            else False
+        )
+        if joins:
+            merged[-1][1] = max(merged[-1][1], hi)
+        else:
+            merged.append([lo, hi])
+    full = TWO_PI - ANGLE_TOL if closed else TWO_PI + ANGLE_TOL
+    for lo, hi in merged:
+        if hi - lo >= full:
+            return [(0.0, TWO_PI)], True
+    # Keep one copy of each interval: those starting in [0, 2 pi), dropping ones that are
+    # covered by a wrapping predecessor.
+    out = []
+    for lo, hi in merged:
+        if lo >= TWO_PI:
+            break
+        out.append((lo, hi))
+    if len(out) > 1:
+        first_lo = out[0][0] + TWO_PI
+        last = out[-1]
+        joins = first_lo < last[1] - ANGLE_TOL or (closed and first_lo <= last[1] + ANGLE_TOL)
+        if joins:
+            # The last interval wraps into the first: fold them together.
+            out[-1] = (last[0], max(last[1], out[0][1] + TWO_PI))
+            out = out[1:]
+    return out, False
+
+
+def supportable_orientations(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    regions: list[Region] | None = None,
+) -> list[tuple[float, float]]:
+    """Orientations psi at which some edge pair stably supports the body (paper Fig. 10d).
+
+    The union of every region's psi interval, merged: sorted ``(lo, hi)`` with ``lo`` in
+    ``[0, 2 pi)`` and ``hi > lo`` (``hi`` may exceed 2 pi where an interval wraps). The intervals
+    are open unless ``include_boundaries``; two open intervals that share an end point stay
+    separate, since that orientation is not stably supportable. ``[(0, 2 pi)]`` means every
+    orientation is supportable.
+    """
+    if regions is None:
+        regions = permissible_regions(poly, finger_radius, include_boundaries)
+    return _merge([r.psi for r in regions], closed=include_boundaries)[0]
+
+
+def unsupportable_orientations(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    regions: list[Region] | None = None,
+) -> list[tuple[float, float]]:
+    """The gaps between the supportable orientations (paper Fig. 10d), as ``(lo, hi)``.
+
+    ``lo`` in ``[0, 2 pi)``, ``hi >= lo``; a gap with ``hi == lo`` is a single unsupportable
+    orientation where two open intervals meet. Empty when every orientation is supportable.
+    """
+    if regions is None:
+        regions = permissible_regions(poly, finger_radius, include_boundaries)
+    sup, full = _merge([r.psi for r in regions], closed=include_boundaries)
+    if full:
+        return []
+    if not sup:
+        return [(0.0, TWO_PI)]
+    gaps = []
+    for idx, (_, hi) in enumerate(sup):
+        nxt_lo = sup[(idx + 1) % len(sup)][0]
+        if idx == len(sup) - 1:
+            nxt_lo += TWO_PI
+        lo = hi
+        if lo >= TWO_PI:
+            lo -= TWO_PI
+            nxt_lo -= TWO_PI
+        gaps.append((lo, max(lo, nxt_lo)))
+    return sorted(gaps)
