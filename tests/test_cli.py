@@ -1,0 +1,49 @@
+import subprocess
+import sys
+
+import pytest
+
+from stable_support.envs.cli import main
+
+
+def test_demo_prints_regions_table(capsys):
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "fig12_body" in out
+    assert "permissible regions" in out
+    assert "supportable orientations (deg): (   0.00,  360.00)" in out
+
+
+def test_regions_of_the_gap_triangle_lists_gaps(capsys):
+    assert main(["regions", "--polygon", "triangle_gaps"]) == 0
+    out = capsys.readouterr().out
+    gaps = out.split("unsupportable orientations (deg): ")[1]
+    assert "[210.9" in gaps
+
+
+def test_vertices_on_the_command_line(capsys):
+    assert main(["regions", "--polygon", "0,0 0.1,0 0.1,0.1 0,0.1"]) == 0
+    assert "n=4" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["regions", "--polygon", "blob"], "unknown polygon 'blob'"),
+        (["regions", "--polygon", "0,0 0.05,0 0.1,0 0,0.1"], "vertex 1 is collinear"),
+        (["regions", "--finger-radius", "-1"], "--finger-radius"),
+        (["nonsense"], "invalid choice"),
+    ],
+)
+def test_bad_arguments_exit_2(argv, match, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert match in capsys.readouterr().err
+
+
+def test_console_script_runs():
+    res = subprocess.run(
+        [sys.executable, "-m", "stable_support.envs.cli", "demo"], capture_output=True, text=True, check=True
+    )
+    assert "supportable orientations" in res.stdout
