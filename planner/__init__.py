@@ -1,5 +1,13 @@
 """Pure geometry of stable support (paper secs. 3-4): numpy and shapely only."""
 
+from .graph import (
+    FourFingerGraph,
+    ThreeFingerGraph,
+    four_finger_graph,
+    plan_rotation,
+    three_finger_graph,
+)
+from .plan import NoPlanError, Plan, PlanValidationError, Segment
 from .polygon import ConvexPolygon, InvalidPolygonError
 from .regions import (
     ABOVE,
@@ -16,8 +24,17 @@ __all__ = [
     "ABOVE",
     "BELOW",
     "ConvexPolygon",
+    "FourFingerGraph",
     "InvalidPolygonError",
+    "NoPlanError",
+    "Plan",
+    "PlanValidationError",
     "Region",
+    "Segment",
+    "ThreeFingerGraph",
+    "four_finger_graph",
+    "plan_rotation",
+    "three_finger_graph",
     "equilibrium_orientation",
     "is_stable_support",
     "permissible_regions",

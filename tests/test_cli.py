@@ -2,7 +2,6 @@ import subprocess
 import sys
 
 import pytest
-
 from stable_support.envs.cli import main
 
 
@@ -44,6 +43,9 @@ def test_bad_arguments_exit_2(argv, match, capsys):
 
 def test_console_script_runs():
     res = subprocess.run(
-        [sys.executable, "-m", "stable_support.envs.cli", "demo"], capture_output=True, text=True, check=True
+        [sys.executable, "-m", "stable_support.envs.cli", "demo"],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert "supportable orientations" in res.stdout

@@ -1,0 +1,588 @@
+"""Planning graphs of hand-offs and the rotation planner (paper secs. 4.1, 4.2 and 5).
+
+Angles in a plan are unwrapped: every node interval ``(lo, hi)`` (``lo`` in ``[0, 2 pi)``) has
+lifted copies ``(lo + 2 pi m, hi + 2 pi m)`` on the real line, and a plan is a chain of lifted
+nodes from one containing ``start`` to one containing ``goal``.
+
+Path choice follows the paper's implementation (sec. 5): among all chains the planner takes the
+one with the largest minimum overlap between adjoining nodes (a bottleneck, or widest-path,
+search: Dijkstra's algorithm with ``min`` in place of ``+``, not an enumeration of paths), places
+each hand-off at the bisector of the overlap, and picks the foci at the midpoints of the region
+chords on the line of force at that psi.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .plan import NoPlanError, Plan, Segment
+from .polygon import ConvexPolygon
+from .regions import (
+    ANGLE_TOL,
+    TWO_PI,
+    Region,
+    _merge,
+    permissible_regions,
+    unsupportable_orientations,
+)
+
+__all__ = [
+    "FourFingerGraph",
+    "Node",
+    "ThreeFingerGraph",
+    "Transition",
+    "four_finger_graph",
+    "plan_rotation",
+    "three_finger_graph",
+]
+
+STRATEGIES = ("four_finger", "three_finger")
+DIRECTIONS = (None, "ccw", "cw", "either")
+
+
+@dataclass(frozen=True)
+class Node:
+    """A node of the four-finger graph: one edge pair over one connected psi range (Fig. 9).
+
+    ``regions`` are the pair's regions in this range, the first of them spanning all of ``psi``
+    (the paper's observation that one region spans the pair's interval; where it does not, each
+    region is a node of its own).
+    """
+
+    edges: tuple[int, int]
+    psi: tuple[float, float]
+    regions: tuple[Region, ...] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class FourFingerGraph:
+    """The four-finger planning graph (sec. 4.1, Fig. 9).
+
+    ``arcs`` holds ``(a, b, overlap)``: node indices ``a < b`` whose psi intervals overlap by
+    ``overlap`` radians (mod 2 pi); ``overlap == 0`` marks the paper's dashed arcs, intervals
+    sharing only an end point, present when ``include_boundaries``.
+    """
+
+    nodes: tuple[Node, ...]
+    arcs: tuple[tuple[int, int, float], ...]
+    include_boundaries: bool
+    regions: tuple[Region, ...] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A three-finger hand-off between two regions sharing an edge (sec. 4.2, Fig. 11).
+
+    ``psi`` is the hand-off orientation (in ``source``'s psi interval), ``focus`` the transition
+    focus ``c_fk`` in the planar intersection of both regions, ``kept_edge`` the shared edge and
+    ``overlap`` the width of the psi range the intersection supports.
+    """
+
+    source: int
+    target: int
+    kept_edge: int
+    psi: float
+    focus: tuple[float, float]
+    overlap: float
+
+
+@dataclass(frozen=True)
+class ThreeFingerGraph:
+    """The three-finger planning graph: nodes are regions, arcs are ``Transition``s."""
+
+    regions: tuple[Region, ...]
+    transitions: tuple[Transition, ...]
+
+
+def _circular_overlap(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Largest overlap (rad, may be negative) of two intervals on the circle."""
+    best = -math.inf
+    for shift in (-TWO_PI, 0.0, TWO_PI):
+        best = max(best, min(a[1], b[1] + shift) - max(a[0], b[0] + shift))
+    return best
+
+
+def four_finger_graph(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    regions: list[Region] | None = None,
+) -> FourFingerGraph:
+    """Build the four-finger planning graph (sec. 4.1, Fig. 9)."""
+    if regions is None:
+        regions = permissible_regions(poly, finger_radius, include_boundaries)
+    by_pair: dict[tuple[int, int], list[Region]] = {}
+    for r in regions:
+        by_pair.setdefault(r.edges, []).append(r)
+    nodes: list[Node] = []
+    for edges, regs in by_pair.items():
+        for lo, hi in _merge([r.psi for r in regs], closed=False)[0]:
+            members = [r for r in regs if _circular_overlap(r.psi, (lo, hi)) > ANGLE_TOL]
+            spanning = [r for r in members if r.span >= (hi - lo) - ANGLE_TOL]
+            if spanning:
+                rest = [r for r in members if r is not spanning[0]]
+                nodes.append(Node(edges, (lo, hi), (spanning[0], *rest)))
+            else:
+                nodes.extend(Node(edges, r.psi, (r,)) for r in members)
+    arcs = []
+    for a in range(len(nodes)):
+        for b in range(a + 1, len(nodes)):
+            ov = _circular_overlap(nodes[a].psi, nodes[b].psi)
+            if ov > ANGLE_TOL or (include_boundaries and ov > -ANGLE_TOL):
+                arcs.append((a, b, max(ov, 0.0)))
+    return FourFingerGraph(tuple(nodes), tuple(arcs), include_boundaries, tuple(regions))
+
+
+def three_finger_graph(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    regions: list[Region] | None = None,
+) -> ThreeFingerGraph:
+    """Build the three-finger planning graph (sec. 4.2).
+
+    An arc joins regions A and B when they share exactly one edge e_k, lie on the same side of
+    the centre of mass (so a focus has the same equilibrium orientation in both, eq. 18), their
+    psi intervals overlap and they intersect in the plane. The transition focus lies in the
+    intersection, so the finger on e_k does not move during the hand-off.
+    """
+    if regions is None:
+        regions = permissible_regions(poly, finger_radius, include_boundaries)
+    regions = list(regions)
+    transitions: list[Transition] = []
+    for a, ra in enumerate(regions):
+        for b in range(a + 1, len(regions)):
+            rb = regions[b]
+            shared = set(ra.edges) & set(rb.edges)
+            if len(shared) != 1 or ra.side != rb.side:
+                continue
+            if _circular_overlap(ra.psi, rb.psi) <= ANGLE_TOL:
+                continue
+            hit = _transition(ra, rb, shared.pop())
+            if hit is not None:
+                psi, focus, overlap, kept = hit
+                transitions.append(Transition(a, b, kept, ra.unwrap_psi(psi), focus, overlap))
+                transitions.append(Transition(b, a, kept, rb.unwrap_psi(psi), focus, overlap))
+    return ThreeFingerGraph(tuple(regions), tuple(transitions))
+
+
+def _transition(ra: Region, rb: Region, kept: int):
+    """The hand-off psi and focus in the planar intersection of two regions, or None."""
+    inter = ra.shape.intersection(rb.shape)
+    if inter.is_empty or inter.area <= 1e-14:
+        return None
+    if inter.geom_type != "Polygon":
+        inter = max(inter.geoms, key=lambda g: g.area)
+    pts = np.asarray(inter.exterior.coords[:-1])
+    pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 1e-12]
+    psis = np.array([ra.orientation(p) for p in pts])
+    lo, hi = float(psis.min()), float(psis.max())
+    if hi - lo <= ANGLE_TOL:
+        return None
+    # The bisector of the intersection's psi range, then the midpoint of the common chord; the
+    # exact tests confirm the focus (the shapes are inscribed approximations).
+    for frac in (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8):
+        psi = lo + frac * (hi - lo)
+        ca, cb = ra.chord(psi), rb.chord(psi)
+        if ca is None or cb is None:
+            continue
+        # Both chords lie on the same ray from the centre of mass; intersect their extents.
+        w = ra.side * np.array([-math.sin(psi), -math.cos(psi)])
+        r0 = max(float(ca[0] @ w), float(cb[0] @ w))
+        r1 = min(float(ca[1] @ w), float(cb[1] @ w))
+        if r1 <= r0:
+            continue
+        focus = 0.5 * (r0 + r1) * w
+        if ra.contains(focus) and rb.contains(focus):
+            return psi, (float(focus[0]), float(focus[1])), hi - lo, kept
+    return None
+
+
+# -- search ------------------------------------------------------------------------------------
+
+
+def _check_angle(name: str, value: object) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an angle in radians, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite angle in radians, got {value!r}")
+    return v
+
+
+def _deg_ranges(ranges: list[tuple[float, float]]) -> str:
+    return ", ".join(
+        f"{math.degrees(a):.2f}"
+        if abs(b - a) < 1e-12
+        else f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}]"
+        for a, b in ranges
+    )
+
+
+def _lifted_gaps(
+    gaps: list[tuple[float, float]], lo: float, hi: float
+) -> list[tuple[float, float]]:
+    """The gaps' lifted copies that meet [lo, hi]."""
+    out = []
+    for a, b in gaps:
+        m0 = math.floor((lo - b) / TWO_PI) - 1
+        for m in range(m0, m0 + int((hi - lo) / TWO_PI) + 4):
+            ga, gb = a + TWO_PI * m, b + TWO_PI * m
+            if gb >= lo - 1e-12 and ga <= hi + 1e-12:
+                out.append((ga, gb))
+    return sorted(set(out))
+
+
+def _lift_index(psi: float, lo: float) -> int:
+    return math.floor((psi - lo) / TWO_PI)
+
+
+def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: bool):
+    """Widest monotone chain of lifted nodes from start to goal (start <= goal).
+
+    A lifted node is ``(index, m)``, interval ``psi + 2 pi m``. A transition I -> J needs
+    ``lo_J > lo_I`` and ``hi_J > hi_I`` (progress on both ends) and an overlap of
+    ``(max(lo_J, start), min(hi_I, goal))``; its weight is that overlap's width (0 for a touch
+    when ``closed``). Returns ``(bottleneck, [(node, lifted_lo, lifted_hi), ...])`` or None.
+    """
+    lifted = []
+    for idx, node in enumerate(nodes):
+        lo, hi = node.psi
+        for m in range(math.floor((start - hi) / TWO_PI), math.ceil((goal - lo) / TWO_PI) + 1):
+            a, b = lo + TWO_PI * m, hi + TWO_PI * m
+            if b > start and a < goal:
+                lifted.append((a, b, idx))
+    if not lifted:
+        return None
+    los = np.array([x[0] for x in lifted])
+    his = np.array([x[1] for x in lifted])
+
+    def contains(j: int, psi: float) -> bool:
+        if closed:
+            return los[j] - ANGLE_TOL <= psi <= his[j] + ANGLE_TOL
+        return los[j] < psi < his[j]
+
+    best: dict[int, tuple[float, int]] = {}
+    parent: dict[int, int | None] = {}
+    heap = []
+    for j in range(len(lifted)):
+        if contains(j, start):
+            key = (-math.inf, 0)
+            best[j] = (math.inf, 0)
+            parent[j] = None
+            heapq.heappush(heap, (*key, j))
+    done = set()
+    while heap:
+        neg_w, hops, j = heapq.heappop(heap)
+        if j in done:
+            continue
+        done.add(j)
+        width = -neg_w
+        if contains(j, goal):
+            chain = []
+            cur: int | None = j
+            while cur is not None:
+                chain.append(lifted[cur])
+                cur = parent[cur]
+            return width, chain[::-1]
+        a = np.maximum(los, start)
+        b = np.minimum(his[j], goal)
+        ov = b - a
+        ok = (los > los[j] + ANGLE_TOL) & (his > his[j] + ANGLE_TOL)
+        ok &= ov > ANGLE_TOL if not closed else ov > -ANGLE_TOL
+        for k in np.flatnonzero(ok):
+            k = int(k)
+            if k in done:
+                continue
+            w = min(width, max(float(ov[k]), 0.0))
+            cand = (w, hops + 1)
+            if k not in best or (cand[0], -cand[1]) > (best[k][0], -best[k][1]):
+                best[k] = cand
+                parent[k] = j
+                heapq.heappush(heap, (-w, hops + 1, k))
+    return None
+
+
+def _region_for(node: Node, a: float, b: float, closed: bool) -> Region:
+    """The node's region covering [a, b] whose chords are longest at both ends."""
+    best, score = None, -1.0
+    for r in node.regions:
+        ca, cb = r.chord(a), r.chord(b)
+        if ca is None or cb is None:
+            continue
+        s = min(float(np.linalg.norm(ca[1] - ca[0])), float(np.linalg.norm(cb[1] - cb[0])))
+        if s > score:
+            best, score = r, s
+    if best is None:
+        raise NoPlanError(
+            f"no single region of edge pair {node.edges} covers "
+            f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}] deg"
+        )
+    return best
+
+
+def _four_finger_plan(
+    poly, graph: FourFingerGraph, start, goal, finger_radius, closed
+) -> Plan | None:
+    sign = 1.0 if goal >= start else -1.0
+    if sign > 0:
+        nodes = graph.nodes
+        found = _search_four(nodes, start, goal, closed)
+    else:
+        # Mirror the angle line so that the search always runs upward.
+        nodes = tuple(Node(n.edges, (-n.psi[1], -n.psi[0]), n.regions) for n in graph.nodes)
+        found = _search_four(nodes, -start, -goal, closed)
+    if found is None:
+        return None
+    width, chain = found
+    # Hand-offs at the bisectors of the (start/goal clipped) overlaps, mapped back.
+    s0, g0 = (start, goal) if sign > 0 else (-start, -goal)
+    cuts = [s0]
+    for (_, hi_i, _), (lo_j, _, _) in zip(chain, chain[1:], strict=False):
+        cuts.append(0.5 * (max(lo_j, s0) + min(hi_i, g0)))
+    cuts.append(g0)
+    cuts = [sign * c for c in cuts]
+    segments = []
+    for j, (_, _, idx) in enumerate(chain):
+        node = graph.nodes[idx]
+        a, b = cuts[j], cuts[j + 1]
+        region = _region_for(node, a, b, closed)
+        fa, fb = region.focus_at(a), region.focus_at(b)
+        segments.append(
+            Segment(
+                edges=region.edges,
+                side=region.side,
+                focus_start=(float(fa[0]), float(fa[1])),
+                focus_end=(float(fb[0]), float(fb[1])),
+                psi_start=a,
+                psi_end=b,
+                hand_off="start" if j == 0 else "four_finger",
+            )
+        )
+    return Plan(
+        polygon=poly,
+        segments=tuple(segments),
+        start=start,
+        goal=goal,
+        strategy="four_finger",
+        finger_radius=finger_radius,
+        include_boundaries=closed,
+        bottleneck=width,
+    )
+
+
+def _three_finger_plan(
+    poly, graph: ThreeFingerGraph, start, goal, finger_radius, closed
+) -> Plan | None:
+    """Widest chain of three-finger hand-offs; segments may rotate either way (sec. 4.2).
+
+    States are lifted regions ``(index, m)``. The search allows one extra turn beyond the range
+    between start and goal, and prefers (widest overlap, fewest hand-offs, least rotation).
+    """
+    regions = graph.regions
+    lo_w, hi_w = min(start, goal) - TWO_PI, max(start, goal) + TWO_PI
+    out: dict[int, list[Transition]] = {}
+    for t in graph.transitions:
+        out.setdefault(t.source, []).append(t)
+
+    def lifted_contains(r: Region, m: int, psi: float) -> bool:
+        lo, hi = r.psi[0] + TWO_PI * m, r.psi[1] + TWO_PI * m
+        return lo < psi < hi or (closed and lo - ANGLE_TOL <= psi <= hi + ANGLE_TOL)
+
+    heap = []
+    best: dict[tuple[int, int], tuple] = {}
+    parent: dict[tuple[int, int], tuple | None] = {}
+    for idx, r in enumerate(regions):
+        m = _lift_index(start, r.psi[0])
+        if lifted_contains(r, m, start):
+            key = (-math.inf, 0, 0.0)
+            best[(idx, m)] = key
+            parent[(idx, m)] = None
+            heapq.heappush(heap, (key, (idx, m), start))
+    done = set()
+    while heap:
+        key, state, psi_in = heapq.heappop(heap)
+        if state in done:
+            continue
+        done.add(state)
+        idx, m = state
+        r = regions[idx]
+        if lifted_contains(r, m, goal):
+            chain = []
+            cur = state
+            while cur is not None:
+                chain.append(cur)
+                cur = parent[cur][0] if parent[cur] else None
+            chain.reverse()
+            return _three_finger_segments(
+                poly, graph, chain, parent, start, goal, finger_radius, closed, -key[0]
+            )
+        for t in out.get(idx, []):
+            psi_t = t.psi + TWO_PI * m
+            if not lo_w <= psi_t <= hi_w:
+                continue
+            target = regions[t.target]
+            m2 = _lift_index(psi_t, target.psi[0])
+            if not lifted_contains(target, m2, psi_t):
+                m2 += 1 if psi_t > target.psi[1] + TWO_PI * m2 else -1
+            nxt = (t.target, m2)
+            if nxt in done:
+                continue
+            w = min(-key[0], t.overlap)
+            cand = (-w, key[1] + 1, key[2] + abs(psi_t - psi_in))
+            if nxt not in best or cand < best[nxt]:
+                best[nxt] = cand
+                parent[nxt] = (state, t, psi_t)
+                heapq.heappush(heap, (cand, nxt, psi_t))
+    return None
+
+
+def _three_finger_segments(
+    poly, graph, chain, parent, start, goal, finger_radius, closed, width
+) -> Plan:
+    regions = graph.regions
+    segments = []
+    psi_prev, focus_prev = start, None
+    for j, state in enumerate(chain):
+        r = regions[state[0]]
+        if j + 1 < len(chain):
+            _, t, psi_t = parent[chain[j + 1]]
+            psi_next, focus_next = psi_t, np.asarray(t.focus)
+        else:
+            psi_next, focus_next = goal, None
+        fa = focus_prev if focus_prev is not None else r.focus_at(psi_prev)
+        fb = focus_next if focus_next is not None else r.focus_at(psi_next)
+        kept = parent[state][1].kept_edge if j > 0 else None
+        segments.append(
+            Segment(
+                edges=r.edges,
+                side=r.side,
+                focus_start=(float(fa[0]), float(fa[1])),
+                focus_end=(float(fb[0]), float(fb[1])),
+                psi_start=psi_prev,
+                psi_end=psi_next,
+                hand_off="start" if j == 0 else "three_finger",
+                kept_edge=kept,
+            )
+        )
+        psi_prev, focus_prev = psi_next, focus_next
+    return Plan(
+        polygon=poly,
+        segments=tuple(segments),
+        start=start,
+        goal=goal,
+        strategy="three_finger",
+        finger_radius=finger_radius,
+        include_boundaries=closed,
+        bottleneck=width,
+    )
+
+
+def _explain(poly, regions, start, goal, strategy, closed, direction_note="") -> NoPlanError:
+    deg = math.degrees
+    gaps = unsupportable_orientations(poly, include_boundaries=closed, regions=regions)
+    lo, hi = min(start, goal), max(start, goal)
+    for name, psi in (("start", start), ("goal", goal)):
+        for a, b in _lifted_gaps(gaps, psi, psi):
+            if a - 1e-12 <= psi <= b + 1e-12:
+                return NoPlanError(
+                    f"the {name} orientation {deg(psi):.2f} deg is not stably supportable "
+                    f"(unsupportable: {_deg_ranges(gaps)} deg, modulo 360)"
+                )
+    blocking = _lifted_gaps(gaps, lo, hi)
+    if blocking:
+        hint = ""
+        if any(abs(b - a) < 1e-12 for a, b in blocking) and not closed:
+            hint = "; single orientations where two open intervals meet can be passed with include_boundaries=True"
+        return NoPlanError(
+            f"rotating from {deg(start):.2f} to {deg(goal):.2f} deg{direction_note} passes unsupportable "
+            f"orientations {_deg_ranges(blocking)} deg{hint}"
+        )
+    return NoPlanError(
+        f"no chain of {strategy.replace('_', '-')} hand-offs connects {deg(start):.2f} and "
+        f"{deg(goal):.2f} deg{direction_note}"
+    )
+
+
+def plan_rotation(
+    poly: ConvexPolygon,
+    start: float,
+    goal: float,
+    strategy: str = "four_finger",
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    direction: str | None = None,
+    regions: list[Region] | None = None,
+) -> Plan:
+    """Plan a stably supported rotation of ``poly`` from ``start`` to ``goal`` (radians).
+
+    Args:
+        poly: the body.
+        start, goal: orientations in unwrapped radians. With ``direction=None`` the plan rotates
+            monotonically from start to goal, through several turns if they are that far apart.
+        strategy: ``"four_finger"`` (sec. 4.1: hand-offs between finger pairs, arcs where psi
+            intervals overlap) or ``"three_finger"`` (sec. 4.2: one contact kept at each
+            hand-off; segments may rotate either way).
+        finger_radius: tip radius (m), see ``permissible_regions``.
+        include_boundaries: admit hand-offs at orientations where intervals only touch, through
+            the unstable equilibrium boundaries (sec. 5).
+        direction: None (the sign of goal - start), ``"ccw"`` or ``"cw"`` (reach goal modulo
+            2 pi turning that way), or ``"either"`` (goal modulo 2 pi, the better direction:
+            the larger bottleneck, then the smaller rotation).
+        regions: precomputed ``permissible_regions`` for the same radius and boundary setting.
+
+    Raises:
+        NoPlanError: naming the unsupportable orientations in the way, or saying that no chain
+            of hand-offs connects start and goal.
+        ValueError: for NaN or non-numeric angles, an unknown strategy or direction.
+    """
+    if not isinstance(poly, ConvexPolygon):
+        raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
+    start = _check_angle("start", start)
+    goal = _check_angle("goal", goal)
+    if strategy not in STRATEGIES:
+        raise ValueError(
+            f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {strategy!r}"
+        )
+    if direction not in DIRECTIONS:
+        raise ValueError(
+            f"direction must be one of {', '.join(map(repr, DIRECTIONS))}, got {direction!r}"
+        )
+    closed = bool(include_boundaries)
+    if regions is None:
+        regions = permissible_regions(poly, finger_radius, closed)
+    if strategy == "four_finger":
+        graph = four_finger_graph(poly, finger_radius, closed, regions)
+        solve = lambda s, g: _four_finger_plan(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731
+    else:
+        graph3 = three_finger_graph(poly, finger_radius, closed, regions)
+        solve = lambda s, g: _three_finger_plan(poly, graph3, s, g, float(finger_radius), closed)  # noqa: E731
+
+    if direction is None:
+        plan = solve(start, goal)
+        if plan is None:
+            raise _explain(poly, regions, start, goal, strategy, closed)
+        return plan
+    turn = (goal - start) % TWO_PI
+    ccw_goal = start + turn
+    cw_goal = start - ((start - goal) % TWO_PI)
+    candidates = []
+    if direction in ("ccw", "either"):
+        candidates.append(("counter-clockwise", ccw_goal))
+    if direction in ("cw", "either"):
+        candidates.append(("clockwise", cw_goal))
+    plans, errors = [], []
+    for name, g in candidates:
+        p = solve(start, g)
+        if p is None:
+            errors.append(_explain(poly, regions, start, g, strategy, closed, f" {name}"))
+        else:
+            plans.append(p)
+    if not plans:
+        raise NoPlanError("; and ".join(str(e) for e in errors))
+    return max(plans, key=lambda p: (p.bottleneck, -abs(p.rotation)))

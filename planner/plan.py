@@ -1,0 +1,352 @@
+"""Rotation plans: segments of straight force-focus paths joined by hand-offs (paper sec. 4).
+
+A ``Plan`` is a chain of ``Segment``s. Within a segment two fingers touch edges ``(i, k)`` and the
+force focus moves on the straight line from ``focus_start`` to ``focus_end`` inside one
+permissible region; since the region is convex the whole path is permissible (sec. 4), and the
+body's equilibrium orientation moves monotonically from ``psi_start`` to ``psi_end`` (eq. 12: a
+straight line that misses the centre of mass is seen from it under a monotonic angle).
+Consecutive segments meet at the same psi: the hand-off (sec. 4.1 four-finger, sec. 4.2
+three-finger keeping the shared contact).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .polygon import ConvexPolygon, cross2
+from .regions import BELOW, PairGeometry, gravity_direction, pair_geometry
+
+__all__ = ["HAND_OFF_KINDS", "NoPlanError", "Plan", "PlanValidationError", "Segment"]
+
+HAND_OFF_KINDS = ("start", "four_finger", "three_finger")
+"""How a segment is entered: the plan's first support, or one of the two hand-off kinds."""
+
+_PSI_TOL = 1e-9
+
+
+class NoPlanError(ValueError):
+    """No stably supported rotation connects the start and the goal; the message says why."""
+
+
+class PlanValidationError(AssertionError):
+    """A plan breaks one of its invariants (see ``Plan.validate``)."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stably supported rotation on a fixed edge pair.
+
+    Attributes:
+        edges: ``(i, k)`` with ``n_i x n_k > 0``, the edges the two fingers touch.
+        side: the region's side of the centre of mass (``BELOW`` = +1, ``ABOVE`` = -1, eq. 12).
+        focus_start, focus_end: the force focus at the segment's ends, body frame (m).
+        psi_start, psi_end: the body orientation at the ends, unwrapped radians.
+        hand_off: how the segment is entered, one of ``HAND_OFF_KINDS``.
+        kept_edge: for a three-finger hand-off, the edge whose contact is kept; else None.
+    """
+
+    edges: tuple[int, int]
+    side: int
+    focus_start: tuple[float, float]
+    focus_end: tuple[float, float]
+    psi_start: float
+    psi_end: float
+    hand_off: str = "start"
+    kept_edge: int | None = None
+
+    @property
+    def rotation(self) -> float:
+        """psi_end - psi_start (rad); positive is counter-clockwise."""
+        return self.psi_end - self.psi_start
+
+    def focus_at_fraction(self, s: float) -> np.ndarray:
+        """The focus a fraction s in [0, 1] of the way along the straight path."""
+        c0, c1 = np.asarray(self.focus_start), np.asarray(self.focus_end)
+        return (1.0 - s) * c0 + s * c1
+
+    def fraction_at(self, psi: float) -> float:
+        """The path fraction at which the focus's orientation is psi (inverse of eq. 12).
+
+        The focus ``c0 + s (c1 - c0)`` lies on the line of force of psi when it is parallel to
+        ``g_hat(psi)``: ``cross(c0 + s (c1 - c0), g_hat) = 0``, linear in s. For a segment that
+        does not rotate, the fraction is 0 at psi_start.
+        """
+        if abs(self.rotation) <= _PSI_TOL:
+            return 0.0
+        c0, c1 = np.asarray(self.focus_start), np.asarray(self.focus_end)
+        g = gravity_direction(psi)
+        den = float(cross2(c1 - c0, g))
+        if den == 0.0:
+            return 0.0
+        s = -float(cross2(c0, g)) / den
+        return float(np.clip(s, 0.0, 1.0))
+
+    def focus_at_psi(self, psi: float) -> np.ndarray:
+        """The focus on the segment's path whose equilibrium orientation is psi."""
+        return self.focus_at_fraction(self.fraction_at(psi))
+
+    def contacts(
+        self, poly: ConvexPolygon, focus: np.ndarray, finger_radius: float = 0.0
+    ) -> np.ndarray:
+        """(2, 2) tip-centre positions in the body frame on edges i and k (eq. 17's bracket).
+
+        The projection of the focus onto each edge line, offset outward by the tip radius:
+        ``-(d_j + R) n_j + (c . t_j) t_j``.
+        """
+        focus = np.asarray(focus, dtype=float)
+        idx = list(self.edges)
+        n, t = poly.normals[idx], poly.tangents[idx]
+        d = poly.distances[idx] + finger_radius
+        return -d[:, None] * n + (t @ focus)[:, None] * t
+
+    def to_dict(self) -> dict:
+        return {
+            "edges": list(self.edges),
+            "side": self.side,
+            "focus_start": list(self.focus_start),
+            "focus_end": list(self.focus_end),
+            "psi_start": self.psi_start,
+            "psi_end": self.psi_end,
+            "hand_off": self.hand_off,
+            "kept_edge": self.kept_edge,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Segment:
+        return cls(
+            edges=(int(d["edges"][0]), int(d["edges"][1])),
+            side=int(d["side"]),
+            focus_start=(float(d["focus_start"][0]), float(d["focus_start"][1])),
+            focus_end=(float(d["focus_end"][0]), float(d["focus_end"][1])),
+            psi_start=float(d["psi_start"]),
+            psi_end=float(d["psi_end"]),
+            hand_off=str(d["hand_off"]),
+            kept_edge=None if d.get("kept_edge") is None else int(d["kept_edge"]),
+        )
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A stably supported rotation from ``start`` to ``goal`` (unwrapped radians).
+
+    Attributes:
+        polygon: the body.
+        segments: the chain of segments; ``segments[0].psi_start == start``,
+            ``segments[-1].psi_end == goal``, consecutive segments meet at the same psi.
+        start, goal: orientations (rad).
+        strategy: ``"four_finger"`` (sec. 4.1) or ``"three_finger"`` (sec. 4.2).
+        finger_radius: the tip radius the plan was made for (m).
+        include_boundaries: whether hand-offs may pass through the unstable equilibrium
+            boundaries (sec. 5).
+        bottleneck: the smallest psi overlap (rad) at a hand-off along the plan (``inf`` when
+            there is no hand-off): the quantity the planner maximises.
+    """
+
+    polygon: ConvexPolygon = field(compare=False, repr=False)
+    segments: tuple[Segment, ...]
+    start: float
+    goal: float
+    strategy: str
+    finger_radius: float = 0.0
+    include_boundaries: bool = False
+    bottleneck: float = math.inf
+
+    @property
+    def n_hand_offs(self) -> int:
+        return len(self.segments) - 1
+
+    @property
+    def rotation(self) -> float:
+        return self.goal - self.start
+
+    def segment_at(self, psi: float) -> int:
+        """Index of the first segment whose psi range contains psi (for monotonic plans)."""
+        for j, seg in enumerate(self.segments):
+            lo, hi = sorted((seg.psi_start, seg.psi_end))
+            if lo - _PSI_TOL <= psi <= hi + _PSI_TOL:
+                return j
+        raise ValueError(f"psi = {math.degrees(psi):.3f} deg is outside the plan")
+
+    # -- serialisation -------------------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        return {
+            "polygon": {
+                "vertices": (self.polygon.vertices + self.polygon.offset).tolist(),
+                "density": self.polygon.density,
+                "name": self.polygon.name,
+            },
+            "start": self.start,
+            "goal": self.goal,
+            "strategy": self.strategy,
+            "finger_radius": self.finger_radius,
+            "include_boundaries": self.include_boundaries,
+            "bottleneck": None if math.isinf(self.bottleneck) else self.bottleneck,
+            "segments": [s.to_dict() for s in self.segments],
+        }
+
+    def to_json(self, **kwargs) -> str:
+        """The plan as JSON text; ``Plan.from_json`` reads it back."""
+        return json.dumps(self.to_dict(), **kwargs)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Plan:
+        p = d["polygon"]
+        poly = ConvexPolygon(p["vertices"], density=p.get("density", 10.0))
+        poly.name = p.get("name")
+        b = d.get("bottleneck")
+        return cls(
+            polygon=poly,
+            segments=tuple(Segment.from_dict(s) for s in d["segments"]),
+            start=float(d["start"]),
+            goal=float(d["goal"]),
+            strategy=str(d["strategy"]),
+            finger_radius=float(d.get("finger_radius", 0.0)),
+            include_boundaries=bool(d.get("include_boundaries", False)),
+            bottleneck=math.inf if b is None else float(b),
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> Plan:
+        try:
+            return cls.from_dict(json.loads(text))
+        except (KeyError, TypeError, IndexError) as exc:
+            raise ValueError(f"not a plan: missing or malformed field ({exc!r})") from None
+
+    # -- invariants ----------------------------------------------------------------------------
+
+    def validate(self, samples: int = 32) -> None:
+        """Re-check every invariant; raises ``PlanValidationError`` naming the first broken one.
+
+        * the plan spans exactly ``start`` to ``goal`` and consecutive segments meet at equal psi;
+        * along every straight focus path the focus is strictly permissible (checked exactly at
+          ``samples`` points), except where ``include_boundaries`` admits a hand-off on an
+          unstable equilibrium boundary;
+        * each focus's equilibrium orientation (eq. 12) matches the segment's psi at both ends;
+        * four-finger plans rotate monotonically in the task's direction;
+        * three-finger hand-offs keep the shared contact point fixed.
+        """
+        segs = self.segments
+        if not segs:
+            raise PlanValidationError("a plan has at least one segment")
+        if abs(segs[0].psi_start - self.start) > _PSI_TOL:
+            raise PlanValidationError(
+                f"first segment starts at {segs[0].psi_start}, not at start {self.start}"
+            )
+        if abs(segs[-1].psi_end - self.goal) > _PSI_TOL:
+            raise PlanValidationError(
+                f"last segment ends at {segs[-1].psi_end}, not at goal {self.goal}"
+            )
+        poly = self.polygon
+        direction = np.sign(self.goal - self.start)
+        for j, seg in enumerate(segs):
+            geom = pair_geometry(poly, seg.edges, self.finger_radius)
+            if tuple(seg.edges) != geom.edges:
+                raise PlanValidationError(
+                    f"segment {j}: edges {seg.edges} are not ordered n_i x n_k > 0"
+                )
+            if j > 0 and abs(segs[j - 1].psi_end - seg.psi_start) > _PSI_TOL:
+                raise PlanValidationError(f"segments {j - 1} and {j} do not meet at the same psi")
+            if j == 0 and seg.hand_off != "start":
+                raise PlanValidationError("the first segment must be entered as 'start'")
+            if j > 0 and seg.hand_off not in HAND_OFF_KINDS[1:]:
+                raise PlanValidationError(f"segment {j}: unknown hand-off {seg.hand_off!r}")
+            if (
+                self.strategy == "four_finger"
+                and direction != 0
+                and np.sign(seg.rotation) == -direction
+            ):
+                raise PlanValidationError(f"segment {j} rotates against the task")
+            self._check_segment_foci(j, seg, geom, samples)
+            if seg.hand_off == "three_finger":
+                self._check_three_finger(j, segs[j - 1], seg)
+
+    def _check_segment_foci(self, j: int, seg: Segment, geom: PairGeometry, samples: int) -> None:
+        s = np.linspace(0.0, 1.0, samples)
+        c0, c1 = np.asarray(seg.focus_start), np.asarray(seg.focus_end)
+        path = (1 - s)[:, None] * c0 + s[:, None] * c1
+        ok = geom.stable_mask(path, side=seg.side)
+        if self.include_boundaries:
+            # A hand-off may sit on an unstable equilibrium boundary (sec. 5): the ends may lie
+            # on the closed region.
+            for end in (0, samples - 1):
+                ok[end] = ok[end] or _in_closed_region(geom, seg.side, path[end])
+        if not ok.all():
+            bad = int(np.flatnonzero(~ok)[0])
+            raise PlanValidationError(
+                f"segment {j}: focus {path[bad].tolist()} at fraction {s[bad]:.3f} is not permissible"
+            )
+        for name, c, psi in (("start", c0, seg.psi_start), ("end", c1, seg.psi_end)):
+            got = float(geom.orientation_of(c, seg.side))
+            if abs(math.remainder(got - psi, 2 * math.pi)) > 1e-7:
+                raise PlanValidationError(
+                    f"segment {j}: the {name} focus balances at {math.degrees(got):.4f} deg, "
+                    f"not at psi_{name} = {math.degrees(psi):.4f} deg"
+                )
+
+    def _check_three_finger(self, j: int, prev: Segment, seg: Segment) -> None:
+        shared = set(prev.edges) & set(seg.edges)
+        if seg.kept_edge is None or seg.kept_edge not in shared or len(shared) != 1:
+            raise PlanValidationError(
+                f"segment {j}: a three-finger hand-off must keep one shared edge"
+            )
+        poly = self.polygon
+        p_prev = prev.contacts(poly, prev.focus_end, self.finger_radius)[
+            prev.edges.index(seg.kept_edge)
+        ]
+        p_next = seg.contacts(poly, seg.focus_start, self.finger_radius)[
+            seg.edges.index(seg.kept_edge)
+        ]
+        if np.linalg.norm(p_prev - p_next) > 1e-9:
+            raise PlanValidationError(
+                f"segment {j}: the kept contact moves by {np.linalg.norm(p_prev - p_next):.3g} m"
+            )
+
+    # -- display -------------------------------------------------------------------------------
+
+    def table(self) -> str:
+        """A readable text table of the plan."""
+        deg = math.degrees
+        head = (
+            f"{self.strategy} plan: {deg(self.start):.2f} -> {deg(self.goal):.2f} deg, "
+            f"{self.n_hand_offs} hand-off(s), bottleneck "
+            + ("none" if math.isinf(self.bottleneck) else f"{deg(self.bottleneck):.2f} deg")
+        )
+        lines = [
+            head,
+            f"  {'#':>2}  {'edges':>8}  {'side':>5}  {'psi range (deg)':>19}  "
+            f"{'focus start (mm)':>18}  {'focus end (mm)':>18}  hand-off",
+        ]
+        for j, s in enumerate(self.segments):
+            side = "below" if s.side == BELOW else "above"
+            fs = f"({s.focus_start[0] * 1e3:+6.1f}, {s.focus_start[1] * 1e3:+6.1f})"
+            fe = f"({s.focus_end[0] * 1e3:+6.1f}, {s.focus_end[1] * 1e3:+6.1f})"
+            kind = s.hand_off + (f" (keeps edge {s.kept_edge})" if s.kept_edge is not None else "")
+            lines.append(
+                f"  {j:>2}  {str(s.edges):>8}  {side:>5}  {deg(s.psi_start):8.2f} -> {deg(s.psi_end):7.2f}  "
+                f"{fs:>18}  {fe:>18}  {kind}"
+            )
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+
+def _in_closed_region(geom: PairGeometry, side: int, focus: np.ndarray) -> bool:
+    """Membership of the closed region (boundaries included), with a small tolerance."""
+    tol = 1e-9
+    c = np.asarray(focus, dtype=float)
+    lam_mu = geom.cone_coordinates(c)
+    if side == BELOW and not (lam_mu <= tol).all():
+        return False
+    if side != BELOW and not (lam_mu >= -tol).all():
+        return False
+    t = geom.tangents @ c
+    if not ((t >= geom.extents[:, 0] - tol) & (t <= geom.extents[:, 1] + tol)).all():
+        return False
+    excess = float(c @ c - 0.5 * (c @ geom.virtual_vertex))
+    return excess <= tol if side == BELOW else excess >= -tol
