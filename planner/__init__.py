@@ -19,6 +19,7 @@ from .regions import (
     supportable_orientations,
     unsupportable_orientations,
 )
+from .trajectory import FingerTrajectory, TrajectoryPoint, finger_trajectory
 
 __all__ = [
     "ABOVE",
@@ -32,6 +33,9 @@ __all__ = [
     "Region",
     "Segment",
     "ThreeFingerGraph",
+    "FingerTrajectory",
+    "TrajectoryPoint",
+    "finger_trajectory",
     "four_finger_graph",
     "plan_rotation",
     "three_finger_graph",

@@ -1,0 +1,470 @@
+"""A plan turned into timed finger motions in the world plane (paper eq. 17).
+
+Pure geometry: the centre of mass is held at a chosen world point ``com`` and the body's
+orientation follows the plan at a configurable angular speed. At every instant of a rotation
+the two contact fingers sit where eq. 17 puts the tip centres:
+
+    p_j = com + R(psi) [ -(d_j + r) n_j + (c . t_j) t_j ],
+
+``c`` the force focus on the segment's straight path at ``psi`` and ``r`` the tip radius.
+
+Hand-offs follow the paper's Fig. 8 with the order that keeps the body supported throughout:
+the body stops at the hand-off orientation, the receiving fingers come in along their edge
+normals from the keep-out circle and touch, and only then do the releasing fingers retract
+along their normals, back out to the keep-out circle (the circumscribed circle plus the tip
+radius and a margin). Free fingers travel on that circle to the start of their next approach,
+so they never enter it. Every finger stays under ``max_finger_speed``; the rotation slows down
+where eq. 17 would move a contact finger faster.
+
+World-plane coordinates here are the planner's ``(x, y)``; the MuJoCo world is ``(x, z)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .plan import Plan, Segment
+
+__all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory", "rotation_matrix"]
+
+_PSI_STEP = math.radians(0.5)  # resolution of the rotation's time law
+
+
+def rotation_matrix(theta: float) -> np.ndarray:
+    """CCW rotation by theta."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class _Leg:
+    """One piece of a finger's motion over ``[t0, t1]``.
+
+    kinds: ``"line"`` (p0 -> p1 at constant speed), ``"arc"`` (around ``centre`` from angle a0
+    to a1 at radius ``radius``) or ``"contact"`` (on edge ``edge`` of segment ``segment`` while the
+    body rotates). ``in_contact`` marks line legs on which the finger touches the body (holding
+    still during a hand-off, or sliding with a focus that moves along one line of force).
+    """
+
+    t0: float
+    t1: float
+    kind: str
+    p0: np.ndarray | None = None
+    p1: np.ndarray | None = None
+    centre: np.ndarray | None = None
+    radius: float = 0.0
+    a0: float = 0.0
+    a1: float = 0.0
+    segment: int = -1
+    edge: int = -1
+    in_contact: bool = False
+
+
+@dataclass(frozen=True)
+class _Rotation:
+    """The body's rotation during segment ``segment``: psi(t) piecewise linear on a table."""
+
+    t0: float
+    t1: float
+    segment: int
+    times: np.ndarray
+    psis: np.ndarray
+
+
+@dataclass(frozen=True)
+class TrajectoryPoint:
+    """The trajectory at one instant.
+
+    Attributes:
+        time: s.
+        theta: planned body orientation (rad, unwrapped).
+        fingers: (n, 2) tip centres in the world plane (m).
+        in_contact: (n,) whether each finger is at its planned contact.
+        contacts_body: (n, 2) planned tip centres in the body frame for fingers in contact
+            (NaN for the others), for controllers that correct the world targets from the
+            observed pose.
+        segment: index of the plan segment that holds the body.
+    """
+
+    time: float
+    theta: float
+    fingers: np.ndarray
+    in_contact: np.ndarray
+    contacts_body: np.ndarray
+    segment: int
+
+
+@dataclass(frozen=True)
+class FingerTrajectory:
+    """Timed finger motions for a plan; evaluate with ``at(t)`` or ``sample(dt)``.
+
+    Attributes:
+        plan: the plan.
+        n_fingers: number of fingers.
+        com: (2,) the world point the centre of mass is held at (m).
+        finger_radius: tip radius used for eq. 17 (m).
+        keep_out_radius: free fingers stay on or outside this circle about ``com`` (m).
+        duration: total time (s).
+        assignments: per segment, the finger index on edge i and on edge k.
+    """
+
+    plan: Plan
+    n_fingers: int
+    com: np.ndarray
+    finger_radius: float
+    keep_out_radius: float
+    duration: float
+    assignments: tuple[tuple[int, int], ...]
+    legs: tuple[tuple[_Leg, ...], ...] = field(repr=False)
+    rotations: tuple[_Rotation, ...] = field(repr=False)
+    holds: tuple[tuple[float, float, float, int], ...] = field(repr=False)
+    start_positions: np.ndarray = field(repr=False)
+
+    def theta_at(self, t: float) -> tuple[float, int]:
+        """Planned orientation and holding segment at time t."""
+        for rot in self.rotations:
+            if rot.t0 <= t <= rot.t1:
+                return float(np.interp(t, rot.times, rot.psis)), rot.segment
+        for t0, t1, psi, seg in self.holds:
+            if t0 <= t <= t1:
+                return psi, seg
+        if t < 0:
+            return self.plan.start, 0
+        return self.plan.goal, len(self.plan.segments) - 1
+
+    def _contact_body(self, seg: Segment, edge: int, psi: float) -> np.ndarray:
+        focus = seg.focus_at_psi(psi) if abs(seg.rotation) > 1e-12 else None
+        if focus is None:
+            focus = np.asarray(seg.focus_start)
+        return seg.contacts(self.plan.polygon, focus, self.finger_radius)[seg.edges.index(edge)]
+
+    def at(self, t: float) -> TrajectoryPoint:
+        """The trajectory at time t (clamped to [0, duration])."""
+        t = float(np.clip(t, 0.0, self.duration))
+        theta, seg_idx = self.theta_at(t)
+        n = self.n_fingers
+        fingers = np.empty((n, 2))
+        in_contact = np.zeros(n, dtype=bool)
+        body = np.full((n, 2), np.nan)
+        for f in range(n):
+            pos, contact = self._finger_at(f, t, theta)
+            fingers[f] = pos
+            if contact is not None:
+                in_contact[f] = True
+                body[f] = contact
+        return TrajectoryPoint(t, theta, fingers, in_contact, body, seg_idx)
+
+    def _finger_at(self, f: int, t: float, theta: float) -> tuple[np.ndarray, np.ndarray | None]:
+        last = None
+        for leg in self.legs[f]:
+            if t < leg.t0:
+                break
+            last = leg
+            if t <= leg.t1:
+                return self._eval(leg, t, theta)
+        if last is None:
+            first = self.plan.segments[0]
+            if f in self.assignments[0]:
+                body = self._contact_body(
+                    first, first.edges[self.assignments[0].index(f)], first.psi_start
+                )
+                return self.start_positions[f].copy(), body
+            return self.start_positions[f].copy(), None
+        # Between legs a finger holds the end of its last one.
+        return self._eval(
+            last, last.t1, self.theta_at(last.t1)[0] if last.kind == "contact" else theta
+        )
+
+    def _eval(self, leg: _Leg, t: float, theta: float) -> tuple[np.ndarray, np.ndarray | None]:
+        u = 1.0 if leg.t1 <= leg.t0 else (t - leg.t0) / (leg.t1 - leg.t0)
+        if leg.kind == "line":
+            pos = (1 - u) * leg.p0 + u * leg.p1
+            if leg.in_contact:
+                return pos, rotation_matrix(-theta) @ (pos - self.com)
+            return pos, None
+        if leg.kind == "arc":
+            a = leg.a0 + u * (leg.a1 - leg.a0)
+            return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), None
+        seg = self.plan.segments[leg.segment]
+        body = self._contact_body(seg, leg.edge, theta)
+        return self.com + rotation_matrix(theta) @ body, body
+
+    def sample(self, dt: float) -> dict[str, np.ndarray]:
+        """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),
+        ``fingers`` (T, n, 2), ``in_contact`` (T, n), ``segment`` (T,)."""
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0, got {dt}")
+        times = np.arange(0.0, self.duration, dt)
+        times = np.append(times, self.duration)  # the last step may be shorter than dt
+        pts = [self.at(t) for t in times]
+        return {
+            "times": times,
+            "theta": np.array([p.theta for p in pts]),
+            "fingers": np.stack([p.fingers for p in pts]),
+            "in_contact": np.stack([p.in_contact for p in pts]),
+            "segment": np.array([p.segment for p in pts]),
+        }
+
+
+def _world_contacts(
+    plan: Plan, seg: Segment, focus, psi: float, com: np.ndarray, radius: float
+) -> np.ndarray:
+    body = seg.contacts(plan.polygon, focus, radius)
+    return com + body @ rotation_matrix(psi).T
+
+
+def _world_normal(plan: Plan, edge: int, psi: float) -> np.ndarray:
+    return rotation_matrix(psi) @ plan.polygon.normals[edge]
+
+
+def _exit_distance(q: np.ndarray, direction: np.ndarray, com: np.ndarray, radius: float) -> float:
+    """s > 0 with |q + s direction - com| = radius, for q inside the circle and unit direction."""
+    f = q - com
+    b = float(f @ direction)
+    return -b + math.sqrt(max(b * b - float(f @ f) + radius * radius, 0.0))
+
+
+class _Builder:
+    def __init__(self, plan, n_fingers, com, radius, keep_out, omega, vmax, approach_speed):
+        self.plan = plan
+        self.n = n_fingers
+        self.com = com
+        self.radius = radius
+        self.keep_out = keep_out
+        self.omega = omega
+        self.vmax = vmax
+        self.v_app = approach_speed
+        self.legs: list[list[_Leg]] = [[] for _ in range(n_fingers)]
+        self.pos: list[np.ndarray] = []
+        self.free_at = [0.0] * n_fingers  # time from which each finger is idle
+        self.rotations: list[_Rotation] = []
+        self.holds: list[tuple[float, float, float, int]] = []
+
+    def angle(self, p: np.ndarray) -> float:
+        d = p - self.com
+        return math.atan2(d[1], d[0])
+
+    def travel_on_circle(self, f: int, target: np.ndarray, t_start: float) -> float:
+        """Move finger f (on the keep-out circle) along it to target; returns arrival time."""
+        a0 = self.angle(self.pos[f])
+        a1 = a0 + math.remainder(self.angle(target) - a0, 2 * math.pi)
+        length = abs(a1 - a0) * self.keep_out
+        t1 = t_start + length / self.vmax
+        if length > 0:
+            self.legs[f].append(
+                _Leg(t_start, t1, "arc", centre=self.com, radius=self.keep_out, a0=a0, a1=a1)
+            )
+        self.pos[f] = target.copy()
+        return t1
+
+    def line(self, f: int, target: np.ndarray, t_start: float, speed: float) -> float:
+        length = float(np.linalg.norm(target - self.pos[f]))
+        t1 = t_start + length / speed
+        if length > 0:
+            self.legs[f].append(_Leg(t_start, t1, "line", p0=self.pos[f].copy(), p1=target.copy()))
+        self.pos[f] = target.copy()
+        return t1
+
+    def hold(self, f: int, t0: float, t1: float) -> None:
+        """Finger f holds its contact still over [t0, t1]."""
+        if t1 > t0:
+            self.legs[f].append(
+                _Leg(t0, t1, "line", p0=self.pos[f].copy(), p1=self.pos[f].copy(), in_contact=True)
+            )
+
+    def rotation(self, j: int, seg: Segment, fingers: tuple[int, int], t0: float) -> float:
+        """Rotate through segment j with its contact fingers; returns the end time."""
+        plan = self.plan
+        if abs(seg.rotation) > 1e-12:
+            steps = max(2, math.ceil(abs(seg.rotation) / _PSI_STEP))
+            psis = np.linspace(seg.psi_start, seg.psi_end, steps + 1)
+            focus_of = seg.focus_at_psi
+        else:
+            # The focus slides along one line of force: time it by the contact travel.
+            steps = 8
+            psis = np.full(steps + 1, seg.psi_start)
+            fr = np.linspace(0.0, 1.0, steps + 1)
+            focus_of = None
+        pts = []
+        for idx, psi in enumerate(psis):
+            focus = focus_of(psi) if focus_of is not None else seg.focus_at_fraction(fr[idx])
+            pts.append(_world_contacts(plan, seg, focus, psi, self.com, self.radius))
+        pts = np.array(pts)
+        dpsi = np.abs(np.diff(psis))
+        dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
+        dt = np.maximum(dpsi / self.omega, dmove / self.vmax)
+        times = t0 + np.concatenate([[0.0], np.cumsum(dt)])
+        t1 = float(times[-1])
+        if focus_of is None:
+            # No rotation: the contact fingers move along straight lines of the eq. 17 map.
+            for slot, f in enumerate(fingers):
+                for a in range(steps):
+                    self.legs[f].append(
+                        _Leg(
+                            float(times[a]),
+                            float(times[a + 1]),
+                            "line",
+                            p0=pts[a, slot],
+                            p1=pts[a + 1, slot],
+                            in_contact=True,
+                        )
+                    )
+                self.pos[f] = pts[-1, slot].copy()
+            self.holds.append((t0, t1, seg.psi_start, j))
+        else:
+            for slot, f in enumerate(fingers):
+                self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=seg.edges[slot]))
+                self.pos[f] = pts[-1, slot].copy()
+            self.rotations.append(_Rotation(t0, t1, j, times, psis))
+        return t1
+
+
+def _assign(plan: Plan, n_fingers: int) -> tuple[tuple[int, int], ...]:
+    """Finger indices on (edge i, edge k) of each segment."""
+    out = []
+    if plan.strategy == "four_finger":
+        for j, _ in enumerate(plan.segments):
+            out.append((0, 1) if j % 2 == 0 else (2, 3))
+        return tuple(out)
+    on_edge = {plan.segments[0].edges[0]: 0, plan.segments[0].edges[1]: 1}
+    out.append((0, 1))
+    for seg in plan.segments[1:]:
+        kept = seg.kept_edge
+        kept_finger = on_edge[kept]
+        busy = {kept_finger}
+        released = [f for e, f in on_edge.items() if e != kept][0]
+        busy.add(released)
+        free = [f for f in range(3) if f not in busy][0]
+        new_edge = [e for e in seg.edges if e != kept][0]
+        on_edge = {kept: kept_finger, new_edge: free}
+        out.append((on_edge[seg.edges[0]], on_edge[seg.edges[1]]))
+    return tuple(out)
+
+
+def finger_trajectory(
+    plan: Plan,
+    n_fingers: int | None = None,
+    com: tuple[float, float] = (0.0, 0.0),
+    angular_speed: float = 0.4,
+    max_finger_speed: float = 0.1,
+    approach_speed: float | None = None,
+    margin: float = 0.01,
+    dwell: float = 0.1,
+    finger_radius: float | None = None,
+) -> FingerTrajectory:
+    """Timed world-plane finger motions that execute ``plan`` (eq. 17).
+
+    Args:
+        plan: the plan.
+        n_fingers: 4 for four-finger plans and 3 for three-finger plans at least (the default);
+            extra fingers stay parked on the keep-out circle.
+        com: world point (planner x, y) at which the centre of mass is held (m).
+        angular_speed: rotation speed of the body where the finger speed limit allows (rad/s).
+        max_finger_speed: no finger moves faster (m/s).
+        approach_speed: speed of the last approach to a contact and of the first retraction
+            (m/s, default half of max_finger_speed).
+        margin: the keep-out circle is the circumscribed circle plus tip radius plus margin (m).
+        dwell: time all fingers touch together at a hand-off before the releasers retract (s).
+        finger_radius: tip radius for eq. 17 (m); defaults to the plan's.
+    """
+    need = 4 if plan.strategy == "four_finger" else 3
+    if n_fingers is None:
+        n_fingers = need
+    if not isinstance(n_fingers, (int, np.integer)) or n_fingers < need:
+        raise ValueError(
+            f"n_fingers must be an integer >= {need} for a {plan.strategy} plan, got {n_fingers!r}"
+        )
+    for name, val in (
+        ("angular_speed", angular_speed),
+        ("max_finger_speed", max_finger_speed),
+        ("margin", margin),
+    ):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {val!r}")
+    if not (isinstance(dwell, (int, float)) and math.isfinite(dwell) and dwell >= 0):
+        raise ValueError(f"dwell must be a finite number >= 0, got {dwell!r}")
+    if approach_speed is None:
+        approach_speed = 0.5 * max_finger_speed
+    if not (math.isfinite(approach_speed) and 0 < approach_speed <= max_finger_speed):
+        raise ValueError(f"approach_speed must be in (0, max_finger_speed], got {approach_speed!r}")
+    radius = plan.finger_radius if finger_radius is None else float(finger_radius)
+    com = np.asarray(com, dtype=float).reshape(2)
+    keep_out = plan.polygon.circumradius + radius + margin
+    b = _Builder(
+        plan, int(n_fingers), com, radius, keep_out, angular_speed, max_finger_speed, approach_speed
+    )
+    assignments = _assign(plan, int(n_fingers))
+    segs = plan.segments
+
+    # Start: the first pair at its contacts; every other finger parked above the body, spread
+    # over the keep-out circle.
+    first = _world_contacts(plan, segs[0], segs[0].focus_start, segs[0].psi_start, com, radius)
+    start_positions = np.empty((n_fingers, 2))
+    parked = [f for f in range(n_fingers) if f not in assignments[0]]
+    for rank, f in enumerate(parked):
+        a = math.pi / 2 + (rank - (len(parked) - 1) / 2) * 0.6
+        start_positions[f] = com + keep_out * np.array([math.cos(a), math.sin(a)])
+    for slot, f in enumerate(assignments[0]):
+        start_positions[f] = first[slot]
+    b.pos = [p.copy() for p in start_positions]
+
+    t = 0.0
+    for j, seg in enumerate(segs):
+        t = b.rotation(j, seg, assignments[j], t)
+        if j + 1 == len(segs):
+            break
+        nxt = segs[j + 1]
+        psi = seg.psi_end
+        receivers = [f for f in assignments[j + 1] if f not in assignments[j]]
+        releasers = [f for f in assignments[j] if f not in assignments[j + 1]]
+        targets = _world_contacts(plan, nxt, nxt.focus_start, psi, com, radius)
+        # Receivers: along the circle to where the approach line leaves it (they may have set
+        # off during the rotation), then in along the edge normal.
+        arrive = t
+        entry_points = {}
+        for f in receivers:
+            slot = assignments[j + 1].index(f)
+            q = targets[slot]
+            n_w = _world_normal(plan, nxt.edges[slot], psi)
+            entry = q - _exit_distance(q, -n_w, com, keep_out) * n_w
+            entry_points[f] = q
+            arrive = max(arrive, b.travel_on_circle(f, entry, b.free_at[f]))
+        touched = {f: b.line(f, entry_points[f], arrive, approach_speed) for f in receivers}
+        # All fingers hold together for a dwell, so that the load passes to the receivers.
+        touch = max(touched.values(), default=arrive) + dwell
+        # Releasers: only once the receivers touch, out along their normals to the circle.
+        done = touch
+        for f in releasers:
+            slot = assignments[j].index(f)
+            p = b.pos[f]
+            n_w = _world_normal(plan, seg.edges[slot], psi)
+            out = p - _exit_distance(p, -n_w, com, keep_out) * n_w
+            b.hold(f, t, touch)
+            b.free_at[f] = b.line(f, out, touch, approach_speed)
+            done = max(done, b.free_at[f])
+        for f in receivers:
+            b.hold(f, touched[f], done)
+        for f in assignments[j]:
+            if f in assignments[j + 1]:
+                b.hold(f, t, done)  # the kept contact of a three-finger hand-off
+        if done > t:
+            b.holds.append((t, done, psi, j + 1))
+        t = done
+    for f in range(n_fingers):
+        b.legs[f].sort(key=lambda leg: leg.t0)
+    return FingerTrajectory(
+        plan=plan,
+        n_fingers=int(n_fingers),
+        com=com,
+        finger_radius=radius,
+        keep_out_radius=keep_out,
+        duration=t,
+        assignments=assignments,
+        legs=tuple(tuple(x) for x in b.legs),
+        rotations=tuple(b.rotations),
+        holds=tuple(b.holds),
+        start_positions=start_positions,
+    )
