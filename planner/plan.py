@@ -68,6 +68,14 @@ class Segment:
         c0, c1 = np.asarray(self.focus_start), np.asarray(self.focus_end)
         return (1.0 - s) * c0 + s * c1
 
+    def psi_at_fraction(self, s: float) -> float:
+        """The equilibrium orientation (eq. 12) of the focus at path fraction s, unwrapped
+        within the segment's psi range."""
+        c = self.focus_at_fraction(s)
+        lin = self.psi_start + s * self.rotation
+        psi = math.atan2(-self.side * c[0], -self.side * c[1])
+        return lin + math.remainder(psi - lin, 2 * math.pi)
+
     def fraction_at(self, psi: float) -> float:
         """The path fraction at which the focus's orientation is psi (inverse of eq. 12).
 

@@ -31,6 +31,7 @@ from .plan import Plan, Segment
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory", "rotation_matrix"]
 
 _PSI_STEP = math.radians(0.5)  # resolution of the rotation's time law
+_TABLE_TRAVEL = 5e-4  # most contact travel (m) in one step of that table
 
 
 def rotation_matrix(theta: float) -> np.ndarray:
@@ -45,8 +46,8 @@ class _Leg:
 
     kinds: ``"line"`` (p0 -> p1 at constant speed), ``"arc"`` (around ``centre`` from angle a0
     to a1 at radius ``radius``) or ``"contact"`` (on edge ``edge`` of segment ``segment`` while the
-    body rotates). ``in_contact`` marks line legs on which the finger touches the body (holding
-    still during a hand-off, or sliding with a focus that moves along one line of force).
+    body rotates). ``in_contact`` marks line legs on which the finger holds the body still
+    during a hand-off.
     """
 
     t0: float
@@ -65,13 +66,14 @@ class _Leg:
 
 @dataclass(frozen=True)
 class _Rotation:
-    """The body's rotation during segment ``segment``: psi(t) piecewise linear on a table."""
+    """Segment ``segment`` in progress: the focus path fraction s(t) piecewise linear on a
+    table, the orientation psi(s) from eq. 12."""
 
     t0: float
     t1: float
     segment: int
     times: np.ndarray
-    psis: np.ndarray
+    fractions: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -123,22 +125,27 @@ class FingerTrajectory:
     holds: tuple[tuple[float, float, float, int], ...] = field(repr=False)
     start_positions: np.ndarray = field(repr=False)
 
-    def theta_at(self, t: float) -> tuple[float, int]:
-        """Planned orientation and holding segment at time t."""
+    def _rotation_at(self, t: float) -> _Rotation | None:
         for rot in self.rotations:
             if rot.t0 <= t <= rot.t1:
-                return float(np.interp(t, rot.times, rot.psis)), rot.segment
-        for t0, t1, psi, seg in self.holds:
+                return rot
+        return None
+
+    def theta_at(self, t: float) -> tuple[float, int]:
+        """Planned orientation and holding segment at time t."""
+        rot = self._rotation_at(t)
+        if rot is not None:
+            seg = self.plan.segments[rot.segment]
+            return seg.psi_at_fraction(float(np.interp(t, rot.times, rot.fractions))), rot.segment
+        for t0, t1, psi, seg_idx in self.holds:
             if t0 <= t <= t1:
-                return psi, seg
-        if t < 0:
+                return psi, seg_idx
+        if t <= 0:
             return self.plan.start, 0
         return self.plan.goal, len(self.plan.segments) - 1
 
-    def _contact_body(self, seg: Segment, edge: int, psi: float) -> np.ndarray:
-        focus = seg.focus_at_psi(psi) if abs(seg.rotation) > 1e-12 else None
-        if focus is None:
-            focus = np.asarray(seg.focus_start)
+    def _contact_body(self, seg: Segment, edge: int, fraction: float) -> np.ndarray:
+        focus = seg.focus_at_fraction(fraction)
         return seg.contacts(self.plan.polygon, focus, self.finger_radius)[seg.edges.index(edge)]
 
     def at(self, t: float) -> TrajectoryPoint:
@@ -168,9 +175,7 @@ class FingerTrajectory:
         if last is None:
             first = self.plan.segments[0]
             if f in self.assignments[0]:
-                body = self._contact_body(
-                    first, first.edges[self.assignments[0].index(f)], first.psi_start
-                )
+                body = self._contact_body(first, first.edges[self.assignments[0].index(f)], 0.0)
                 return self.start_positions[f].copy(), body
             return self.start_positions[f].copy(), None
         # Between legs a finger holds the end of its last one.
@@ -189,8 +194,10 @@ class FingerTrajectory:
             a = leg.a0 + u * (leg.a1 - leg.a0)
             return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), None
         seg = self.plan.segments[leg.segment]
-        body = self._contact_body(seg, leg.edge, theta)
-        return self.com + rotation_matrix(theta) @ body, body
+        rot = self._rotation_at(t)
+        frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
+        body = self._contact_body(seg, leg.edge, frac)
+        return self.com + rotation_matrix(seg.psi_at_fraction(frac)) @ body, body
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),
@@ -275,50 +282,53 @@ class _Builder:
                 _Leg(t0, t1, "line", p0=self.pos[f].copy(), p1=self.pos[f].copy(), in_contact=True)
             )
 
+    def _contacts_along(self, seg: Segment, fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World contacts (m, 2, 2) and orientations (m,) at path fractions of a segment."""
+        psis = np.array([seg.psi_at_fraction(f) for f in fractions])
+        pts = np.array(
+            [
+                _world_contacts(
+                    self.plan, seg, seg.focus_at_fraction(f), psi, self.com, self.radius
+                )
+                for f, psi in zip(fractions, psis, strict=True)
+            ]
+        )
+        return pts, psis
+
     def rotation(self, j: int, seg: Segment, fingers: tuple[int, int], t0: float) -> float:
-        """Rotate through segment j with its contact fingers; returns the end time."""
-        plan = self.plan
-        if abs(seg.rotation) > 1e-12:
-            steps = max(2, math.ceil(abs(seg.rotation) / _PSI_STEP))
-            psis = np.linspace(seg.psi_start, seg.psi_end, steps + 1)
-            focus_of = seg.focus_at_psi
-        else:
-            # The focus slides along one line of force: time it by the contact travel.
-            steps = 8
-            psis = np.full(steps + 1, seg.psi_start)
-            fr = np.linspace(0.0, 1.0, steps + 1)
-            focus_of = None
-        pts = []
-        for idx, psi in enumerate(psis):
-            focus = focus_of(psi) if focus_of is not None else seg.focus_at_fraction(fr[idx])
-            pts.append(_world_contacts(plan, seg, focus, psi, self.com, self.radius))
-        pts = np.array(pts)
-        dpsi = np.abs(np.diff(psis))
+        """Carry the body through segment j with its contact fingers; returns the end time.
+
+        The table runs over the focus path fraction s (in which eq. 17's contacts are smooth,
+        even where nearly parallel edges put the focus far away), refined until no step turns
+        the body more than _PSI_STEP or moves a contact more than _TABLE_TRAVEL. Each step takes
+        the longer of the rotation at ``angular_speed`` and the contact travel at 98 % of the
+        speed limit (the margin covers the bending of the paths within a step).
+        """
+        steps = max(8, math.ceil(abs(seg.rotation) / _PSI_STEP))
+        fractions = np.linspace(0.0, 1.0, steps + 1)
+        pts, psis = self._contacts_along(seg, fractions)
+        chord = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
+        turn = np.abs(np.diff(psis))
+        sub = np.maximum(np.ceil(np.maximum(chord / _TABLE_TRAVEL, turn / _PSI_STEP)), 1).astype(
+            int
+        )
+        if (sub > 1).any():
+            fractions = np.concatenate(
+                [
+                    fractions[a] + (fractions[a + 1] - fractions[a]) * np.arange(m) / m
+                    for a, m in enumerate(sub)
+                ]
+                + [[1.0]]
+            )
+            pts, psis = self._contacts_along(seg, fractions)
         dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
-        dt = np.maximum(dpsi / self.omega, dmove / self.vmax)
+        dt = np.maximum(np.abs(np.diff(psis)) / self.omega, dmove / (0.98 * self.vmax))
         times = t0 + np.concatenate([[0.0], np.cumsum(dt)])
         t1 = float(times[-1])
-        if focus_of is None:
-            # No rotation: the contact fingers move along straight lines of the eq. 17 map.
-            for slot, f in enumerate(fingers):
-                for a in range(steps):
-                    self.legs[f].append(
-                        _Leg(
-                            float(times[a]),
-                            float(times[a + 1]),
-                            "line",
-                            p0=pts[a, slot],
-                            p1=pts[a + 1, slot],
-                            in_contact=True,
-                        )
-                    )
-                self.pos[f] = pts[-1, slot].copy()
-            self.holds.append((t0, t1, seg.psi_start, j))
-        else:
-            for slot, f in enumerate(fingers):
-                self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=seg.edges[slot]))
-                self.pos[f] = pts[-1, slot].copy()
-            self.rotations.append(_Rotation(t0, t1, j, times, psis))
+        for slot, f in enumerate(fingers):
+            self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=seg.edges[slot]))
+            self.pos[f] = pts[-1, slot].copy()
+        self.rotations.append(_Rotation(t0, t1, j, times, fractions))
         return t1
 
 

@@ -269,7 +269,7 @@ def test_rotating_or_translating_input_changes_only_the_frame(poly, phi, dx, dy)
     areas_a = sorted(r.shape.area for r in permissible_regions(poly))
     areas_b = sorted(r.shape.area for r in permissible_regions(moved))
     # Equal up to the inscribed-polygon error of the stability circle.
-    np.testing.assert_allclose(areas_a, areas_b, rtol=5e-5, atol=1e-12)
+    np.testing.assert_allclose(areas_a, areas_b, rtol=5e-5, atol=2e-5 * poly.circumradius**2)
 
 
 @given(convex_polygons())

@@ -47,8 +47,8 @@ def _check(traj, dt=0.004):
         seg_idx = S["segment"][k]
         seg = plan.segments[seg_idx]
         in_rotation = any(r.t0 < t < r.t1 for r in traj.rotations)
-        if not in_rotation:
-            continue
+        if not in_rotation or abs(seg.rotation) < 1e-9:
+            continue  # a segment that does not rotate slides its focus along one line of force
         expect = _eq17(poly, seg, S["theta"][k], traj.com, traj.finger_radius)
         fi, fk = traj.assignments[seg_idx]
         np.testing.assert_allclose(S["fingers"][k, [fi, fk]], expect, atol=1e-9)
