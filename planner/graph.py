@@ -16,6 +16,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -62,15 +63,26 @@ class Node:
 class FourFingerGraph:
     """The four-finger planning graph (sec. 4.1, Fig. 9).
 
-    ``arcs`` holds ``(a, b, overlap)``: node indices ``a < b`` whose psi intervals overlap by
-    ``overlap`` radians (mod 2 pi); ``overlap == 0`` marks the paper's dashed arcs, intervals
-    sharing only an end point, present when ``include_boundaries``.
+    ``arcs`` (computed on first use) holds ``(a, b, overlap)``: node indices ``a < b`` whose psi
+    intervals overlap by ``overlap`` radians (mod 2 pi); ``overlap == 0`` marks the paper's
+    dashed arcs, intervals sharing only an end point, present when ``include_boundaries``. The
+    planner does not need the arcs listed: it finds overlaps while it searches.
     """
 
     nodes: tuple[Node, ...]
-    arcs: tuple[tuple[int, int, float], ...]
     include_boundaries: bool
     regions: tuple[Region, ...] = field(repr=False)
+
+    @cached_property
+    def arcs(self) -> tuple[tuple[int, int, float], ...]:
+        nodes = self.nodes
+        out = []
+        for a in range(len(nodes)):
+            for b in range(a + 1, len(nodes)):
+                ov = _circular_overlap(nodes[a].psi, nodes[b].psi)
+                if ov > ANGLE_TOL or (self.include_boundaries and ov > -ANGLE_TOL):
+                    out.append((a, b, max(ov, 0.0)))
+        return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -128,13 +140,7 @@ def four_finger_graph(
                 nodes.append(Node(edges, (lo, hi), (spanning[0], *rest)))
             else:
                 nodes.extend(Node(edges, r.psi, (r,)) for r in members)
-    arcs = []
-    for a in range(len(nodes)):
-        for b in range(a + 1, len(nodes)):
-            ov = _circular_overlap(nodes[a].psi, nodes[b].psi)
-            if ov > ANGLE_TOL or (include_boundaries and ov > -ANGLE_TOL):
-                arcs.append((a, b, max(ov, 0.0)))
-    return FourFingerGraph(tuple(nodes), tuple(arcs), include_boundaries, tuple(regions))
+    return FourFingerGraph(tuple(nodes), include_boundaries, tuple(regions))
 
 
 def three_finger_graph(
@@ -259,6 +265,16 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
                 lifted.append((a, b, idx))
     if not lifted:
         return None
+    # Keep only maximal intervals: replacing a node of a chain by one whose interval contains
+    # its own never shrinks an overlap, so the widest chain uses maximal intervals only. What
+    # is left, sorted by lo, is sorted by hi too.
+    lifted.sort(key=lambda x: (x[0], -x[1]))
+    kept, reach = [], -math.inf
+    for x in lifted:
+        if x[1] > reach + ANGLE_TOL:
+            kept.append(x)
+            reach = x[1]
+    lifted = kept
     los = np.array([x[0] for x in lifted])
     his = np.array([x[1] for x in lifted])
 

@@ -310,16 +310,20 @@ def _check_radius(finger_radius: float) -> float:
 
 def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
     """Sutherland-Hodgman: keep the part of a convex polygon with ``normal . x >= offset``."""
-    f = pts @ normal - offset
+    nx, ny = float(normal[0]), float(normal[1])
+    xy = pts.tolist()
+    f = [nx * x + ny * y - offset for x, y in xy]
     out = []
-    n = len(pts)
+    n = len(xy)
     for idx in range(n):
         jdx = (idx + 1) % n
         if f[idx] >= 0:
-            out.append(pts[idx])
+            out.append(xy[idx])
         if (f[idx] >= 0) != (f[jdx] >= 0):
-            out.append(pts[idx] + (f[idx] / (f[idx] - f[jdx])) * (pts[jdx] - pts[idx]))
-    return np.array(out).reshape(-1, 2)
+            u = f[idx] / (f[idx] - f[jdx])
+            (x0, y0), (x1, y1) = xy[idx], xy[jdx]
+            out.append([x0 + u * (x1 - x0), y0 + u * (y1 - y0)])
+    return np.array(out, dtype=float).reshape(-1, 2)
 
 
 def _solve2(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -432,7 +436,11 @@ def _region_outline(geom: PairGeometry, side: int, base: np.ndarray) -> np.ndarr
 
 
 def _area(pts: np.ndarray) -> float:
-    return 0.5 * float(np.sum(cross2(pts, np.roll(pts, -1, axis=0))))
+    xy = pts.tolist()
+    n = len(xy)
+    return 0.5 * sum(
+        xy[i][0] * xy[(i + 1) % n][1] - xy[i][1] * xy[(i + 1) % n][0] for i in range(n)
+    )
 
 
 def _region(geom: PairGeometry, side: int, closed: bool, scale: float) -> Region | None:

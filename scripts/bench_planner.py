@@ -1,16 +1,19 @@
-"""Planner timings against the vertex count, with the fitted growth exponent.
+"""Planner timings against the vertex count, with fitted growth exponents.
 
-    python scripts/bench_planner.py [--sizes 3 4 8 16 32 64] [--repeats 5] [--json out.json]
+    python scripts/bench_planner.py [--sizes 3 4 8 16 32 64] [--repeats 5] [--json out.json] [--record]
 
-Times ``permissible_regions`` on regular-ish random convex polygons of each size and fits
-``time ~ n^k`` by least squares on log-log data. Appends a markdown table to
-docs/benchmarks.md with ``--record``.
+For a random convex polygon of each size (vertices on an ellipse, so every point is a corner)
+it times, best of ``--repeats``: ``permissible_regions``; the whole four-finger pipeline
+(regions + graph + plan) for a full turn; and the three-finger pipeline for a half turn. It fits
+``time ~ n^k`` by least squares on log-log data. ``--record`` appends the table to
+docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -18,19 +21,21 @@ from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
-from stable_support.planner import ConvexPolygon, permissible_regions, supportable_orientations
+from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
 from tqdm import tqdm
 
 
 def random_polygon(n: int, rng: np.random.Generator) -> ConvexPolygon:
-    """A convex n-gon about 10 cm across: jittered angles on a slightly elliptic circle."""
+    """A convex n-gon about 10 cm across: jittered angles on an ellipse."""
     ang = np.sort((np.arange(n) + rng.uniform(-0.3, 0.3, n)) * 2 * np.pi / n)
-    radius = 0.05 * rng.uniform(0.97, 1.0, n) if n > 8 else 0.05
-    pts = np.column_stack([radius * np.cos(ang) * 1.1, radius * np.sin(ang)])
-    import shapely
+    return ConvexPolygon(np.column_stack([0.055 * np.cos(ang), 0.045 * np.sin(ang)]))
 
-    hull = shapely.MultiPoint(pts).convex_hull
-    return ConvexPolygon(np.array(hull.exterior.coords[:-1]))
+
+def plan_or_none(poly: ConvexPolygon, rotation: float, strategy: str):
+    try:
+        return plan_rotation(poly, 0.1, 0.1 + rotation, strategy=strategy)
+    except NoPlanError:
+        return None
 
 
 def best_time(fn, repeats: int) -> float:
@@ -42,50 +47,68 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
-def run(sizes: list[int], repeats: int, seed: int) -> dict:
+def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:
     rng = np.random.default_rng(seed)
     rows = []
     for n in tqdm(sizes, desc="polygon sizes", file=sys.stderr):
         poly = random_polygon(n, rng)
         regions = permissible_regions(poly)
-        t_regions = best_time(lambda p=poly: permissible_regions(p), repeats)
-        t_support = best_time(
-            lambda p=poly, r=regions: supportable_orientations(p, regions=r), repeats
-        )
-        rows.append(
-            {
-                "n": poly.n,
-                "pairs": len(poly.independent_pairs()),
-                "regions": len(regions),
-                "regions_ms": 1e3 * t_regions,
-                "supportable_ms": 1e3 * t_support,
-            }
-        )
+        row = {
+            "n": poly.n,
+            "pairs": len(poly.independent_pairs()),
+            "regions": len(regions),
+            "regions_ms": 1e3 * best_time(lambda p=poly: permissible_regions(p), repeats),
+            "four_finger_ms": 1e3
+            * best_time(lambda p=poly: plan_or_none(p, 2 * np.pi, "four_finger"), repeats),
+        }
+        plan = plan_or_none(poly, 2 * np.pi, "four_finger")
+        row["four_finger_hand_offs"] = None if plan is None else plan.n_hand_offs
+        if n <= three_finger_max:
+            row["three_finger_ms"] = 1e3 * best_time(
+                lambda p=poly: plan_or_none(p, np.pi, "three_finger"), repeats
+            )
+        rows.append(row)
     ns = np.array([r["n"] for r in rows], dtype=float)
-    ts = np.array([r["regions_ms"] for r in rows])
-    exponent = float(np.polyfit(np.log(ns), np.log(ts), 1)[0]) if len(rows) > 1 else float("nan")
-    return {"rows": rows, "regions_exponent": exponent, "seed": seed, "repeats": repeats}
+
+    def exponent(key: str) -> float:
+        pts = [(r["n"], r[key]) for r in rows if r.get(key) is not None and r["n"] >= 8]
+        if len(pts) < 2:
+            return float("nan")
+        x, y = np.log(np.array(pts, dtype=float)).T
+        return float(np.polyfit(x, y, 1)[0])
+
+    del ns
+    return {
+        "rows": rows,
+        "exponents": {k: exponent(k) for k in ("regions_ms", "four_finger_ms", "three_finger_ms")},
+        "seed": seed,
+        "repeats": repeats,
+    }
 
 
 def markdown(result: dict, command: str) -> str:
     lines = [
-        "## Planner: permissible regions against vertex count",
+        "## Planner: time against vertex count",
         "",
         f"Command: `{command}`  ",
-        f"Machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}, "
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
         f"numpy {version('numpy')}, shapely {version('shapely')}",
         "",
-        "| n | edge pairs | regions | permissible_regions (ms) | supportable_orientations (ms) |",
-        "|---:|---:|---:|---:|---:|",
+        "| n | edge pairs | regions | permissible_regions (ms) | four-finger full turn: regions+graph+plan (ms) | hand-offs | three-finger half turn (ms) |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in result["rows"]:
+        three = f"{r['three_finger_ms']:.1f}" if "three_finger_ms" in r else "-"
+        hand = "-" if r["four_finger_hand_offs"] is None else str(r["four_finger_hand_offs"])
         lines.append(
-            f"| {r['n']} | {r['pairs']} | {r['regions']} | {r['regions_ms']:.2f} | {r['supportable_ms']:.3f} |"
+            f"| {r['n']} | {r['pairs']} | {r['regions']} | {r['regions_ms']:.2f} | {r['four_finger_ms']:.2f} | {hand} | {three} |"
         )
+    e = result["exponents"]
     lines += [
         "",
-        f"Fitted growth exponent of permissible_regions: **{result['regions_exponent']:.2f}** "
-        "(the edge pairs grow as n^2).",
+        f"Fitted growth exponents (n >= 8): permissible_regions **{e['regions_ms']:.2f}**, "
+        f"four-finger pipeline **{e['four_finger_ms']:.2f}**, three-finger pipeline **{e['three_finger_ms']:.2f}** "
+        "(the number of edge pairs grows as n^2; the three-finger graph compares region pairs that share an edge).",
         "",
     ]
     return "\n".join(lines)
@@ -98,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--three-finger-max", type=int, default=32, help="largest n timed for three-finger plans"
+    )
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument(
         "--record", action="store_true", help="append the table to docs/benchmarks.md"
@@ -107,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("argument --sizes: every size must be >= 3")
     if args.repeats < 1:
         parser.error("argument --repeats: must be >= 1")
-    result = run(args.sizes, args.repeats, args.seed)
+    result = run(args.sizes, args.repeats, args.seed, args.three_finger_max)
     command = "python scripts/bench_planner.py " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
