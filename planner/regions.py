@@ -32,7 +32,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from .polygon import ConvexPolygon, cross2
+from .polygon import ConvexPolygon
 
 __all__ = [
     "ABOVE",
