@@ -1,0 +1,208 @@
+"""The MuJoCo model: a convex polygon prism in the vertical plane and mocap point fingers.
+
+Built with ``mujoco.MjSpec`` on the base scene ``assets/scene.xml`` (floor, lights, camera
+looking along +y, materials). Planner ``(x, y)`` is world ``(x, z)``; the object moves in the
+plane y = 0.
+
+* Body ``object`` sits at the world origin with its frame at the polygon's centroid. Joints
+  ``object_x`` and ``object_z`` (slide) and ``object_theta`` (hinge about (0, -1, 0), so theta is
+  counter-clockwise as the default camera sees it): their qpos are the COM's world x, z and the
+  orientation theta. The polygon is extruded into a prism mesh of ``thickness`` along y; mass and
+  inertia about the hinge are set from ``ConvexPolygon`` (the mesh carries none).
+* Fingers ``finger0`` ... are mocap bodies. Two ways to make their tips touch the object:
+
+  - ``finger_mode="mocap"``: the sphere tip geom sits on the mocap body itself.
+  - ``finger_mode="weld"``: the tip is a light dynamic body (``tip0`` ...) on slide joints in the
+    plane, held to its mocap body by a stiff ``connect`` equality, as MuJoCo's documentation
+    recommends, since contacts with a mocap body lack its velocity in the contact damping.
+
+  Both were measured (``scripts/bench_theory.py`` and the physics tests): with the stiff, nearly
+  critically damped contacts used here, the plain mocap tips tracked the planned orientation as
+  well as the welded ones (rotation error within a few hundredths of a degree of each other),
+  and they move exactly where commanded, with no equality lag or weld compliance, at half the
+  cost per step. ``"mocap"`` is the default; ``"weld"`` stays available for comparison.
+* Contacts are frictionless (condim 1 on the object and the tips; a pair takes the larger
+  condim). Fingers collide only with the object, the floor only with the object.
+* The default contact softness ``solref = (0.002, 1.0)`` at a 1 ms timestep was chosen by
+  measurement: MuJoCo's default 0.02 s time constant let wedge supports sink by centimetres and
+  slip out; at 2 ms the object sinks about 0.1 mm under its weight and stays put.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from stable_support.assets import scene_path
+from stable_support.planner import ConvexPolygon
+
+__all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
+
+FINGER_MODES = ("mocap", "weld")
+# Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
+_FLOOR_BIT, _FINGER_BIT = 2, 4
+
+
+def _positive(name: str, value: object, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ValueError(
+            f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, got {value!r}"
+        )
+    return v
+
+
+def _prism_vertices(poly: ConvexPolygon, thickness: float) -> np.ndarray:
+    v = poly.vertices
+    half = thickness / 2
+    front = np.column_stack([v[:, 0], np.full(poly.n, -half), v[:, 1]])
+    back = np.column_stack([v[:, 0], np.full(poly.n, half), v[:, 1]])
+    return np.concatenate([front, back])
+
+
+def _plate_inertia(poly: ConvexPolygon, thickness: float) -> np.ndarray:
+    """Diagonal inertia (kg m^2) of the prism in the body frame: (Ixx, Iyy, Izz).
+
+    Iyy is the in-plane moment ``ConvexPolygon.inertia`` (about the hinge axis); Ixx and Izz add
+    the second moments of area about the planner's x and y axes to the extrusion's ``m T^2 / 12``
+    (they play no part in the planar motion).
+    """
+    v = poly.vertices
+    w = np.roll(v, -1, axis=0)
+    c = v[:, 0] * w[:, 1] - v[:, 1] * w[:, 0]
+    sxx = float(np.sum(c * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2))) / 12.0  # ∫ x^2 dA
+    syy = float(np.sum(c * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2))) / 12.0  # ∫ y^2 dA
+    m = poly.mass
+    ext = m * thickness**2 / 12.0
+    return np.array([poly.density * syy + ext, poly.inertia, poly.density * sxx + ext])
+
+
+def build_spec(
+    poly: ConvexPolygon,
+    n_fingers: int = 4,
+    finger_radius: float = 0.003,
+    thickness: float = 0.02,
+    finger_mode: str = "mocap",
+    solref: tuple[float, float] = (0.002, 1.0),
+    timestep: float = 0.001,
+    joint_damping: float = 1e-3,
+) -> mujoco.MjSpec:
+    """The model as an ``MjSpec`` (see the module docstring); ``build_model`` compiles it.
+
+    Args:
+        poly: the body; its density sets the mass (areal density x area).
+        n_fingers: number of fingers, >= 2.
+        finger_radius: tip sphere radius (m), > 0.
+        thickness: prism extrusion along y (m).
+        finger_mode: ``"mocap"`` or ``"weld"`` (see the module docstring).
+        solref: contact ``(timeconst, dampratio)`` of object and tips.
+        timestep: simulation timestep (s).
+        joint_damping: viscous damping on the object's joints (N s/m, N m s/rad), air drag.
+    """
+    if not isinstance(poly, ConvexPolygon):
+        raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
+    if isinstance(n_fingers, bool) or not isinstance(n_fingers, (int, np.integer)) or n_fingers < 2:
+        raise ValueError(f"n_fingers must be an integer >= 2, got {n_fingers!r}")
+    finger_radius = _positive("finger_radius", finger_radius)
+    thickness = _positive("thickness", thickness)
+    timestep = _positive("timestep", timestep)
+    joint_damping = _positive("joint_damping", joint_damping, allow_zero=True)
+    if finger_mode not in FINGER_MODES:
+        raise ValueError(
+            f"finger_mode must be one of {', '.join(map(repr, FINGER_MODES))}, got {finger_mode!r}"
+        )
+    try:
+        solref = (float(solref[0]), float(solref[1]))
+    except (TypeError, ValueError, IndexError):
+        raise ValueError(f"solref must be (timeconst, dampratio), got {solref!r}") from None
+    if not all(math.isfinite(x) and x > 0 for x in solref):
+        raise ValueError(
+            f"solref must be two positive numbers (timeconst, dampratio), got {solref!r}"
+        )
+
+    spec = mujoco.MjSpec.from_file(scene_path())
+    spec.modelname = f"stable_support_{poly.name or 'polygon'}"
+    spec.option.timestep = timestep
+    spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
+
+    obj = spec.worldbody.add_body(name="object", pos=[0, 0, 0])
+    obj.explicitinertial = True
+    obj.mass = poly.mass
+    obj.ipos = [0, 0, 0]
+    obj.inertia = _plate_inertia(poly, thickness).tolist()
+    for name, jtype, axis in (
+        ("object_x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0]),
+        ("object_z", mujoco.mjtJoint.mjJNT_SLIDE, [0, 0, 1]),
+        ("object_theta", mujoco.mjtJoint.mjJNT_HINGE, [0, -1, 0]),
+    ):
+        obj.add_joint(name=name, type=jtype, axis=axis, damping=joint_damping)
+    obj.add_geom(
+        name="object_geom",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="object_prism",
+        material="object",
+        contype=0,
+        conaffinity=_FLOOR_BIT | _FINGER_BIT,
+        condim=1,
+        solref=list(solref),
+        density=0,
+    )
+    obj.add_site(name="object_com", size=[0.002, 0.002, 0.002], rgba=[0.1, 0.1, 0.1, 1])
+
+    for j in range(int(n_fingers)):
+        mocap = spec.worldbody.add_body(name=f"finger{j}", mocap=True, pos=[0, 0, 0.5])
+        tip_parent = mocap
+        if finger_mode == "weld":
+            tip_parent = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
+            tip_parent.explicitinertial = True
+            tip_parent.mass = 0.01
+            tip_parent.inertia = [1e-6, 1e-6, 1e-6]
+            tip_parent.add_joint(name=f"tip{j}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+            tip_parent.add_joint(name=f"tip{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+            spec.add_equality(
+                name=f"tip{j}_hold",
+                type=mujoco.mjtEq.mjEQ_CONNECT,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                name1=f"tip{j}",
+                name2=f"finger{j}",
+                data=[0.0] * 12,
+                solref=[0.002, 1.0],
+            )
+        tip_parent.add_geom(
+            name=f"finger{j}_tip",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[finger_radius, 0, 0],
+            material="finger",
+            contype=_FINGER_BIT,
+            conaffinity=0,
+            condim=1,
+            solref=list(solref),
+            density=0 if finger_mode == "mocap" else 1000,
+        )
+    return spec
+
+
+def build_model(
+    poly: ConvexPolygon, n_fingers: int = 4, finger_radius: float = 0.003, **kwargs
+) -> mujoco.MjModel:
+    """Compile the model (see ``build_spec`` for the arguments)."""
+    return build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
+
+
+def model_xml(poly: ConvexPolygon, **kwargs) -> str:
+    """The generated MJCF text (mesh vertices inline), loadable with ``mujoco.MjModel.from_xml_string``."""
+    spec = build_spec(poly, **kwargs)
+    spec.compile()
+    return spec.to_xml()
+
+
+def write_model_xml(poly: ConvexPolygon, path: str | Path, **kwargs) -> Path:
+    """Write the generated MJCF to ``path`` so it can be opened in MuJoCo's viewer."""
+    path = Path(path)
+    path.write_text(model_xml(poly, **kwargs))
+    return path

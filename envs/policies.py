@@ -1,0 +1,99 @@
+"""Scripted execution of a plan through the env's own action space."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from stable_support.planner.trajectory import rotation_matrix
+
+__all__ = ["ScriptedPlanPolicy"]
+
+
+class ScriptedPlanPolicy:
+    """Track the env's planned finger trajectory: a callable ``obs -> action``.
+
+    Each call looks up the trajectory one control period ahead (``env.unwrapped.elapsed + dt``)
+    and returns the finger velocities that reach it, as fractions of the speed limit (the same
+    ``Box(-1, 1, (2n,))`` actions a learning agent sends). Current finger positions come from the
+    observation.
+
+    Closed loop (the default) corrects the targets from the observed pose, slowly: the
+    orientation lag ``psi_plan - theta_observed`` and the COM's offset from the hold point are
+    low-pass filtered (time constant ``filter_time``), since the supported body is a lightly
+    damped oscillator that a fast correction would excite. The contact fingers of a rotating
+    segment are then placed for ``psi_plan + orientation_gain * lag`` (clamped to the segment
+    and to ``max_correction``), at the eq. 17 contacts of a focus a little further along its
+    path, and every finger is shifted by ``position_gain`` times the COM offset (clamped to
+    3 mm), which undoes the sinking of soft contacts. ``closed_loop=False`` replays the
+    trajectory open loop.
+    """
+
+    def __init__(
+        self,
+        env,
+        closed_loop: bool = True,
+        orientation_gain: float = 0.5,
+        position_gain: float = 0.5,
+        filter_time: float = 0.3,
+        max_correction: float = math.radians(2.0),
+    ):
+        self.env = env.unwrapped
+        self.closed_loop = bool(closed_loop)
+        self.orientation_gain = float(orientation_gain)
+        self.position_gain = float(position_gain)
+        self.filter_time = float(filter_time)
+        self.max_correction = float(max_correction)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the filtered errors (called automatically when the env's episode restarts)."""
+        self._lag = 0.0
+        self._offset = np.zeros(2)
+        self._last_time = -1.0
+
+    def targets(self, obs: np.ndarray, t: float) -> np.ndarray:
+        """(n, 2) world finger targets at time t given the observation."""
+        env = self.env
+        traj = env.trajectory
+        if traj is None:
+            raise RuntimeError("the env has no trajectory yet: call env.reset() first")
+        pt = traj.at(t)
+        targets = pt.fingers.copy()
+        if not self.closed_loop:
+            return targets
+        n = env.n_fingers
+        if env.elapsed < self._last_time:
+            self.reset()
+        self._last_time = env.elapsed
+        theta_obs = env.goal - float(obs[9 + 3 * n])
+        com_obs = np.asarray(obs[0:2], dtype=float)
+        now, _ = traj.theta_at(env.elapsed)
+        alpha = min(1.0, env.dt / self.filter_time)
+        self._lag += alpha * ((now - theta_obs) - self._lag)
+        self._offset += alpha * ((traj.com - com_obs) - self._offset)
+        shift = np.clip(self.position_gain * self._offset, -0.003, 0.003)
+        plan = traj.plan
+        seg = plan.segments[pt.segment]
+        rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
+        if rotating:
+            lo, hi = sorted((seg.psi_start, seg.psi_end))
+            corr = np.clip(
+                self.orientation_gain * self._lag, -self.max_correction, self.max_correction
+            )
+            psi_cmd = float(np.clip(pt.theta + corr, lo, hi))
+            body = seg.contacts(plan.polygon, seg.focus_at_psi(psi_cmd), traj.finger_radius)
+            world = traj.com + body @ rotation_matrix(psi_cmd).T
+            for slot, f in enumerate(traj.assignments[pt.segment]):
+                if pt.in_contact[f]:
+                    targets[f] = world[slot]
+        return targets + shift
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        env = self.env
+        n = env.n_fingers
+        obs = np.asarray(obs, dtype=float)
+        current = obs[7 : 7 + 2 * n].reshape(n, 2) + obs[0:2]
+        target = self.targets(obs, env.elapsed + env.dt)
+        velocity = (target - current) / env.dt
+        return np.clip(velocity / env.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()

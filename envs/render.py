@@ -1,0 +1,46 @@
+"""Offscreen rendering: headless GL set-up and the renderer factory."""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+
+__all__ = ["RenderingUnavailableError", "make_renderer", "setup_headless_gl"]
+
+
+class RenderingUnavailableError(RuntimeError):
+    """No OpenGL backend could create an offscreen context."""
+
+
+def setup_headless_gl() -> None:
+    """Choose EGL for MuJoCo when there is no display and MUJOCO_GL is unset.
+
+    Must run before ``mujoco`` is first imported (``stable_support.envs`` calls it on import).
+    """
+    if (
+        "MUJOCO_GL" not in os.environ
+        and not os.environ.get("DISPLAY")
+        and not os.environ.get("WAYLAND_DISPLAY")
+    ):
+        os.environ["MUJOCO_GL"] = "egl"
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+
+
+def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """A ``mujoco.Renderer`` of the requested size; the offscreen framebuffer grows to fit.
+
+    Raises RenderingUnavailableError naming MUJOCO_GL=egl and MUJOCO_GL=osmesa when no
+    context can be made.
+    """
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, int(width))
+    model.vis.global_.offheight = max(model.vis.global_.offheight, int(height))
+    try:
+        return mujoco.Renderer(model, height=int(height), width=int(width))
+    except Exception as exc:  # the backends raise several kinds of error
+        backend = os.environ.get("MUJOCO_GL", "(unset)")
+        raise RenderingUnavailableError(
+            f"offscreen rendering failed with MUJOCO_GL={backend}: {exc}. Headless machines need "
+            "MUJOCO_GL=egl (libEGL, e.g. Mesa's libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
+            "(libosmesa6); set it before Python starts."
+        ) from exc

@@ -1,0 +1,565 @@
+"""``StableSupport/Rotate-v0``: rotate a polygon under gravity on frictionless fingers."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from stable_support.assets import DEFAULT_POLYGON
+from stable_support.planner import (
+    ConvexPolygon,
+    NoPlanError,
+    Plan,
+    permissible_regions,
+    plan_rotation,
+    supportable_orientations,
+)
+from stable_support.planner.graph import STRATEGIES
+from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
+
+from .model import build_model
+
+__all__ = ["StableSupportRotateEnv", "as_polygon"]
+
+_DEG = math.pi / 180
+
+
+def as_polygon(polygon: object) -> ConvexPolygon:
+    """A ConvexPolygon from a ConvexPolygon, a library name or an (n, 2) vertex array."""
+    if polygon is None:
+        return ConvexPolygon.from_name(DEFAULT_POLYGON)
+    if isinstance(polygon, ConvexPolygon):
+        return polygon
+    if isinstance(polygon, str):
+        names = ConvexPolygon.names()
+        if polygon not in names:
+            raise ValueError(
+                f"polygon {polygon!r} is not a library name; available: {', '.join(names)}"
+            )
+        return ConvexPolygon.from_name(polygon)
+    return ConvexPolygon(polygon)  # raises InvalidPolygonError (a ValueError) naming the problem
+
+
+def _check_number(
+    name: str,
+    value: object,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    bad = (
+        not math.isfinite(v)
+        or (lo is not None and (v < lo or (lo_open and v == lo)))
+        or (hi is not None and v > hi)
+    )
+    if bad:
+        rng = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+        raise ValueError(f"{name} must be a finite number in {rng}, got {value!r}")
+    return v
+
+
+class StableSupportRotateEnv(gym.Env):
+    r"""Rotate a convex polygon in a vertical plane with frictionless point fingers.
+
+    ## Description
+
+    A convex polygon, extruded into a prism, moves in the vertical plane y = 0 under gravity
+    (joints: slide x, slide z, hinge theta). Mocap finger tips with frictionless contacts touch
+    it; the task is to turn it from ``start`` to ``goal`` without dropping it. The task follows
+    Abell & Erdmann, *Stably Supported Rotations of a Planar Polygon with Two Frictionless
+    Contacts*: on reset a planner computes a stably supported rotation (``env.unwrapped.plan``)
+    and its finger trajectory (``env.unwrapped.trajectory``), and the object starts held by the
+    plan's first finger pair. ``ScriptedPlanPolicy`` executes that plan through the same actions a
+    learning agent uses.
+
+    ## Action space
+
+    ``Box(-1, 1, (2 n_fingers,), float32)``: for finger j, entries ``2j, 2j + 1`` are its velocity
+    along world x and z as a fraction of ``max_finger_speed``. Fingers move continuously; each
+    step moves them by ``action * max_finger_speed * dt``.
+
+    ## Observation space
+
+    ``Box(float64)`` of size ``12 + 3 n_fingers`` (22 for four fingers). The hold point is the
+    world origin, where the centre of mass starts.
+
+    | index | observation | unit |
+    |---|---|---|
+    | 0, 1 | object COM x, z (world) | m |
+    | 2, 3 | sin(theta), cos(theta) of the object orientation | - |
+    | 4, 5 | object COM velocity x, z | m/s |
+    | 6 | object angular velocity | rad/s |
+    | 7 .. 6 + 2n | finger j tip centre minus object COM, world axes (x, z per finger) | m |
+    | 7 + 2n .. 6 + 3n | finger j contact normal force on the object | N |
+    | 7 + 3n, 8 + 3n | sin(goal), cos(goal) | - |
+    | 9 + 3n | angle error: goal minus theta, unwrapped (turns count) | rad |
+    | 10 + 3n, 11 + 3n | finger speed limit (m/s) and the control period dt (s) | - |
+
+    ## Rewards
+
+    ``reward = reward_progress + reward_success + reward_drop + reward_effort`` (each in
+    ``info`` as ``reward_<term>``): ``progress_weight`` times the decrease of ``|angle error|``
+    this step (rad); ``success_bonus`` on the step that succeeds; ``-drop_penalty`` on the step the
+    object is dropped; ``-effort_weight * mean(action^2)``.
+
+    ## Starting state
+
+    The object's COM at the origin, orientation ``start`` plus uniform noise of
+    ``reset_noise_scale`` (rad, and that times 1 cm on x and z), at rest; the plan's first two
+    fingers at their contacts, the other fingers parked outside the object's keep-out circle.
+
+    ## Episode end
+
+    Terminates when the object is dropped (its COM falls 10 cm, strays 30 cm sideways, touches
+    no finger for 0.25 s, or the physics reports a warning or NaN), or on success: ``|angle
+    error| < 1 deg`` with the object nearly at rest (``|omega| < 0.05 rad/s``, speed < 1 cm/s)
+    for 0.2 s. Truncation is left to ``TimeLimit`` (``max_episode_steps=8000`` at registration,
+    80 s at the default dt: enough for two full turns with their hand-offs).
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | ``polygon`` | ``"fig12_body"`` | library name, ``ConvexPolygon`` or (n, 2) vertices (m) |
+    | ``start``, ``goal`` | ``-pi/4``, ``pi`` | orientations (rad, unwrapped: goal - start may span turns) |
+    | ``strategy`` | ``"four_finger"`` | planner strategy, or ``"three_finger"`` |
+    | ``finger_radius`` | 0.003 | tip radius of the model (m) |
+    | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |
+    | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
+    | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
+    | ``frame_skip`` | 10 | MuJoCo steps (1 ms) per env step |
+    | ``max_finger_speed`` | 0.1 | m/s at action 1 |
+    | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
+    | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
+    | ``reset_noise_scale`` | 0.0 | initial pose noise (see Starting state) |
+    | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
+    | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
+
+    Bad arguments raise ``ValueError`` naming the argument and the accepted values.
+
+    ## Version history
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
+
+    def __init__(
+        self,
+        polygon: object = None,
+        start: float = -math.pi / 4,
+        goal: float = math.pi,
+        strategy: str = "four_finger",
+        finger_radius: float = 0.003,
+        plan_finger_radius: float | None = None,
+        n_fingers: int | None = None,
+        include_boundaries: bool = False,
+        frame_skip: int = 10,
+        max_finger_speed: float = 0.1,
+        angular_speed: float = 0.4,
+        progress_weight: float = 1.0,
+        success_bonus: float = 10.0,
+        drop_penalty: float = 10.0,
+        effort_weight: float = 0.01,
+        reset_noise_scale: float = 0.0,
+        require_plan: bool = True,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str | None = None,
+        camera_id: int | None = None,
+        **unknown: Any,
+    ):
+        if unknown:
+            accepted = ", ".join(sorted(self._accepted_kwargs()))
+            raise ValueError(
+                f"unknown argument(s) {', '.join(map(repr, sorted(unknown)))}; accepted: {accepted}"
+            )
+        self.polygon = as_polygon(polygon)
+        self.start = _check_number("start", start)
+        self.goal = _check_number("goal", goal)
+        if strategy not in STRATEGIES:
+            raise ValueError(
+                f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {strategy!r}"
+            )
+        self.strategy = strategy
+        self.finger_radius = _check_number("finger_radius", finger_radius, 0.0, 0.05, lo_open=True)
+        self.plan_finger_radius = (
+            self.finger_radius
+            if plan_finger_radius is None
+            else _check_number("plan_finger_radius", plan_finger_radius, 0.0, 0.05)
+        )
+        need = 4 if strategy == "four_finger" else 3
+        if n_fingers is None:
+            n_fingers = need
+        if (
+            isinstance(n_fingers, bool)
+            or not isinstance(n_fingers, (int, np.integer))
+            or not need <= n_fingers <= 8
+        ):
+            raise ValueError(
+                f"n_fingers must be an integer in [{need}, 8] for strategy {strategy!r}, got {n_fingers!r}"
+            )
+        self.n_fingers = int(n_fingers)
+        self.include_boundaries = bool(include_boundaries)
+        if (
+            isinstance(frame_skip, bool)
+            or not isinstance(frame_skip, (int, np.integer))
+            or frame_skip < 1
+        ):
+            raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
+        self.frame_skip = int(frame_skip)
+        self.max_finger_speed = _check_number(
+            "max_finger_speed", max_finger_speed, 0.0, 10.0, lo_open=True
+        )
+        self.angular_speed = _check_number("angular_speed", angular_speed, 0.0, 10.0, lo_open=True)
+        self.progress_weight = _check_number("progress_weight", progress_weight, 0.0)
+        self.success_bonus = _check_number("success_bonus", success_bonus, 0.0)
+        self.drop_penalty = _check_number("drop_penalty", drop_penalty, 0.0)
+        self.effort_weight = _check_number("effort_weight", effort_weight, 0.0)
+        self.reset_noise_scale = _check_number("reset_noise_scale", reset_noise_scale, 0.0, 0.2)
+        self.require_plan = bool(require_plan)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {', '.join(map(repr, self.metadata['render_modes']))}, got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        for name, val in (("width", width), ("height", height)):
+            if (
+                isinstance(val, bool)
+                or not isinstance(val, (int, np.integer))
+                or not 16 <= val <= 4096
+            ):
+                raise ValueError(f"{name} must be an integer in [16, 4096], got {val!r}")
+        self.width, self.height = int(width), int(height)
+        self.camera_name, self.camera_id = camera_name, camera_id
+
+        self._build(self.polygon)
+        if (
+            camera_name is not None
+            and mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera_name) < 0
+        ):
+            raise ValueError(
+                f"camera_name {camera_name!r} is not a camera of the model; available: 'front'"
+            )
+        if camera_id is not None and not (
+            isinstance(camera_id, (int, np.integer)) and -1 <= camera_id < self.model.ncam
+        ):
+            raise ValueError(
+                f"camera_id must be an integer in [-1, {self.model.ncam}), got {camera_id!r}"
+            )
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+        n = self.n_fingers
+        self.action_space = spaces.Box(-1.0, 1.0, (2 * n,), dtype=np.float32)
+        self.observation_space = self._make_observation_space()
+        self._renderer = None
+        self.plan: Plan | None = None
+        self.trajectory: FingerTrajectory | None = None
+        self._plan_cache: tuple | None = None
+
+    @classmethod
+    def _accepted_kwargs(cls) -> list[str]:
+        import inspect
+
+        return [
+            p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "unknown")
+        ]
+
+    # -- model ---------------------------------------------------------------------------------
+
+    def _build(self, poly: ConvexPolygon) -> None:
+        self.model = build_model(poly, n_fingers=self.n_fingers, finger_radius=self.finger_radius)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._qadr = np.array(
+            [m.joint(n).qposadr[0] for n in ("object_x", "object_z", "object_theta")]
+        )
+        self._vadr = np.array(
+            [m.joint(n).dofadr[0] for n in ("object_x", "object_z", "object_theta")]
+        )
+        self._object_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object_geom")
+        self._tip_geoms = np.array(
+            [
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"finger{j}_tip")
+                for j in range(self.n_fingers)
+            ]
+        )
+        self._geom_to_finger = {int(g): j for j, g in enumerate(self._tip_geoms)}
+        self._force = np.zeros(6)
+        if getattr(self, "_renderer", None) is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    @property
+    def dt(self) -> float:
+        """Control period (s): frame_skip MuJoCo steps."""
+        return self.model.opt.timestep * self.frame_skip
+
+    def _make_observation_space(self) -> spaces.Box:
+        n = self.n_fingers
+        size = 12 + 3 * n
+        lo = np.full(size, -np.inf)
+        hi = np.full(size, np.inf)
+        lo[2:4], hi[2:4] = -1.0, 1.0
+        lo[7 + 2 * n : 7 + 3 * n] = 0.0
+        lo[7 + 3 * n : 9 + 3 * n], hi[7 + 3 * n : 9 + 3 * n] = -1.0, 1.0
+        lo[10 + 3 * n :] = 0.0
+        return spaces.Box(lo, hi, dtype=np.float64)
+
+    # -- physics readers -----------------------------------------------------------------------
+
+    def object_pose(self) -> np.ndarray:
+        """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
+        return self.data.qpos[self._qadr].copy()
+
+    def object_velocity(self) -> np.ndarray:
+        """(vx, vz, omega) of the object's COM (m/s) and rotation (rad/s)."""
+        return self.data.qvel[self._vadr].copy()
+
+    def finger_positions(self) -> np.ndarray:
+        """(n, 2) finger tip centres in the world plane (x, z) (m)."""
+        return self.data.mocap_pos[: self.n_fingers][:, [0, 2]].copy()
+
+    def contact_forces(self) -> np.ndarray:
+        """(n,) normal force of each finger on the object (N)."""
+        forces = np.zeros(self.n_fingers)
+        d = self.data
+        for c in range(d.ncon):
+            con = d.contact[c]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self._object_geom not in (g1, g2):
+                continue
+            j = self._geom_to_finger.get(g2 if g1 == self._object_geom else g1)
+            if j is None:
+                continue
+            mujoco.mj_contactForce(self.model, d, c, self._force)
+            forces[j] += self._force[0]
+        return forces
+
+    def angle_error(self) -> float:
+        """Goal minus theta, unwrapped (rad)."""
+        return float(self.goal - self.data.qpos[self._qadr[2]])
+
+    def _obs(self) -> np.ndarray:
+        x, z, th = self.object_pose()
+        vel = self.object_velocity()
+        rel = self.finger_positions() - np.array([x, z])
+        forces = self.contact_forces()
+        self._last_forces = forces
+        return np.concatenate(
+            [
+                [x, z, math.sin(th), math.cos(th)],
+                vel,
+                rel.ravel(),
+                forces,
+                [
+                    math.sin(self.goal),
+                    math.cos(self.goal),
+                    self.goal - th,
+                    self.max_finger_speed,
+                    self.dt,
+                ],
+            ]
+        )
+
+    # -- planning ------------------------------------------------------------------------------
+
+    def _make_plan(self) -> None:
+        key = (self.start, self.goal)
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            self.plan, self.trajectory = self._plan_cache[1:]
+            return
+        poly = self.polygon
+        try:
+            plan = plan_rotation(
+                poly,
+                self.start,
+                self.goal,
+                strategy=self.strategy,
+                finger_radius=self.plan_finger_radius,
+                include_boundaries=self.include_boundaries,
+            )
+        except NoPlanError:
+            if self.require_plan:
+                raise
+            plan = self._hold_plan()
+        traj = finger_trajectory(
+            plan,
+            n_fingers=self.n_fingers,
+            com=(0.0, 0.0),
+            angular_speed=self.angular_speed,
+            max_finger_speed=self.max_finger_speed,
+            finger_radius=self.finger_radius,
+        )
+        self.plan, self.trajectory = plan, traj
+        self._plan_cache = (key, plan, traj)
+
+    def _hold_plan(self) -> Plan:
+        """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
+        poly = self.polygon
+        try:
+            return plan_rotation(
+                poly,
+                self.start,
+                self.start,
+                strategy=self.strategy,
+                finger_radius=self.plan_finger_radius,
+                include_boundaries=self.include_boundaries,
+            )
+        except NoPlanError:
+            sup = supportable_orientations(
+                poly,
+                self.plan_finger_radius,
+                self.include_boundaries,
+                regions=permissible_regions(poly, self.plan_finger_radius, self.include_boundaries),
+            )
+            ranges = (
+                ", ".join(f"({math.degrees(a):.1f}, {math.degrees(b):.1f})" for a, b in sup)
+                or "none"
+            )
+            raise ValueError(
+                f"start = {math.degrees(self.start):.2f} deg is not stably supportable for this polygon; "
+                f"supportable orientations (deg, modulo 360): {ranges}"
+            ) from None
+
+    # -- gymnasium API -------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._make_plan()
+        mujoco.mj_resetData(self.model, self.data)
+        noise = self.reset_noise_scale
+        d = self.data
+        d.qpos[self._qadr] = [0.0, 0.0, self.start]
+        if noise > 0:
+            d.qpos[self._qadr] += self.np_random.uniform(-noise, noise, 3) * np.array(
+                [0.01, 0.01, 1.0]
+            )
+        start = self.trajectory.at(0.0)
+        d.mocap_pos[: self.n_fingers] = np.column_stack(
+            [start.fingers[:, 0], np.zeros(self.n_fingers), start.fingers[:, 1]]
+        )
+        mujoco.mj_forward(self.model, d)
+        self.elapsed = 0.0
+        self._prev_abs_error = abs(self.angle_error())
+        self._success_time = 0.0
+        self._no_contact_time = 0.0
+        obs = self._obs()
+        return obs, self._info(dropped=False, success=False, warning=False)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        n = self.n_fingers
+        if a.shape != (2 * n,):
+            raise ValueError(
+                f"Action dimension mismatch. Expected shape {(2 * n,)}, found {a.shape}"
+            )
+        if not np.isfinite(a).all():
+            raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        d = self.data
+        move = a.reshape(n, 2) * (self.max_finger_speed * self.dt)
+        d.mocap_pos[:n, 0] += move[:, 0]
+        d.mocap_pos[:n, 2] += move[:, 1]
+        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+        self.elapsed += self.dt
+        obs = self._obs()
+
+        warning = any(
+            d.warning[w].number > 0
+            for w in (
+                mujoco.mjtWarning.mjWARN_BADQACC,
+                mujoco.mjtWarning.mjWARN_BADQVEL,
+                mujoco.mjtWarning.mjWARN_BADQPOS,
+            )
+        )
+        warning = warning or not np.isfinite(obs).all()
+        x, z, _ = self.object_pose()
+        touching = bool((self._last_forces > 0).any())
+        self._no_contact_time = 0.0 if touching else self._no_contact_time + self.dt
+        dropped = bool(warning or z < -0.1 or abs(x) > 0.3 or self._no_contact_time > 0.25)
+        err = self.angle_error()
+        vel = self.object_velocity()
+        at_rest = abs(vel[2]) < 0.05 and math.hypot(vel[0], vel[1]) < 0.01
+        if abs(err) < _DEG and at_rest and not dropped:
+            self._success_time += self.dt
+        else:
+            self._success_time = 0.0
+        success = self._success_time >= 0.2 - 1e-9
+
+        terms = {
+            "progress": self.progress_weight * (self._prev_abs_error - abs(err)),
+            "success": self.success_bonus if success else 0.0,
+            "drop": -self.drop_penalty if dropped else 0.0,
+            "effort": -self.effort_weight * float(np.mean(a * a)),
+        }
+        self._prev_abs_error = abs(err)
+        reward = float(sum(terms.values()))
+        info = self._info(dropped=dropped, success=success, warning=warning)
+        info.update({f"reward_{k}": float(v) for k, v in terms.items()})
+        if warning:
+            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        return obs, reward, bool(dropped or success), False, info
+
+    def _info(self, dropped: bool, success: bool, warning: bool) -> dict:
+        return {
+            "is_success": bool(success),
+            "dropped": bool(dropped),
+            "physics_warning": bool(warning),
+            "angle_error": self.angle_error(),
+            "time": self.elapsed,
+        }
+
+    # -- rendering -----------------------------------------------------------------------------
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' to gym.make"
+            )
+            return None
+        from .render import make_renderer
+
+        if self._renderer is None:
+            self._renderer = make_renderer(self.model, self.width, self.height)
+        camera = self.camera_id if self.camera_id is not None else (self.camera_name or "front")
+        self._renderer.update_scene(self.data, camera=camera)
+        if self.render_mode == "depth_array":
+            self._renderer.enable_depth_rendering()
+            img = self._renderer.render()
+            self._renderer.disable_depth_rendering()
+            return img
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        for key in ("model", "data", "_renderer"):
+            state.pop(key, None)
+        state["_mj_state"] = (
+            self.data.qpos.copy(),
+            self.data.qvel.copy(),
+            self.data.mocap_pos.copy(),
+            self.data.time,
+        )
+        return state
+
+    def __setstate__(self, state):
+        mj_state = state.pop("_mj_state")
+        self.__dict__.update(state)
+        self._renderer = None
+        self._build(self.polygon)
+        self.data.qpos[:], self.data.qvel[:], self.data.mocap_pos[:], self.data.time = mj_state
+        mujoco.mj_forward(self.model, self.data)
