@@ -135,6 +135,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |
     | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
+    | ``max_force_ratio`` | 8.0 | the planner prefers plans whose two contact forces stay under this multiple of the weight, and plans without the bound where no such plan exists (None: no bound) |
     | ``frame_skip`` | 10 | MuJoCo steps (1 ms) per env step |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
@@ -162,6 +163,7 @@ class StableSupportRotateEnv(gym.Env):
         plan_finger_radius: float | None = None,
         n_fingers: int | None = None,
         include_boundaries: bool = False,
+        max_force_ratio: float | None = 8.0,
         frame_skip: int = 10,
         max_finger_speed: float = 0.1,
         angular_speed: float = 0.4,
@@ -210,6 +212,11 @@ class StableSupportRotateEnv(gym.Env):
             )
         self.n_fingers = int(n_fingers)
         self.include_boundaries = bool(include_boundaries)
+        self.max_force_ratio = (
+            None
+            if max_force_ratio is None
+            else _check_number("max_force_ratio", max_force_ratio, 1.0)
+        )
         if (
             isinstance(frame_skip, bool)
             or not isinstance(frame_skip, (int, np.integer))
@@ -379,14 +386,7 @@ class StableSupportRotateEnv(gym.Env):
             return
         poly = self.polygon
         try:
-            plan = plan_rotation(
-                poly,
-                self.start,
-                self.goal,
-                strategy=self.strategy,
-                finger_radius=self.plan_finger_radius,
-                include_boundaries=self.include_boundaries,
-            )
+            plan = self._plan_preferring_force_bound(self.goal)
         except NoPlanError:
             if self.require_plan:
                 raise
@@ -402,18 +402,27 @@ class StableSupportRotateEnv(gym.Env):
         self.plan, self.trajectory = plan, traj
         self._plan_cache = (key, plan, traj)
 
+    def _plan_preferring_force_bound(self, goal: float) -> Plan:
+        """Plan with the contact-force bound; where none exists, without it."""
+        kwargs = {
+            "strategy": self.strategy,
+            "finger_radius": self.plan_finger_radius,
+            "include_boundaries": self.include_boundaries,
+        }
+        if self.max_force_ratio is not None:
+            try:
+                return plan_rotation(
+                    self.polygon, self.start, goal, max_force_ratio=self.max_force_ratio, **kwargs
+                )
+            except NoPlanError:
+                pass
+        return plan_rotation(self.polygon, self.start, goal, **kwargs)
+
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
         poly = self.polygon
         try:
-            return plan_rotation(
-                poly,
-                self.start,
-                self.start,
-                strategy=self.strategy,
-                finger_radius=self.plan_finger_radius,
-                include_boundaries=self.include_boundaries,
-            )
+            return self._plan_preferring_force_bound(self.start)
         except NoPlanError:
             sup = supportable_orientations(
                 poly,

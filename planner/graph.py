@@ -533,6 +533,7 @@ def plan_rotation(
     finger_radius: float = 0.0,
     include_boundaries: bool = False,
     direction: str | None = None,
+    max_force_ratio: float | None = None,
     regions: list[Region] | None = None,
 ) -> Plan:
     """Plan a stably supported rotation of ``poly`` from ``start`` to ``goal`` (radians).
@@ -550,7 +551,9 @@ def plan_rotation(
         direction: None (the sign of goal - start), ``"ccw"`` or ``"cw"`` (reach goal modulo
             2 pi turning that way), or ``"either"`` (goal modulo 2 pi, the better direction:
             the larger bottleneck, then the smaller rotation).
-        regions: precomputed ``permissible_regions`` for the same radius and boundary setting.
+        max_force_ratio: bound on the sum of the contact forces over the weight (eq. 2), see
+            ``permissible_regions``; None (the paper) puts none.
+        regions: precomputed ``permissible_regions`` for the same settings.
 
     Raises:
         NoPlanError: naming the unsupportable orientations in the way, or saying that no chain
@@ -571,7 +574,7 @@ def plan_rotation(
         )
     closed = bool(include_boundaries)
     if regions is None:
-        regions = permissible_regions(poly, finger_radius, closed)
+        regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
     if strategy == "four_finger":
         graph = four_finger_graph(poly, finger_radius, closed, regions)
         solve = lambda s, g: _four_finger_plan(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731

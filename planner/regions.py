@@ -26,7 +26,7 @@ of its exact region; use them for drawing and planar intersections.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -40,6 +40,7 @@ __all__ = [
     "PairGeometry",
     "Region",
     "equilibrium_orientation",
+    "force_windows",
     "is_stable_support",
     "pair_geometry",
     "permissible_regions",
@@ -86,6 +87,9 @@ class PairGeometry:
         psi_lo, psi_span: the equilibrium range of eq. 13, ``[psi_lo, psi_lo + psi_span]`` with
             ``psi_lo = pi/2 - alpha_k`` wrapped to ``[0, 2 pi)`` and ``psi_span`` in ``(0, pi)``.
         finger_radius: tip radius ``R`` (m).
+        window: ``(lo, span)``, offsets from ``psi_lo``: the part of the equilibrium range a
+            planner may use (the whole range unless a contact-force bound narrows it, see
+            ``force_windows``).
     """
 
     edges: tuple[int, int]
@@ -97,6 +101,20 @@ class PairGeometry:
     psi_lo: float
     psi_span: float
     finger_radius: float
+    window: tuple[float, float] = (0.0, math.pi)
+
+    @property
+    def window_psi(self) -> tuple[float, float]:
+        """The usable psi range ``(lo, hi)`` (rad), within ``[psi_lo, psi_lo + psi_span]``."""
+        lo = self.psi_lo + self.window[0]
+        return lo, lo + min(self.window[1], self.psi_span - self.window[0])
+
+    def force_ratio(self, psi: float | np.ndarray) -> np.ndarray:
+        """(f_i + f_k) / (m g): the contact forces balancing gravity at psi (eq. 2), over the
+        weight. Depends on psi only, not on the focus."""
+        up = -gravity_direction(psi)
+        f = np.linalg.solve(self.normals.T, up[..., None])[..., 0]
+        return f.sum(axis=-1)
 
     @property
     def l(self) -> float:
@@ -120,13 +138,15 @@ class PairGeometry:
         return self.psi_lo + _wrap_pi(psi - self.psi_lo)
 
     def in_psi_range(self, psi: float, closed: bool = False) -> bool:
-        """Whether psi (any representative mod 2 pi) is in the equilibrium range of eq. 13."""
-        d = float(np.mod(psi - self.psi_lo, TWO_PI))
-        if d > math.pi + self.psi_span / 2:
+        """Whether psi (any representative mod 2 pi) is in the usable range: the equilibrium
+        range of eq. 13, narrowed to ``window``."""
+        lo, hi = self.window_psi
+        d = float(np.mod(psi - lo, TWO_PI))
+        if d > math.pi + (hi - lo) / 2:
             d -= TWO_PI
         if closed:
-            return -ANGLE_TOL <= d <= self.psi_span + ANGLE_TOL
-        return 0.0 < d < self.psi_span
+            return -ANGLE_TOL <= d <= hi - lo + ANGLE_TOL
+        return 0.0 < d < hi - lo
 
     def chord(self, psi: float, side: int, closed: bool = False) -> tuple[float, float] | None:
         """The permissible foci on the line of force at ``psi``: ``(rho_lo, rho_hi)`` or None.
@@ -261,7 +281,12 @@ class Region:
     def contains(self, focus: np.ndarray) -> bool | np.ndarray:
         """Exact strict membership of a focus (or an ``(N, 2)`` array of foci)."""
         c = np.asarray(focus, dtype=float)
-        res = self.geometry.stable_mask(c, side=self.side)
+        geom = self.geometry
+        res = geom.stable_mask(c, side=self.side)
+        if geom.window != (0.0, math.pi):
+            lo, hi = geom.window_psi
+            d = geom.orientation_of(c, self.side) - lo
+            res = res & (d > 0) & (d < hi - lo)
         return bool(res) if res.ndim == 0 else res
 
     def psi_in(self, psi: float) -> bool:
@@ -346,14 +371,15 @@ def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
     )
     if _area(corners) < 0:
         corners = corners[::-1]
-    # c in the cone of side: c = -side (lam n_i + mu n_k), lam, mu >= 0, i.e.
-    # -side (n_i x c) >= 0 and -side (c x n_k) >= 0.
-    n_i, n_k = geom.normals
-    perp_i = np.array([-n_i[1], n_i[0]])  # n_i x c = perp_i . c
-    perp_k = np.array([n_k[1], -n_k[0]])  # c x n_k = perp_k . c
-    pts = _clip_halfplane(corners, -side * perp_i, 0.0)
+    # The foci of side at psi lie along w(psi) = side * g_hat(psi), which turns clockwise as psi
+    # grows; the usable range [a, b] is the cone from w(b) counter-clockwise to w(a):
+    # w(b) x c >= 0 and c x w(a) >= 0. For the whole range these are the normals' lines
+    # (the equilibrium constraint of Fig. 5).
+    a, b = geom.window_psi
+    wa, wb = side * gravity_direction(a), side * gravity_direction(b)
+    pts = _clip_halfplane(corners, np.array([-wb[1], wb[0]]), 0.0)
     if len(pts):
-        pts = _clip_halfplane(pts, -side * perp_k, 0.0)
+        pts = _clip_halfplane(pts, np.array([wa[1], -wa[0]]), 0.0)
     return pts
 
 
@@ -459,14 +485,16 @@ def _region(geom: PairGeometry, side: int, closed: bool, scale: float) -> Region
     corners = corners[np.hypot(corners[:, 0], corners[:, 1]) > 1e-12 * scale]
     if not len(corners):
         return None
+    w_lo, w_hi = geom.window_psi
+    w_lo, w_hi = w_lo - geom.psi_lo, w_hi - geom.psi_lo
     psis = geom.orientation_of(corners, side) - geom.psi_lo
-    lo = float(np.clip(psis.min(), 0.0, geom.psi_span))
-    hi = float(np.clip(psis.max(), 0.0, geom.psi_span))
-    # Snap end points that lie on the equilibrium boundary to its exact value.
-    if lo < ANGLE_TOL:
-        lo = 0.0
-    if hi > geom.psi_span - ANGLE_TOL:
-        hi = geom.psi_span
+    lo = float(np.clip(psis.min(), w_lo, w_hi))
+    hi = float(np.clip(psis.max(), w_lo, w_hi))
+    # Snap end points that lie on the boundary of the usable range to its exact value.
+    if lo < w_lo + ANGLE_TOL:
+        lo = w_lo
+    if hi > w_hi - ANGLE_TOL:
+        hi = w_hi
     if hi - lo <= ANGLE_TOL:
         return None
     plo = geom.psi_lo + lo
@@ -481,8 +509,46 @@ def _region(geom: PairGeometry, side: int, closed: bool, scale: float) -> Region
     )
 
 
+def force_windows(geom: PairGeometry, max_force_ratio: float | None) -> list[tuple[float, float]]:
+    """The parts ``(lo, span)`` (offsets from ``psi_lo``) of the equilibrium range where the
+    contact forces of eq. 2 sum to at most ``max_force_ratio`` times the weight.
+
+    ``(f_i + f_k) / (m g) = a . u(psi)`` with ``a = N^-T (1, 1)`` and ``u`` the upward unit vector,
+    i.e. ``|a| cos(psi - beta)``: the bound removes one arc of half-width
+    ``arccos(max_force_ratio / |a|)`` around ``beta``, which can split the range in two (edges with
+    nearly opposite normals squeeze hardest in the middle of their range).
+    """
+    span = geom.psi_span
+    if max_force_ratio is None:
+        return [(0.0, span)]
+    a = np.linalg.solve(geom.normals, np.ones(2))  # N^T a = (1, 1), N's rows the normals
+    norm = float(np.hypot(*a))
+    if max_force_ratio >= norm:
+        return [(0.0, span)]
+    beta = math.atan2(a[0], a[1])  # a = |a| (sin beta, cos beta)
+    half = math.acos(max_force_ratio / norm)
+    f0 = float(np.mod(beta - half - geom.psi_lo, TWO_PI))
+    pieces = [(0.0, span)]
+    for cut_lo in (f0 - TWO_PI, f0):
+        cut_hi = cut_lo + 2 * half
+        nxt = []
+        for lo, hi in pieces:
+            if cut_hi <= lo or cut_lo >= hi:
+                nxt.append((lo, hi))
+                continue
+            if cut_lo > lo:
+                nxt.append((lo, cut_lo))
+            if cut_hi < hi:
+                nxt.append((cut_hi, hi))
+        pieces = nxt
+    return [(lo, hi - lo) for lo, hi in pieces if hi - lo > ANGLE_TOL]
+
+
 def permissible_regions(
-    poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    max_force_ratio: float | None = None,
 ) -> list[Region]:
     """Every permissible force-focus region of every edge pair (paper sec. 3.2, Fig. 7).
 
@@ -498,6 +564,10 @@ def permissible_regions(
             implementation does, sec. 5): the psi intervals become closed where they reach the
             range of eq. 13, so that intervals sharing only an end point connect in the planning
             graph.
+        max_force_ratio: if given, keep only orientations where the two contact forces sum to
+            at most this multiple of the weight (eq. 2; see ``force_windows``). Supports on edges
+            with nearly opposite normals squeeze hard, which soft contacts and real fingers
+            handle badly. None (the paper) puts no bound.
 
     Returns:
         Regions sorted by ``(edges, side)``.
@@ -509,14 +579,27 @@ def permissible_regions(
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
     finger_radius = _check_radius(finger_radius)
+    if max_force_ratio is not None:
+        try:
+            max_force_ratio = float(max_force_ratio)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"max_force_ratio must be None or a number >= 1, got {max_force_ratio!r}"
+            ) from None
+        if not max_force_ratio >= 1.0:  # also refuses NaN
+            raise ValueError(
+                f"max_force_ratio must be None or a number >= 1 (forces sum to at least the weight), got {max_force_ratio!r}"
+            )
     scale = 2.0 * poly.circumradius
     regions = []
     for edges in poly.independent_pairs():
-        geom = pair_geometry(poly, edges, finger_radius)
-        for side in (ABOVE, BELOW):
-            reg = _region(geom, side, bool(include_boundaries), scale)
-            if reg is not None:
-                regions.append(reg)
+        full = pair_geometry(poly, edges, finger_radius)
+        for window in force_windows(full, max_force_ratio):
+            geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
+            for side in (ABOVE, BELOW):
+                reg = _region(geom, side, bool(include_boundaries), scale)
+                if reg is not None:
+                    regions.append(reg)
     return regions
 
 

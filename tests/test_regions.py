@@ -242,9 +242,10 @@ def test_independent_numerical_stability_agrees(poly, radius, seed):
         in_cone = (lam_mu > 0).all(axis=1) | (lam_mu < 0).all(axis=1)
         for c in pts[contact & in_cone]:
             psi = equilibrium_orientation(poly, edges, c)
-            d1, d2 = numerical_stability(poly, edges, c, psi, radius)
+            d1, _ = numerical_stability(poly, edges, c, psi, radius, h=1e-6)
+            _, d2 = numerical_stability(poly, edges, c, psi, radius)
             # At the equilibrium orientation the COM height is stationary.
-            assert abs(d1) < 1e-6
+            assert abs(d1) < 1e-7
             if abs(d2) < 1e-4:  # within a hair of the stability circle
                 continue
             assert (d2 > 0) == is_stable_support(poly, edges, c, finger_radius=radius)
