@@ -384,7 +384,6 @@ class StableSupportRotateEnv(gym.Env):
         if self._plan_cache is not None and self._plan_cache[0] == key:
             self.plan, self.trajectory = self._plan_cache[1:]
             return
-        poly = self.polygon
         try:
             plan = self._plan_preferring_force_bound(self.goal)
         except NoPlanError:

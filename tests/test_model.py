@@ -1,0 +1,169 @@
+import math
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from stable_support.envs import build_model, model_xml, write_model_xml
+from stable_support.planner import ConvexPolygon
+from stable_support.planner.regions import gravity_direction, pair_geometry
+from stable_support.planner.trajectory import rotation_matrix
+
+GOLDEN = Path(__file__).parent / "golden" / "square_model.xml"
+SQUARE = ConvexPolygon.from_name("square")
+
+
+def _canonical(xml: str) -> list:
+    """Elements in document order with attributes, numbers rounded (formatting-independent)."""
+
+    def norm(v: str) -> str:
+        try:
+            return " ".join(f"{float(x):.6g}" for x in v.split())
+        except ValueError:
+            return v
+
+    return [
+        (el.tag, sorted((k, norm(v)) for k, v in el.attrib.items()))
+        for el in ET.fromstring(xml).iter()
+    ]
+
+
+def test_golden_model():
+    """The generated MJCF for the square with two fingers; set UPDATE_GOLDEN=1 to rewrite."""
+    xml = model_xml(SQUARE, n_fingers=2)
+    if os.environ.get("UPDATE_GOLDEN"):
+        GOLDEN.write_text(xml)
+    assert _canonical(xml) == _canonical(GOLDEN.read_text())
+
+
+def test_model_structure_and_mass_properties():
+    poly = ConvexPolygon.from_name("fig12_body", density=12.0)
+    m = build_model(poly, n_fingers=4, finger_radius=0.004)
+    assert [m.joint(j).name for j in range(m.njnt)] == ["object_x", "object_z", "object_theta"]
+    np.testing.assert_array_equal(m.jnt_axis[2], [0, -1, 0])
+    body = m.body("object")
+    assert body.mass[0] == pytest.approx(poly.mass)
+    assert body.inertia[1] == pytest.approx(poly.inertia)  # about the hinge axis
+    assert m.nmocap == 4
+    for j in range(4):
+        assert m.body(f"finger{j}").mocapid[0] == j
+        g = m.geom(f"finger{j}_tip")
+        assert g.size[0] == pytest.approx(0.004)
+        assert g.condim[0] == 1
+    assert m.geom("object_geom").condim[0] == 1
+
+
+def _collides(m, a, b):
+    ga, gb = m.geom(a), m.geom(b)
+    return bool((ga.contype[0] & gb.conaffinity[0]) or (gb.contype[0] & ga.conaffinity[0]))
+
+
+def test_collision_filtering():
+    m = build_model(SQUARE, n_fingers=2)
+    assert _collides(m, "finger0_tip", "object_geom")
+    assert _collides(m, "floor", "object_geom")
+    assert not _collides(m, "finger0_tip", "floor")
+    assert not _collides(m, "finger0_tip", "finger1_tip")
+
+
+def test_exported_xml_loads(tmp_path):
+    path = write_model_xml(SQUARE, tmp_path / "square.xml", n_fingers=3)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    ref = build_model(SQUARE, n_fingers=3)
+    assert (m.nbody, m.ngeom, m.njnt, m.nmocap) == (ref.nbody, ref.ngeom, ref.njnt, ref.nmocap)
+    np.testing.assert_allclose(m.body_mass, ref.body_mass)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"n_fingers": 1}, "n_fingers"),
+        ({"finger_radius": 0}, "finger_radius"),
+        ({"finger_mode": "glue"}, "finger_mode must be one of 'mocap', 'weld'"),
+        ({"solref": (0.002,)}, "solref"),
+        ({"thickness": float("nan")}, "thickness"),
+    ],
+)
+def test_bad_model_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        build_model(SQUARE, **kwargs)
+
+
+# -- physics validation ------------------------------------------------------------------------
+
+
+def hold(poly, edges, focus, psi, radius, kick=0.05, seconds=2.0, mode="mocap"):
+    """Tips at the eq. 17 contacts of a focus, body at psi with a small angular kick.
+
+    Returns (held, final orientation error in degrees).
+    """
+    m = build_model(poly, n_fingers=2, finger_radius=radius, finger_mode=mode)
+    d = mujoco.MjData(m)
+    geom = pair_geometry(poly, edges, radius)
+    for j, e in enumerate(geom.edges):
+        n, t = poly.normals[e], poly.tangents[e]
+        w = rotation_matrix(psi) @ (-(poly.distances[e] + radius) * n + (focus @ t) * t)
+        d.mocap_pos[j] = [w[0], 0, w[1]]
+    if mode == "weld":
+        for j in range(2):
+            d.qpos[m.joint(f"tip{j}_x").qposadr[0]] = d.mocap_pos[j][0]
+            d.qpos[m.joint(f"tip{j}_z").qposadr[0]] = d.mocap_pos[j][2] - 0.5
+    d.qpos[2] = psi
+    d.qvel[2] = kick
+    mujoco.mj_forward(m, d)
+    for _ in range(int(seconds / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        if d.qpos[1] < -0.05:
+            return False, math.nan
+    err = math.degrees(d.qpos[2] - psi)
+    return abs(err) < 3.0 and abs(d.qpos[1]) < 0.01, err
+
+
+PSI = -45 * math.pi / 180  # the square on its corner
+
+
+def _bound(radius):
+    g = pair_geometry(SQUARE, (0, 1), radius)
+    return 0.5 * float(g.virtual_vertex @ gravity_direction(PSI))  # eq. 16
+
+
+@pytest.mark.parametrize("mode", ["mocap", "weld"])
+def test_stable_focus_holds_under_a_kick(mode):
+    c = 0.6 * _bound(0.003) * gravity_direction(PSI)
+    held, err = hold(SQUARE, (0, 1), c, PSI, 0.003, kick=0.3, mode=mode)
+    assert held and abs(err) < 0.5
+
+
+def test_focus_above_the_com_holds():
+    c = -0.01 * gravity_direction(PSI)  # r < 0: hanging
+    held, _ = hold(SQUARE, (0, 1), c, PSI, 0.003, kick=0.3)
+    assert held
+
+
+def test_unstable_focus_is_lost():
+    c = 1.4 * _bound(0.003) * gravity_direction(PSI)
+    held, _ = hold(SQUARE, (0, 1), c, PSI, 0.003)
+    assert not held
+
+
+def _simulated_threshold(radius, lo=0.8, hi=1.3, iters=6):
+    """Largest r / r_bound (eq. 16, offset edges) that MuJoCo holds, by bisection."""
+    bound = _bound(radius)
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        held, _ = hold(SQUARE, (0, 1), mid * bound * gravity_direction(PSI), PSI, radius)
+        lo, hi = (mid, hi) if held else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def test_simulated_stability_threshold_matches_eq16_with_tip_offset():
+    """The tolerance: the simulated threshold lies within -5 % / +10 % of eq. 16 for offset
+    edges (a 2 s test with a small kick lets marginally unstable foci just past the bound
+    survive), and for 6 mm tips it is clearly beyond the point-contact prediction."""
+    for radius in (0.001, 0.006):
+        thr = _simulated_threshold(radius)
+        assert 0.95 <= thr <= 1.10, (radius, thr)
+    thr6 = _simulated_threshold(0.006) * _bound(0.006)
+    assert thr6 > 1.08 * _bound(0.0)
