@@ -79,6 +79,16 @@ def _cmd_regions(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export_xml(args: argparse.Namespace) -> int:
+    from stable_support.envs.model import write_model_xml
+
+    path = write_model_xml(
+        args.polygon, args.out, n_fingers=args.n_fingers, finger_radius=args.finger_radius / 1000.0
+    )
+    print(f"wrote {path} (open it with: python -m mujoco.viewer --mjcf={path})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stable-support",
@@ -109,6 +119,11 @@ def build_parser() -> argparse.ArgumentParser:
     regions = sub.add_parser("regions", help="table of a polygon's permissible regions")
     common(regions)
     regions.set_defaults(func=_cmd_regions)
+    export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
+    common(export)
+    export.add_argument("--out", default="stable_support_model.xml", help="output path (default %(default)s)")
+    export.add_argument("--n-fingers", type=int, default=4, help="number of fingers (default 4)")
+    export.set_defaults(func=_cmd_export_xml, finger_radius=3.0)
     return parser
 
 

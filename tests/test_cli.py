@@ -49,3 +49,13 @@ def test_console_script_runs():
         check=True,
     )
     assert "supportable orientations" in res.stdout
+
+
+def test_export_xml_writes_a_loadable_model(tmp_path, capsys):
+    import mujoco
+
+    out = tmp_path / "model.xml"
+    assert main(["export-xml", "--polygon", "hexagon", "--out", str(out), "--n-fingers", "3"]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.nmocap == 3 and m.geom("finger0_tip").size[0] == 0.003
+    assert "mujoco.viewer" in capsys.readouterr().out
