@@ -16,16 +16,21 @@ plane y = 0.
     plane, held to its mocap body by a stiff ``connect`` equality, as MuJoCo's documentation
     recommends, since contacts with a mocap body lack its velocity in the contact damping.
 
-  Both were measured (``scripts/bench_theory.py`` and the physics tests): with the stiff, nearly
-  critically damped contacts used here, the plain mocap tips tracked the planned orientation as
-  well as the welded ones (rotation error within a few hundredths of a degree of each other),
-  and they move exactly where commanded, with no equality lag or weld compliance, at half the
-  cost per step. ``"mocap"`` is the default; ``"weld"`` stays available for comparison.
+  Both were measured on the default polygon's -45 to 180 deg rotation at 0.4 rad/s with the
+  open-loop trajectory (1 ms steps, the contact softness below): plain mocap tips kept the
+  orientation within 0.85 deg of the plan, welded tips within 2.4 deg, since the connect
+  equality adds its own compliance and lag between command and tip; plain tips also move
+  exactly where commanded and cost less per step. ``"mocap"`` is the default; ``"weld"`` stays
+  available for comparison (``scripts/bench_success.py --finger-mode weld``).
 * Contacts are frictionless (condim 1 on the object and the tips; a pair takes the larger
   condim). Fingers collide only with the object, the floor only with the object.
 * The default contact softness ``solref = (0.002, 1.0)`` at a 1 ms timestep was chosen by
-  measurement: MuJoCo's default 0.02 s time constant let wedge supports sink by centimetres and
-  slip out; at 2 ms the object sinks about 0.1 mm under its weight and stays put.
+  measurement on the same rotation: with MuJoCo's default 0.02 s time constant the tracking
+  error grew to 3.6 deg and the object sank 0.5 mm (welded tips dropped it within 0.2 s); at
+  4 ms it tracked within 1.0 deg, at 2 ms within 0.85 deg with 0.005 mm of sinking.
+* ``joint_damping`` (default 1e-3 N m s/rad and N s/m, about 2 % of the gravity torque at the
+  planned speed) stands for air drag and joint friction; without it the frictionless support
+  keeps oscillating and the final error after the rotation was 0.7 deg instead of 0.001 deg.
 """
 
 from __future__ import annotations
