@@ -1,6 +1,7 @@
 """MuJoCo model generation, execution, gymnasium environments, rendering and video.
 
-Importing this package registers the gymnasium ids ``StableSupport/Rotate-v0``.
+Importing this package registers the gymnasium ids ``StableSupport/Rotate-v0``,
+``StableSupport/RotateRandom-v0`` and ``StableSupport/RotateGoal-v0``.
 """
 
 from .render import setup_headless_gl
@@ -11,11 +12,17 @@ from gymnasium.envs.registration import register, registry  # noqa: E402
 
 from .model import build_model, build_spec, model_xml, write_model_xml  # noqa: E402
 from .policies import ScriptedPlanPolicy  # noqa: E402
+from .randomization import DomainRandomization  # noqa: E402
 from .rotate import StableSupportRotateEnv  # noqa: E402
+from .variants import StableSupportRotateGoalEnv, StableSupportRotateRandomEnv  # noqa: E402
 
 __all__ = [
+    "ENV_IDS",
+    "DomainRandomization",
     "ScriptedPlanPolicy",
     "StableSupportRotateEnv",
+    "StableSupportRotateGoalEnv",
+    "StableSupportRotateRandomEnv",
     "build_model",
     "build_spec",
     "model_xml",
@@ -24,9 +31,12 @@ __all__ = [
 
 MAX_EPISODE_STEPS = 8000
 
-if "StableSupport/Rotate-v0" not in registry:
-    register(
-        id="StableSupport/Rotate-v0",
-        entry_point="stable_support.envs.rotate:StableSupportRotateEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+ENV_IDS = {
+    "StableSupport/Rotate-v0": "stable_support.envs.rotate:StableSupportRotateEnv",
+    "StableSupport/RotateRandom-v0": "stable_support.envs.variants:StableSupportRotateRandomEnv",
+    "StableSupport/RotateGoal-v0": "stable_support.envs.variants:StableSupportRotateGoalEnv",
+}
+
+for _id, _entry in ENV_IDS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS)

@@ -121,7 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
     regions.set_defaults(func=_cmd_regions)
     export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
     common(export)
-    export.add_argument("--out", default="stable_support_model.xml", help="output path (default %(default)s)")
+    export.add_argument(
+        "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
+    )
     export.add_argument("--n-fingers", type=int, default=4, help="number of fingers (default 4)")
     export.set_defaults(func=_cmd_export_xml, finger_radius=3.0)
     return parser

@@ -136,6 +136,7 @@ def build_spec(
     spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
 
     obj = spec.worldbody.add_body(name="object", pos=[0, 0, 0])
+    obj.simple = 0  # domain randomisation may move the COM off the body frame at run time
     obj.explicitinertial = True
     obj.mass = poly.mass
     obj.ipos = [0, 0, 0]

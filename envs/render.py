@@ -1,10 +1,12 @@
-"""Offscreen rendering: headless GL set-up and the renderer factory."""
+"""Offscreen rendering: headless GL set-up and the renderer factory.
+
+This module imports mujoco only inside functions: ``setup_headless_gl`` must run before the
+first ``import mujoco``, which reads MUJOCO_GL once.
+"""
 
 from __future__ import annotations
 
 import os
-
-import mujoco
 
 __all__ = ["RenderingUnavailableError", "make_renderer", "setup_headless_gl"]
 
@@ -27,12 +29,14 @@ def setup_headless_gl() -> None:
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 
-def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+def make_renderer(model, width: int, height: int):
     """A ``mujoco.Renderer`` of the requested size; the offscreen framebuffer grows to fit.
 
     Raises RenderingUnavailableError naming MUJOCO_GL=egl and MUJOCO_GL=osmesa when no
     context can be made.
     """
+    import mujoco
+
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, int(width))
     model.vis.global_.offheight = max(model.vis.global_.offheight, int(height))
     try:

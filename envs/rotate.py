@@ -21,7 +21,8 @@ from stable_support.planner import (
 from stable_support.planner.graph import STRATEGIES
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
-from .model import build_model
+from .model import FINGER_MODES, build_model
+from .randomization import DomainRandomization, ModelRandomizer
 
 __all__ = ["StableSupportRotateEnv", "as_polygon"]
 
@@ -141,6 +142,8 @@ class StableSupportRotateEnv(gym.Env):
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
     | ``reset_noise_scale`` | 0.0 | initial pose noise (see Starting state) |
+    | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact stiffness, pose and finger noise (off by default) |
+    | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, or ``"weld"``: dynamic tips held to them |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
     | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
 
@@ -172,6 +175,8 @@ class StableSupportRotateEnv(gym.Env):
         drop_penalty: float = 10.0,
         effort_weight: float = 0.01,
         reset_noise_scale: float = 0.0,
+        domain_randomization: object = None,
+        finger_mode: str = "mocap",
         require_plan: bool = True,
         render_mode: str | None = None,
         width: int = 640,
@@ -233,6 +238,12 @@ class StableSupportRotateEnv(gym.Env):
         self.drop_penalty = _check_number("drop_penalty", drop_penalty, 0.0)
         self.effort_weight = _check_number("effort_weight", effort_weight, 0.0)
         self.reset_noise_scale = _check_number("reset_noise_scale", reset_noise_scale, 0.0, 0.2)
+        self.domain_randomization = DomainRandomization.parse(domain_randomization)
+        if finger_mode not in FINGER_MODES:
+            raise ValueError(
+                f"finger_mode must be one of {', '.join(map(repr, FINGER_MODES))}, got {finger_mode!r}"
+            )
+        self.finger_mode = finger_mode
         self.require_plan = bool(require_plan)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -283,9 +294,22 @@ class StableSupportRotateEnv(gym.Env):
     # -- model ---------------------------------------------------------------------------------
 
     def _build(self, poly: ConvexPolygon) -> None:
-        self.model = build_model(poly, n_fingers=self.n_fingers, finger_radius=self.finger_radius)
+        self.model = build_model(
+            poly,
+            n_fingers=self.n_fingers,
+            finger_radius=self.finger_radius,
+            finger_mode=self.finger_mode,
+        )
         self.data = mujoco.MjData(self.model)
         m = self.model
+        self._randomizer = ModelRandomizer(m, self.finger_radius, self.n_fingers)
+        if self.finger_mode == "weld":
+            self._tip_qadr = np.array(
+                [
+                    [m.joint(f"tip{j}_x").qposadr[0], m.joint(f"tip{j}_z").qposadr[0]]
+                    for j in range(self.n_fingers)
+                ]
+            )
         self._qadr = np.array(
             [m.joint(n).qposadr[0] for n in ("object_x", "object_z", "object_theta")]
         )
@@ -333,6 +357,10 @@ class StableSupportRotateEnv(gym.Env):
 
     def finger_positions(self) -> np.ndarray:
         """(n, 2) finger tip centres in the world plane (x, z) (m)."""
+        return self.data.geom_xpos[self._tip_geoms][:, [0, 2]].copy()
+
+    def finger_commands(self) -> np.ndarray:
+        """(n, 2) commanded finger positions (the mocap bodies) in the world plane (m)."""
         return self.data.mocap_pos[: self.n_fingers][:, [0, 2]].copy()
 
     def contact_forces(self) -> np.ndarray:
@@ -440,21 +468,31 @@ class StableSupportRotateEnv(gym.Env):
 
     # -- gymnasium API -------------------------------------------------------------------------
 
+    def _sample_task(self) -> None:
+        """Choose this episode's polygon, start and goal (fixed here; variants draw them)."""
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._sample_task()
         self._make_plan()
-        mujoco.mj_resetData(self.model, self.data)
-        noise = self.reset_noise_scale
         d = self.data
+        mujoco.mj_resetData(self.model, d)
+        dr = self.domain_randomization
+        self.randomization = self._randomizer.apply(d, dr, self.np_random)
+        noise = self.reset_noise_scale + (dr.pose_noise if dr is not None else 0.0)
         d.qpos[self._qadr] = [0.0, 0.0, self.start]
         if noise > 0:
             d.qpos[self._qadr] += self.np_random.uniform(-noise, noise, 3) * np.array(
                 [0.01, 0.01, 1.0]
             )
         start = self.trajectory.at(0.0)
-        d.mocap_pos[: self.n_fingers] = np.column_stack(
-            [start.fingers[:, 0], np.zeros(self.n_fingers), start.fingers[:, 1]]
-        )
+        self._command = start.fingers.copy()
+        self._set_fingers(self._command)
+        if self.finger_mode == "weld":
+            # The tip bodies start where their mocap bodies are (their joints are offset by the
+            # body's initial height).
+            d.qpos[self._tip_qadr[:, 0]] = self._command[:, 0]
+            d.qpos[self._tip_qadr[:, 1]] = self._command[:, 1] - 0.5
         mujoco.mj_forward(self.model, d)
         self.elapsed = 0.0
         self._prev_abs_error = abs(self.angle_error())
@@ -462,6 +500,16 @@ class StableSupportRotateEnv(gym.Env):
         self._no_contact_time = 0.0
         obs = self._obs()
         return obs, self._info(dropped=False, success=False, warning=False)
+
+    def _set_fingers(self, positions: np.ndarray) -> None:
+        """Put the mocap fingers at world-plane positions (with execution noise if randomised)."""
+        dr = self.domain_randomization
+        if dr is not None and dr.finger_noise > 0:
+            positions = positions + self.np_random.normal(0.0, dr.finger_noise, positions.shape)
+        n = self.n_fingers
+        self.data.mocap_pos[:n, 0] = positions[:, 0]
+        self.data.mocap_pos[:n, 1] = 0.0
+        self.data.mocap_pos[:n, 2] = positions[:, 1]
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64)
@@ -474,9 +522,8 @@ class StableSupportRotateEnv(gym.Env):
             raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
         d = self.data
-        move = a.reshape(n, 2) * (self.max_finger_speed * self.dt)
-        d.mocap_pos[:n, 0] += move[:, 0]
-        d.mocap_pos[:n, 2] += move[:, 1]
+        self._command += a.reshape(n, 2) * (self.max_finger_speed * self.dt)
+        self._set_fingers(self._command)
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
         self.elapsed += self.dt
         obs = self._obs()
@@ -554,20 +601,24 @@ class StableSupportRotateEnv(gym.Env):
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        for key in ("model", "data", "_renderer"):
+        for key in ("model", "data", "_renderer", "_randomizer"):
             state.pop(key, None)
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        full = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, full, spec)
         state["_mj_state"] = (
-            self.data.qpos.copy(),
-            self.data.qvel.copy(),
-            self.data.mocap_pos.copy(),
-            self.data.time,
+            full,
+            {k: getattr(self.model, k).copy() for k in ModelRandomizer.FIELDS},
         )
         return state
 
     def __setstate__(self, state):
-        mj_state = state.pop("_mj_state")
+        full, fields = state.pop("_mj_state")
         self.__dict__.update(state)
         self._renderer = None
         self._build(self.polygon)
-        self.data.qpos[:], self.data.qvel[:], self.data.mocap_pos[:], self.data.time = mj_state
+        for k, v in fields.items():
+            getattr(self.model, k)[:] = v
+        mujoco.mj_setConst(self.model, self.data)  # before the state: it resets qpos
+        mujoco.mj_setState(self.model, self.data, full, mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.model, self.data)

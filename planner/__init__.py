@@ -8,7 +8,7 @@ from .graph import (
     three_finger_graph,
 )
 from .plan import NoPlanError, Plan, PlanValidationError, Segment
-from .polygon import ConvexPolygon, InvalidPolygonError
+from .polygon import ConvexPolygon, InvalidPolygonError, random_convex_polygon
 from .regions import (
     ABOVE,
     BELOW,
@@ -38,6 +38,7 @@ __all__ = [
     "finger_trajectory",
     "four_finger_graph",
     "plan_rotation",
+    "random_convex_polygon",
     "three_finger_graph",
     "equilibrium_orientation",
     "is_stable_support",

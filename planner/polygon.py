@@ -13,7 +13,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-__all__ = ["ConvexPolygon", "InvalidPolygonError", "cross2"]
+__all__ = ["ConvexPolygon", "InvalidPolygonError", "cross2", "random_convex_polygon"]
 
 # Relative tolerances, scaled by the polygon's size where they compare lengths.
 _DUPLICATE_TOL = 1e-9
@@ -350,3 +350,41 @@ def _rebuild(vertices: np.ndarray, density: float, name: str | None) -> ConvexPo
     poly = ConvexPolygon(vertices, density=density)
     poly.name = name
     return poly
+
+
+def random_convex_polygon(
+    rng: np.random.Generator,
+    n_vertices: tuple[int, int] = (3, 8),
+    size: tuple[float, float] = (0.06, 0.12),
+    density: float = 10.0,
+) -> ConvexPolygon:
+    """A random convex polygon: vertex count uniform in ``n_vertices`` (inclusive), diameter
+    (largest vertex distance) uniform in ``size`` (m).
+
+    Vertices are placed at well-separated random angles on a randomly stretched, jittered
+    circle; their convex hull is rescaled to the drawn diameter. All randomness comes from
+    ``rng``.
+    """
+    lo, hi = int(n_vertices[0]), int(n_vertices[1])
+    if not 3 <= lo <= hi:
+        raise ValueError(f"n_vertices must be (lo, hi) with 3 <= lo <= hi, got {n_vertices!r}")
+    if not 0 < size[0] <= size[1]:
+        raise ValueError(f"size must be (lo, hi) diameters with 0 < lo <= hi (m), got {size!r}")
+    n = int(rng.integers(lo, hi + 1))
+    diameter = float(rng.uniform(size[0], size[1]))
+    for _ in range(100):
+        gaps = rng.uniform(0.35, 1.0, n)
+        angles = np.cumsum(gaps) / gaps.sum() * 2 * np.pi + rng.uniform(0, 2 * np.pi)
+        radii = rng.uniform(0.75, 1.0, n)
+        pts = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+        pts[:, 0] *= rng.uniform(0.6, 1.0)
+        hull = shapely.MultiPoint(pts).convex_hull
+        verts = np.asarray(hull.exterior.coords[:-1])
+        if len(verts) != n:
+            continue
+        span = np.linalg.norm(verts[:, None] - verts[None, :], axis=2).max()
+        try:
+            return ConvexPolygon(verts * (diameter / span), density=density)
+        except InvalidPolygonError:
+            continue
+    raise RuntimeError("could not draw a valid polygon in 100 tries")  # pragma: no cover

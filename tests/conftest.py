@@ -1,6 +1,10 @@
 import os
 import sys
 
+# Headless rendering before anything imports mujoco (the package does the same on import).
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 import numpy as np
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st

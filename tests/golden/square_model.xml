@@ -28,7 +28,7 @@
     <camera name="front" quat="0.707107 0.707107 0 0" pos="0 -0.55 0" fovy="40"/>
     <light name="key" pos="0.3 -0.6 0.6" dir="-0.333333 0.666667 -0.666667" diffuse="0.6 0.6 0.6"/>
     <light name="fill" castshadow="false" pos="-0.4 -0.5 0.3" dir="0.565685 0.707107 -0.424264" diffuse="0.3 0.3 0.3"/>
-    <body name="object">
+    <body name="object" simple="false">
       <inertial pos="0 0 0" mass="0.064" diaginertia="3.62667e-05 6.82667e-05 3.62667e-05"/>
       <joint name="object_x" type="slide" damping="0.001" axis="1 0 0"/>
       <joint name="object_z" type="slide" damping="0.001"/>
