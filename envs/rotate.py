@@ -24,9 +24,11 @@ from stable_support.planner.trajectory import FingerTrajectory, finger_trajector
 from .model import FINGER_MODES, build_model
 from .randomization import DomainRandomization, ModelRandomizer
 
-__all__ = ["StableSupportRotateEnv", "as_polygon"]
+__all__ = ["WORKSPACE", "StableSupportRotateEnv", "as_polygon"]
 
 _DEG = math.pi / 180
+WORKSPACE = (np.array([-0.5, -0.19]), np.array([0.5, 0.5]))
+"""The fingers' reach in the world plane, (x, z) low and high corners (m): above the floor."""
 
 
 def as_polygon(polygon: object) -> ConvexPolygon:
@@ -85,7 +87,8 @@ class StableSupportRotateEnv(gym.Env):
 
     ``Box(-1, 1, (2 n_fingers,), float32)``: for finger j, entries ``2j, 2j + 1`` are its velocity
     along world x and z as a fraction of ``max_finger_speed``. Fingers move continuously; each
-    step moves them by ``action * max_finger_speed * dt``.
+    step moves them by ``action * max_finger_speed * dt``, within the workspace
+    ``x in [-0.5, 0.5], z in [-0.19, 0.5]`` m (the floor is at z = -0.2).
 
     ## Observation space
 
@@ -523,6 +526,7 @@ class StableSupportRotateEnv(gym.Env):
         a = np.clip(a, -1.0, 1.0)
         d = self.data
         self._command += a.reshape(n, 2) * (self.max_finger_speed * self.dt)
+        np.clip(self._command, WORKSPACE[0], WORKSPACE[1], out=self._command)
         self._set_fingers(self._command)
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
         self.elapsed += self.dt
