@@ -15,13 +15,13 @@
     <material name="object" rgba="0.85 0.55 0.25 1" specular="0.3" shininess="0.4"/>
     <material name="finger" rgba="0.15 0.35 0.8 1" specular="0.5" shininess="0.6"/>
     <material name="finger_free" rgba="0.55 0.6 0.7 1" specular="0.3"/>
-    <material name="backdrop" rgba="0.95 0.95 0.96 1"/>
+    <material name="backdrop" rgba="0.80 0.84 0.89 1"/>
   </asset>
   <worldbody>
     <light name="key" pos="0.3 -0.6 0.6" dir="-0.3 0.6 -0.6" diffuse="0.6 0.6 0.6" castshadow="true"/>
     <light name="fill" pos="-0.4 -0.5 0.3" dir="0.4 0.5 -0.3" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <geom name="floor" type="plane" pos="0 0 -0.2" size="1 1 0.01" material="floor" contype="2" conaffinity="0" condim="3"/>
     <geom name="backdrop" type="box" pos="0 0.12 0" size="0.6 0.005 0.5" material="backdrop" contype="0" conaffinity="0" group="1"/>
-    <camera name="front" pos="0 -0.55 0" xyaxes="1 0 0 0 0 1" fovy="40"/>
+    <camera name="front" pos="0 -0.4 -0.01" xyaxes="1 0 0 0 0 1" fovy="40"/>
   </worldbody>
 </mujoco>

@@ -1,20 +1,36 @@
-"""The ``stable-support`` command line (degrees on the command line, radians in the API)."""
+"""The ``stable-support`` command line (degrees on the command line, radians in the API).
+
+    stable-support demo [--out DIR]             the default polygon's rotation: video, figures, summary
+    stable-support plan --start -45 --goal 180  the plan as a table (or --json)
+    stable-support regions [--out FIG.png]      regions table (and the regions figure)
+    stable-support figures --out DIR            the four paper-style figures
+    stable-support video --out X.mp4            a rendered rotation with the theory overlays
+    stable-support export-xml --out model.xml   the generated MuJoCo model
+
+Bad arguments exit with code 2 and a message that names the argument.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
+import time
+from pathlib import Path
 
 from stable_support.assets import DEFAULT_POLYGON, polygon_names
 from stable_support.planner import (
     ConvexPolygon,
     InvalidPolygonError,
+    NoPlanError,
     permissible_regions,
+    plan_rotation,
     supportable_orientations,
     unsupportable_orientations,
 )
 from stable_support.planner.regions import BELOW
+
+DEMO_START, DEMO_GOAL = -45.0, 180.0  # the paper's Fig. 12 rotation, degrees
 
 
 def _polygon_arg(text: str) -> ConvexPolygon:
@@ -33,9 +49,20 @@ def _polygon_arg(text: str) -> ConvexPolygon:
         except InvalidPolygonError as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
     raise argparse.ArgumentTypeError(
-        f"unknown polygon {text!r}; use one of {', '.join(polygon_names())} "
-        "or vertices as 'x0,y0 x1,y1 ...' in metres"
+        f"unknown polygon {text!r}; use one of {', '.join(polygon_names())} or vertices as 'x0,y0 x1,y1 ...' in metres"
     )
+
+
+def _size_arg(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
+        ) from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise argparse.ArgumentTypeError(f"size must be between 16x16 and 4096x4096, got {text!r}")
+    return w, h
 
 
 def _deg(iv: tuple[float, float]) -> str:
@@ -69,14 +96,103 @@ def format_regions(
     return "\n".join(lines)
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
-    print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
-    return 0
+def _plan(args: argparse.Namespace):
+    return plan_rotation(
+        args.polygon,
+        math.radians(args.start),
+        math.radians(args.goal),
+        strategy=args.strategy,
+        finger_radius=args.finger_radius / 1000.0,
+        include_boundaries=args.include_boundaries,
+    )
 
 
 def _cmd_regions(args: argparse.Namespace) -> int:
     print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
+    if args.out:
+        from stable_support.envs.figures import _pyplot, plot_regions
+
+        fig = plot_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries)
+        fig.savefig(args.out, dpi=110)
+        _pyplot().close(fig)
+        print(f"wrote {args.out}")
     return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    plan = _plan(args)
+    print(plan.to_json(indent=1) if args.json else plan.table())
+    return 0
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    from stable_support.envs.figures import save_figures
+
+    for path in save_figures(_plan(args), args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _video(args: argparse.Namespace, out: Path, progress: bool = True):
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401 - registers the ids
+    from stable_support.envs import ScriptedPlanPolicy
+    from stable_support.envs.video import record_video
+
+    radius = args.finger_radius / 1000.0
+    env = gym.make(
+        "StableSupport/Rotate-v0",
+        polygon=args.polygon,
+        start=math.radians(args.start),
+        goal=math.radians(args.goal),
+        strategy=args.strategy,
+        finger_radius=radius if radius > 0 else 0.003,
+        include_boundaries=args.include_boundaries,
+        render_mode="rgb_array",
+        width=args.size[0],
+        height=args.size[1],
+    )
+    try:
+        return record_video(
+            env, ScriptedPlanPolicy(env), out, fps=args.fps, progress=progress
+        ), env.unwrapped.plan
+    finally:
+        env.close()
+
+
+def _summary(result, plan) -> str:
+    info = result.info
+    return "\n".join(
+        [
+            plan.table(),
+            "",
+            f"executed in MuJoCo: success={info['is_success']} dropped={info['dropped']} "
+            f"final error {math.degrees(info['angle_error']):+.3f} deg after {info['time']:.2f} s",
+            f"video: {result.path} ({result.frames} frames, {result.size[0]}x{result.size[1]}, {result.fps:.0f} fps)",
+        ]
+    )
+
+
+def _cmd_video(args: argparse.Namespace) -> int:
+    result, plan = _video(args, Path(args.out))
+    print(_summary(result, plan))
+    return 0 if result.info.get("is_success") else 1
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from stable_support.envs.figures import save_figures
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
+    print()
+    result, plan = _video(args, out / "stable_support_demo.mp4")
+    paths = save_figures(plan, out, prefix="stable_support_")
+    print(_summary(result, plan))
+    print("figures: " + ", ".join(str(p) for p in paths))
+    print(f"done in {time.perf_counter() - t0:.1f} s")
+    return 0 if result.info.get("is_success") else 1
 
 
 def _cmd_export_xml(args: argparse.Namespace) -> int:
@@ -92,51 +208,135 @@ def _cmd_export_xml(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stable-support",
-        description="Stably supported rotations of a planar polygon with two frictionless contacts.",
+        description="Stably supported rotations of a planar polygon with two frictionless contacts "
+        "(Abell & Erdmann), planned and executed in MuJoCo. Angles in degrees, lengths in mm.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def common(p: argparse.ArgumentParser) -> None:
+    def polygon(p: argparse.ArgumentParser, radius: float) -> None:
         p.add_argument(
             "--polygon",
             type=_polygon_arg,
             default=DEFAULT_POLYGON,
-            help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m); "
-            f"default {DEFAULT_POLYGON}",
+            help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m); default {DEFAULT_POLYGON}",
         )
         p.add_argument(
-            "--finger-radius", type=float, default=0.0, help="tip radius in mm (default 0)"
+            "--finger-radius",
+            type=float,
+            default=radius,
+            help=f"tip radius in mm (default {radius:g})",
         )
         p.add_argument(
             "--include-boundaries",
             action="store_true",
-            help="keep the unstable equilibrium boundaries (paper sec. 5)",
+            help="allow hand-offs through unstable boundaries (paper sec. 5)",
         )
 
-    demo = sub.add_parser("demo", help="the default polygon's regions and supportable orientations")
-    common(demo)
+    def task(p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "--start",
+            type=float,
+            default=DEMO_START,
+            help=f"start orientation in degrees (default {DEMO_START:g})",
+        )
+        p.add_argument(
+            "--goal",
+            type=float,
+            default=DEMO_GOAL,
+            help=f"goal orientation in degrees, unwrapped (default {DEMO_GOAL:g})",
+        )
+        p.add_argument(
+            "--strategy",
+            choices=["four_finger", "three_finger"],
+            default="four_finger",
+            help="hand-off strategy",
+        )
+
+    def render(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
+        p.add_argument(
+            "--size", type=_size_arg, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)"
+        )
+
+    demo = sub.add_parser(
+        "demo", help="the default polygon's Fig. 12-like rotation: video, figures and a summary"
+    )
+    polygon(demo, 3.0)
+    task(demo)
+    render(demo)
+    demo.add_argument(
+        "--out", default=".", help="output directory (default: the working directory)"
+    )
     demo.set_defaults(func=_cmd_demo)
-    regions = sub.add_parser("regions", help="table of a polygon's permissible regions")
-    common(regions)
+
+    plan = sub.add_parser("plan", help="plan a rotation and print it")
+    polygon(plan, 0.0)
+    task(plan)
+    plan.add_argument("--json", action="store_true", help="print the plan as JSON")
+    plan.set_defaults(func=_cmd_plan)
+
+    regions = sub.add_parser(
+        "regions", help="table of a polygon's permissible regions (and a figure with --out)"
+    )
+    polygon(regions, 0.0)
+    regions.add_argument("--out", help="also write the regions figure (PNG)")
     regions.set_defaults(func=_cmd_regions)
+
+    figures = sub.add_parser("figures", help="write the paper-style figures for a rotation")
+    polygon(figures, 0.0)
+    task(figures)
+    figures.add_argument(
+        "--out", default=".", help="output directory (default: the working directory)"
+    )
+    figures.set_defaults(func=_cmd_figures)
+
+    video = sub.add_parser("video", help="render a planned rotation executed in MuJoCo")
+    polygon(video, 3.0)
+    task(video)
+    render(video)
+    video.add_argument(
+        "--out", default="stable_support.mp4", help="output .mp4 or .gif (default %(default)s)"
+    )
+    video.set_defaults(func=_cmd_video)
+
     export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
-    common(export)
+    polygon(export, 3.0)
     export.add_argument(
         "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
     )
     export.add_argument("--n-fingers", type=int, default=4, help="number of fingers (default 4)")
-    export.set_defaults(func=_cmd_export_xml, finger_radius=3.0)
+    export.set_defaults(func=_cmd_export_xml)
     return parser
+
+
+def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    if not math.isfinite(args.finger_radius) or args.finger_radius < 0:
+        parser.error(
+            f"argument --finger-radius: must be a number >= 0 (mm), got {args.finger_radius}"
+        )
+    for name in ("start", "goal", "fps"):
+        v = getattr(args, name, None)
+        if v is not None and not math.isfinite(v):
+            parser.error(f"argument --{name}: must be a finite number, got {v}")
+    if getattr(args, "fps", 1.0) <= 0:
+        parser.error(f"argument --fps: must be > 0, got {args.fps}")
+    if args.command in ("video", "demo", "export-xml") and args.finger_radius <= 0:
+        parser.error("argument --finger-radius: the simulated tips need a radius > 0 (mm)")
+    if args.command == "export-xml" and args.n_fingers < 2:
+        parser.error(f"argument --n-fingers: must be >= 2, got {args.n_fingers}")
+    if args.command == "video" and Path(args.out).suffix.lower() not in (".mp4", ".gif"):
+        parser.error(f"argument --out: a video path must end in .mp4 or .gif, got {args.out!r}")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if not math.isfinite(args.finger_radius) or args.finger_radius < 0:
-        parser.error(
-            f"argument --finger-radius: must be a number >= 0 (mm), got {args.finger_radius}"
-        )
-    return args.func(args)
+    _validate(parser, args)
+    try:
+        return args.func(args)
+    except NoPlanError as exc:
+        print(f"stable-support {args.command}: no plan: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -29,6 +29,15 @@ def setup_headless_gl() -> None:
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 
+def _backend_at_import() -> str | None:
+    """The MUJOCO_GL value mujoco read when it was imported (None if unknown)."""
+    try:
+        from mujoco.rendering.classic import gl_context
+    except ImportError:  # pragma: no cover - other mujoco layouts
+        return None
+    return getattr(gl_context, "_MUJOCO_GL", None)
+
+
 def make_renderer(model, width: int, height: int):
     """A ``mujoco.Renderer`` of the requested size; the offscreen framebuffer grows to fit.
 
@@ -43,6 +52,13 @@ def make_renderer(model, width: int, height: int):
         return mujoco.Renderer(model, height=int(height), width=int(width))
     except Exception as exc:  # the backends raise several kinds of error
         backend = os.environ.get("MUJOCO_GL", "(unset)")
+        chosen = _backend_at_import()
+        if chosen is not None and chosen != backend.lower():
+            raise RenderingUnavailableError(
+                f"offscreen rendering failed: mujoco was imported with MUJOCO_GL={chosen or '(unset)'} before "
+                f"stable_support.envs chose {backend}. Set MUJOCO_GL=egl (or osmesa) in the environment before "
+                f"Python starts, or import stable_support.envs before mujoco. ({exc})"
+            ) from exc
         raise RenderingUnavailableError(
             f"offscreen rendering failed with MUJOCO_GL={backend}: {exc}. Headless machines need "
             "MUJOCO_GL=egl (libEGL, e.g. Mesa's libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "

@@ -585,12 +585,19 @@ class StableSupportRotateEnv(gym.Env):
                 "render() called without a render_mode; pass render_mode='rgb_array' to gym.make"
             )
             return None
+        return self.render_with(None)
+
+    def render_with(self, decorate=None):
+        """Render the current state; ``decorate(scene, env)`` may add geoms to the scene first
+        (the theory overlays of ``stable_support.envs.video`` do)."""
         from .render import make_renderer
 
         if self._renderer is None:
             self._renderer = make_renderer(self.model, self.width, self.height)
         camera = self.camera_id if self.camera_id is not None else (self.camera_name or "front")
         self._renderer.update_scene(self.data, camera=camera)
+        if decorate is not None:
+            decorate(self._renderer.scene, self)
         if self.render_mode == "depth_array":
             self._renderer.enable_depth_rendering()
             img = self._renderer.render()

@@ -18,14 +18,14 @@
     <material name="object" specular="0.3" shininess="0.4" rgba="0.85 0.55 0.25 1"/>
     <material name="finger" shininess="0.6" rgba="0.15 0.35 0.8 1"/>
     <material name="finger_free" specular="0.3" rgba="0.55 0.6 0.7 1"/>
-    <material name="backdrop" rgba="0.95 0.95 0.96 1"/>
+    <material name="backdrop" rgba="0.8 0.84 0.89 1"/>
     <mesh name="object_prism" vertex="-0.04 -0.01 -0.04 0.04 -0.01 -0.04 0.04 -0.01 0.04 -0.04 -0.01 0.04 -0.04 0.01 -0.04 0.04 0.01 -0.04 0.04 0.01 0.04 -0.04 0.01 0.04"/>
   </asset>
 
   <worldbody>
     <geom name="floor" size="1 1 0.01" pos="0 0 -0.2" type="plane" contype="2" conaffinity="0" material="floor"/>
     <geom name="backdrop" size="0.6 0.005 0.5" pos="0 0.12 0" type="box" contype="0" conaffinity="0" group="1" material="backdrop"/>
-    <camera name="front" quat="0.707107 0.707107 0 0" pos="0 -0.55 0" fovy="40"/>
+    <camera name="front" quat="0.707107 0.707107 0 0" pos="0 -0.4 -0.01" fovy="40"/>
     <light name="key" pos="0.3 -0.6 0.6" dir="-0.333333 0.666667 -0.666667" diffuse="0.6 0.6 0.6"/>
     <light name="fill" castshadow="false" pos="-0.4 -0.5 0.3" dir="0.565685 0.707107 -0.424264" diffuse="0.3 0.3 0.3"/>
     <body name="object" simple="false">

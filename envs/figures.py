@@ -1,0 +1,252 @@
+"""Paper-style figures with matplotlib (the ``figures`` extra).
+
+* ``plot_regions``: the permissible regions of every edge pair in the body frame, with the
+  polygon, the stability circle and the equilibrium cone (paper Figs. 4-7).
+* ``plot_graph``: the four-finger planning graph as psi intervals with their overlaps (Fig. 9).
+* ``plot_orientations``: supportable orientations per edge pair and their union with the gaps
+  (Fig. 10d).
+* ``plot_plan``: a plan's focus trajectories drawn in their regions (Fig. 12).
+
+Each returns a matplotlib Figure; ``save_figures`` writes all four as PNG files.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from stable_support.planner import (
+    BELOW,
+    ConvexPolygon,
+    Plan,
+    four_finger_graph,
+    permissible_regions,
+    supportable_orientations,
+    unsupportable_orientations,
+)
+
+__all__ = ["plot_graph", "plot_orientations", "plot_plan", "plot_regions", "save_figures"]
+
+_ABOVE_COLOR = "#3b7dd8"
+_BELOW_COLOR = "#e07b39"
+
+
+def _pyplot():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ImportError('figures need matplotlib: pip install "stable-support[figures]"') from exc
+    return plt
+
+
+def _draw_polygon(ax, poly: ConvexPolygon) -> None:
+    v = np.vstack([poly.vertices, poly.vertices[:1]]) * 1000
+    ax.fill(v[:, 0], v[:, 1], color="#d9d9d9", zorder=0)
+    ax.plot(v[:, 0], v[:, 1], color="#333333", lw=1.0, zorder=1)
+    ax.plot([0], [0], marker="+", color="black", ms=8, zorder=5)
+
+
+def _draw_region(ax, region, **kw) -> None:
+    xy = np.asarray(region.outline) * 1000
+    xy = np.vstack([xy, xy[:1]])
+    color = _BELOW_COLOR if region.side == BELOW else _ABOVE_COLOR
+    ax.fill(xy[:, 0], xy[:, 1], color=color, alpha=kw.get("alpha", 0.45), lw=0, zorder=2)
+    ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.8, zorder=3)
+
+
+def plot_regions(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    max_cols: int = 5,
+):
+    """Permissible regions of every edge pair (one panel each), in mm, body frame."""
+    plt = _pyplot()
+    regions = permissible_regions(poly, finger_radius, include_boundaries)
+    pairs = sorted({r.edges for r in regions})
+    cols = min(max_cols, max(1, len(pairs)))
+    rows = max(1, math.ceil(len(pairs) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * rows), squeeze=False)
+    lim = 1.25 * poly.circumradius * 1000
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax, edges in zip(axes.ravel(), pairs, strict=False):
+        ax.set_axis_on()
+        _draw_polygon(ax, poly)
+        regs = [r for r in regions if r.edges == edges]
+        geom = regs[0].geometry
+        for j, e in enumerate(edges):
+            a, b = poly.edge_endpoints(e)
+            ax.plot(*(np.array([a, b]).T * 1000), color="black", lw=2.5, zorder=4)
+            n = geom.normals[j]
+            ax.plot(
+                [0, 1.2 * lim * n[0]],
+                [0, 1.2 * lim * n[1]],
+                color="#555555",
+                lw=0.7,
+                ls="--",
+                zorder=1,
+            )
+            ax.plot(
+                [0, -1.2 * lim * n[0]],
+                [0, -1.2 * lim * n[1]],
+                color="#555555",
+                lw=0.7,
+                ls="--",
+                zorder=1,
+            )
+        c, rad = 0.25 * geom.virtual_vertex * 1000, 0.25 * geom.l * 1000
+        ax.add_patch(plt.Circle(c, rad, fill=False, ls=":", color=_BELOW_COLOR, lw=1.0, zorder=3))
+        for r in regs:
+            _draw_region(ax, r)
+        spans = ", ".join(
+            f"{math.degrees(r.psi[0]):.0f}-{math.degrees(r.psi[1]):.0f}" for r in regs
+        )
+        ax.set_title(f"edges {edges}\npsi {spans} deg", fontsize=8)
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=6)
+    fig.suptitle(
+        f"Permissible force-focus regions of {poly.name or 'the polygon'} (mm, body frame)\n"
+        "blue: focus above the COM; orange: below it, inside the dotted stability circle; dashed: equilibrium cone",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_graph(poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False):
+    """The four-finger planning graph: each node's psi interval as a bar, arcs as overlaps."""
+    plt = _pyplot()
+    graph = four_finger_graph(poly, finger_radius, include_boundaries)
+    nodes = sorted(range(len(graph.nodes)), key=lambda i: graph.nodes[i].psi[0])
+    row = {idx: k for k, idx in enumerate(nodes)}
+    fig, ax = plt.subplots(figsize=(8, 0.32 * len(nodes) + 1.5))
+    for idx in nodes:
+        node = graph.nodes[idx]
+        lo, hi = (math.degrees(x) for x in node.psi)
+        for shift in (0, -360):
+            ax.barh(row[idx], hi - lo, left=lo + shift, height=0.6, color=_ABOVE_COLOR, alpha=0.7)
+    for a, b, overlap in graph.arcs:
+        style = "-" if overlap > 0 else "--"
+        na, nb = graph.nodes[a], graph.nodes[b]
+        x = math.degrees(max(na.psi[0], nb.psi[0]) % (2 * math.pi))
+        ax.plot([x, x], [row[a], row[b]], style, color="#444444", lw=0.6, alpha=0.6)
+    ax.set_yticks(range(len(nodes)))
+    ax.set_yticklabels([str(graph.nodes[i].edges) for i in nodes], fontsize=7)
+    ax.set_xlim(0, 360)
+    ax.set_xlabel("psi (deg)")
+    ax.set_title(
+        f"Four-finger planning graph: {len(graph.nodes)} nodes, {len(graph.arcs)} arcs\n"
+        "(lines join overlapping intervals; dashed: shared end point only)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_orientations(
+    poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False
+):
+    """Supportable orientations of each edge pair and their union, gaps in red (Fig. 10d)."""
+    plt = _pyplot()
+    regions = permissible_regions(poly, finger_radius, include_boundaries)
+    fig = plt.figure(figsize=(5.5, 5.5))
+    ax = fig.add_subplot(projection="polar")
+    pairs = sorted({r.edges for r in regions})
+    for k, edges in enumerate(pairs):
+        for r in (r for r in regions if r.edges == edges):
+            t = np.linspace(r.psi[0], r.psi[1], 60)
+            ax.plot(t, np.full_like(t, 1.0 + 0.08 * k), color=_ABOVE_COLOR, lw=2)
+    outer = 1.0 + 0.08 * len(pairs) + 0.15
+    for lo, hi in supportable_orientations(
+        poly, finger_radius, include_boundaries, regions=regions
+    ):
+        t = np.linspace(lo, hi, 200)
+        ax.plot(t, np.full_like(t, outer), color="#2a9d4b", lw=4)
+    gaps = unsupportable_orientations(poly, finger_radius, include_boundaries, regions=regions)
+    for lo, hi in gaps:
+        t = np.linspace(lo, max(hi, lo + 1e-3), 50)
+        ax.plot(t, np.full_like(t, outer), color="#d62728", lw=6)
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    ax.set_yticks([])
+    ax.set_title(
+        "Supportable orientations psi (deg)\n"
+        f"per edge pair (blue), union (green), gaps (red: {len(gaps)})",
+        fontsize=9,
+    )
+    return fig
+
+
+def plot_plan(plan: Plan):
+    """A plan's focus paths drawn in their regions (Fig. 12), one panel per segment."""
+    plt = _pyplot()
+    poly = plan.polygon
+    regions = permissible_regions(poly, plan.finger_radius, plan.include_boundaries)
+    n = len(plan.segments)
+    cols = min(4, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows), squeeze=False)
+    lim = 1.25 * poly.circumradius * 1000
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for j, (ax, seg) in enumerate(zip(axes.ravel(), plan.segments, strict=False)):
+        ax.set_axis_on()
+        _draw_polygon(ax, poly)
+        for r in regions:
+            if r.edges == seg.edges and r.side == seg.side:
+                _draw_region(ax, r, alpha=0.3)
+        for e in seg.edges:
+            a, b = poly.edge_endpoints(e)
+            ax.plot(*(np.array([a, b]).T * 1000), color="black", lw=2.5, zorder=4)
+        f0, f1 = np.array(seg.focus_start) * 1000, np.array(seg.focus_end) * 1000
+        ax.annotate(
+            "",
+            xy=f1,
+            xytext=f0,
+            arrowprops={"arrowstyle": "->", "color": "#b30000", "lw": 1.5},
+            zorder=6,
+        )
+        ax.plot(*f0, "o", color="#b30000", ms=3, zorder=6)
+        ax.set_title(
+            f"{j + 1}. edges {seg.edges}: {math.degrees(seg.psi_start):.0f} -> {math.degrees(seg.psi_end):.0f} deg",
+            fontsize=8,
+        )
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=6)
+    fig.suptitle(
+        f"{plan.strategy.replace('_', '-')} plan {math.degrees(plan.start):.0f} -> {math.degrees(plan.goal):.0f} deg: "
+        "focus paths (red) in their regions, mm",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def save_figures(plan: Plan, out_dir: str | Path, prefix: str = "") -> list[Path]:
+    """Write the four figures for a plan's polygon as PNG files; returns their paths."""
+    plt = _pyplot()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    poly = plan.polygon
+    figs = {
+        "regions": plot_regions(poly, plan.finger_radius, plan.include_boundaries),
+        "graph": plot_graph(poly, plan.finger_radius, plan.include_boundaries),
+        "orientations": plot_orientations(poly, plan.finger_radius, plan.include_boundaries),
+        "plan": plot_plan(plan),
+    }
+    paths = []
+    for name, fig in figs.items():
+        path = out / f"{prefix}{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
