@@ -31,7 +31,7 @@ def _world(p: np.ndarray, y: float = _FRONT) -> np.ndarray:
     return np.array([p[0], y, p[1]], dtype=np.float64)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Overlays:
     """Which theory overlays to draw (all on by default)."""
 
@@ -104,6 +104,10 @@ class Overlays:
             end = con.pos.copy()
             end[1] = end_y
             add.arrow(start, end, 0.0018, (0.95, 0.55, 0.0, 1.0))
+
+
+DEFAULT_OVERLAYS = Overlays()
+"""Every overlay on; pass ``overlays=None`` for plain frames."""
 
 
 class _GeomAdder:
@@ -191,7 +195,7 @@ def caption_lines(env) -> list[str]:
     return lines
 
 
-def render_frame(env, overlays: Overlays | None = Overlays(), caption: bool = True) -> np.ndarray:
+def render_frame(env, overlays: Overlays | None = DEFAULT_OVERLAYS, caption: bool = True) -> np.ndarray:
     """One RGB frame of the env with overlays and caption."""
     u = env.unwrapped
     if u.render_mode != "rgb_array":
@@ -253,7 +257,7 @@ def record_video(
     path: str | Path,
     fps: float = 25.0,
     max_steps: int | None = None,
-    overlays: Overlays | None = Overlays(),
+    overlays: Overlays | None = DEFAULT_OVERLAYS,
     caption: bool = True,
     seed: int | None = 0,
     hold: float = 0.5,
