@@ -4,9 +4,10 @@ Importing this package registers the gymnasium ids ``StableSupport/Rotate-v0``,
 ``StableSupport/RotateRandom-v0`` and ``StableSupport/RotateGoal-v0``.
 """
 
-from .render import setup_headless_gl
+from .render import import_mujoco, setup_headless_gl
 
 setup_headless_gl()  # before mujoco is imported
+import_mujoco()
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 

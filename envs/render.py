@@ -8,25 +8,56 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["RenderingUnavailableError", "make_renderer", "setup_headless_gl"]
+__all__ = [
+    "RenderingUnavailableError",
+    "headless_backend",
+    "import_mujoco",
+    "make_renderer",
+    "setup_headless_gl",
+]
 
 
 class RenderingUnavailableError(RuntimeError):
     """No OpenGL backend could create an offscreen context."""
 
 
+def headless_backend() -> str | None:
+    """The offscreen GL backend this machine can load: ``"egl"``, else ``"osmesa"``, else None."""
+    import ctypes.util
+
+    if ctypes.util.find_library("EGL"):
+        return "egl"
+    if ctypes.util.find_library("OSMesa"):
+        return "osmesa"
+    return None
+
+
 def setup_headless_gl() -> None:
-    """Choose EGL for MuJoCo when there is no display and MUJOCO_GL is unset.
+    """Without a display and with MUJOCO_GL unset, choose EGL for MuJoCo, or OSMesa where no
+    EGL library is found.
 
     Must run before ``mujoco`` is first imported (``stable_support.envs`` calls it on import).
     """
-    if (
-        "MUJOCO_GL" not in os.environ
-        and not os.environ.get("DISPLAY")
-        and not os.environ.get("WAYLAND_DISPLAY")
-    ):
-        os.environ["MUJOCO_GL"] = "egl"
-        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    if "MUJOCO_GL" in os.environ or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return
+    backend = headless_backend()
+    if backend is not None:
+        os.environ["MUJOCO_GL"] = backend
+        os.environ.setdefault("PYOPENGL_PLATFORM", backend)
+
+
+def import_mujoco():
+    """``import mujoco``, turning a GL back-end failure at import into a clear error."""
+    try:
+        import mujoco
+    except (ImportError, AttributeError, RuntimeError, OSError) as exc:
+        backend = os.environ.get("MUJOCO_GL", "(unset)")
+        raise RenderingUnavailableError(
+            f"importing mujoco failed with MUJOCO_GL={backend}: {type(exc).__name__}: {exc}. Headless machines "
+            "need MUJOCO_GL=egl (libEGL, e.g. Mesa's libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
+            "(libosmesa6); unset MUJOCO_GL to let stable_support choose."
+        ) from exc
+    return mujoco
 
 
 def _backend_at_import() -> str | None:

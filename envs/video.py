@@ -195,7 +195,9 @@ def caption_lines(env) -> list[str]:
     return lines
 
 
-def render_frame(env, overlays: Overlays | None = DEFAULT_OVERLAYS, caption: bool = True) -> np.ndarray:
+def render_frame(
+    env, overlays: Overlays | None = DEFAULT_OVERLAYS, caption: bool = True
+) -> np.ndarray:
     """One RGB frame of the env with overlays and caption."""
     u = env.unwrapped
     if u.render_mode != "rgb_array":
@@ -230,7 +232,7 @@ def _writer(path: Path, fps: float):
             codec="libx264",
             quality=7,
             pixelformat="yuv420p",
-            macro_block_size=16,
+            macro_block_size=2,
         )
     if suffix == ".gif":
         return imageio.get_writer(str(path), mode="I", duration=1000.0 / fps, loop=0)

@@ -1,0 +1,239 @@
+"""Real offscreen rendering and real video files, read back."""
+
+import os
+import subprocess
+import sys
+
+import gymnasium as gym
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+import stable_support.envs  # noqa: F401
+from stable_support.envs import ScriptedPlanPolicy
+from stable_support.envs.cli import main
+from stable_support.envs.video import Overlays, record_video, render_frame
+
+
+def _env(**kw):
+    return gym.make("StableSupport/Rotate-v0", render_mode="rgb_array", **kw)
+
+
+def test_render_size_and_content():
+    env = _env(width=320, height=240)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5
+    depth = gym.make("StableSupport/Rotate-v0", render_mode="depth_array", width=320, height=240)
+    depth.reset(seed=0)
+    d = depth.render()
+    assert d.shape == (240, 320) and np.isfinite(d).all() and d.max() > d.min()
+
+
+def test_framebuffer_grows_to_large_sizes():
+    env = _env(width=1280, height=720)
+    env.reset(seed=0)
+    assert env.render().shape == (720, 1280, 3)
+
+
+def test_overlays_draw_the_theory():
+    env = _env(width=320, height=240)
+    obs, _ = env.reset(seed=0)
+    policy = ScriptedPlanPolicy(env)
+    for _ in range(100):
+        obs, *_ = env.step(policy(obs))
+    plain = render_frame(env, overlays=None, caption=False)
+    drawn = render_frame(env, caption=False)
+    changed = np.abs(plain.astype(int) - drawn.astype(int)).sum(axis=2) > 30
+    assert changed.mean() > 0.005
+    # The focus marker is saturated red.
+    red = (drawn[..., 0] > 180) & (drawn[..., 1] < 80) & (drawn[..., 2] < 80)
+    assert (
+        red.sum() > 5
+        and ((plain[..., 0] > 180) & (plain[..., 1] < 80) & (plain[..., 2] < 80)).sum() < red.sum()
+    )
+    only_gravity = render_frame(
+        env, overlays=Overlays(False, False, True, False, False), caption=False
+    )
+    assert np.abs(only_gravity.astype(int) - plain.astype(int)).sum() > 0
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_record_video_reads_back(tmp_path, suffix):
+    env = _env(width=240, height=176, goal=0.3)
+    path = tmp_path / f"clip{suffix}"
+    result = record_video(env, ScriptedPlanPolicy(env), path, fps=20, progress=False)
+    assert result.info["is_success"]
+    frames = imageio.mimread(str(path), memtest=False)
+    if suffix == ".mp4":
+        assert len(frames) == result.frames >= 20
+    else:
+        # GIF encoders merge identical frames (the held end) into longer ones; the play time
+        # is what must match.
+        from PIL import Image
+
+        with Image.open(path) as gif:
+            total = 0
+            for k in range(gif.n_frames):
+                gif.seek(k)
+                total += gif.info["duration"]
+        assert total == pytest.approx(1000 * result.frames / result.fps, rel=0.02)
+        assert len(frames) >= 20
+    assert frames[0].shape[:2] == (176, 240)
+    diff = np.abs(
+        frames[0][..., :3].astype(int) - frames[len(frames) // 2][..., :3].astype(int)
+    ).mean()
+    assert diff > 0.5  # the object moves
+    assert result.fps == pytest.approx(20.0)
+
+
+def test_record_video_refuses_bad_paths_and_modes(tmp_path):
+    with pytest.raises(ValueError, match=r"\.mp4 or \.gif"):
+        record_video(_env(), lambda o: np.zeros(8), tmp_path / "x.avi")
+    with pytest.raises(ValueError, match="render_mode='rgb_array'"):
+        record_video(gym.make("StableSupport/Rotate-v0"), lambda o: np.zeros(8), tmp_path / "x.mp4")
+
+
+def test_cli_video_acceptance(tmp_path):
+    out = tmp_path / "X.mp4"
+    assert (
+        main(
+            [
+                "video",
+                "--start",
+                "-45",
+                "--goal",
+                "180",
+                "--out",
+                str(out),
+                "--size",
+                "480x360",
+                "--fps",
+                "10",
+            ]
+        )
+        == 0
+    )
+    reader = imageio.get_reader(str(out))
+    frames = [f for f in reader]
+    assert len(frames) >= 60
+    assert frames[0].shape[:2] == (360, 480)
+    moving = sum(
+        np.abs(a.astype(int) - b.astype(int)).mean() > 0.2
+        for a, b in zip(frames, frames[1:], strict=False)
+    )
+    assert moving > 30
+
+
+def test_cli_regions_figure_is_not_blank(tmp_path, capsys):
+    out = tmp_path / "X.png"
+    assert main(["regions", "--out", str(out)]) == 0
+    img = imageio.imread(str(out))
+    assert img.shape[0] > 200 and img.shape[1] > 200
+    colours = np.unique(img[..., :3].reshape(-1, 3), axis=0)
+    assert len(colours) > 50 and img[..., :3].std() > 10
+
+
+def test_cli_figures_writes_four_pngs(tmp_path):
+    assert (
+        main(
+            [
+                "figures",
+                "--polygon",
+                "triangle_gaps",
+                "--start",
+                "240",
+                "--goal",
+                "340",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    names = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert names == ["graph.png", "orientations.png", "plan.png", "regions.png"]
+    for p in tmp_path.glob("*.png"):
+        assert imageio.imread(str(p))[..., :3].std() > 10
+
+
+def test_cli_demo_in_an_empty_directory(tmp_path):
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stable_support.envs.cli",
+            "demo",
+            "--size",
+            "320x240",
+            "--fps",
+            "10",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr
+    video = tmp_path / "stable_support_demo.mp4"
+    assert video.exists() and len(imageio.mimread(str(video), memtest=False)) > 60
+    assert "success=True" in res.stdout
+    assert len(list(tmp_path.glob("stable_support_*.png"))) == 4
+
+
+def test_cli_plan_json(capsys):
+    assert main(["plan", "--start", "-45", "--goal", "180", "--json"]) == 0
+    from stable_support.planner import Plan
+
+    plan = Plan.from_json(capsys.readouterr().out)
+    plan.validate()
+    assert plan.goal == pytest.approx(np.pi)
+
+
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["video", "--size", "big"], "--size"),
+        (["video", "--fps", "0"], "--fps"),
+        (["video", "--out", "x.avi"], "--out"),
+        (["video", "--finger-radius", "0"], "--finger-radius"),
+        (["plan", "--start", "nan"], "--start"),
+        (["plan", "--strategy", "two_finger"], "--strategy"),
+        (["demo", "--polygon", "blob"], "unknown polygon 'blob'"),
+    ],
+)
+def test_cli_bad_arguments_exit_2(argv, match, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert match in capsys.readouterr().err
+
+
+def test_cli_no_plan_is_explained(capsys):
+    assert main(["plan", "--polygon", "triangle_gaps", "--start", "170", "--goal", "260"]) == 1
+    assert "unsupportable orientations" in capsys.readouterr().err
+
+
+def test_missing_gl_backend_gives_a_clear_message(tmp_path):
+    code = (
+        "import gymnasium as gym, stable_support.envs\n"
+        "env = gym.make('StableSupport/Rotate-v0', render_mode='rgb_array', width=64, height=48)\n"
+        "env.reset(seed=0)\n"
+        "try:\n    env.render()\n    print('RENDERED')\n"
+        "except Exception as e:\n    print(type(e).__name__, e)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "PYOPENGL_PLATFORM")}
+    env["MUJOCO_GL"] = "osmesa"
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    out = res.stdout
+    err = res.stderr
+    # Either this machine has OSMesa, or the error (at import or at render) names both
+    # headless backends.
+    named = (
+        "RenderingUnavailableError" in out + err
+        and "MUJOCO_GL=egl" in out + err
+        and "MUJOCO_GL=osmesa" in out + err
+    )
+    assert "RENDERED" in out or named, out + err
