@@ -30,7 +30,7 @@ __all__ = [
     "write_model_xml",
 ]
 
-MAX_EPISODE_STEPS = 8000
+MAX_EPISODE_STEPS = 4000  # 80 s at the default dt of 20 ms
 
 ENV_IDS = {
     "StableSupport/Rotate-v0": "stable_support.envs.rotate:StableSupportRotateEnv",

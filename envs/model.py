@@ -24,6 +24,8 @@ plane y = 0.
   available for comparison (``scripts/bench_success.py --finger-mode weld``).
 * Contacts are frictionless (condim 1 on the object and the tips; a pair takes the larger
   condim). Fingers collide only with the object, the floor only with the object.
+* Sensor ``finger{j}_force`` (a touch sensor on a site around each tip) reads the normal force
+  the finger exerts, ``sensordata[j]``.
 * The default contact softness ``solref = (0.002, 1.0)`` at a 1 ms timestep was chosen by
   measurement on the same rotation: with MuJoCo's default 0.02 s time constant the tracking
   error grew to 3.6 deg and the object sank 0.5 mm (welded tips dropped it within 0.2 s); at
@@ -189,6 +191,16 @@ def build_spec(
             condim=1,
             solref=list(solref),
             density=0 if finger_mode == "mocap" else 1000,
+        )
+        # A touch sensor sums the normal forces of contacts inside this site (sensordata[j]).
+        tip_parent.add_site(
+            name=f"finger{j}_touch", size=[finger_radius * 1.5 + 0.001, 0, 0], rgba=[0, 0, 0, 0]
+        )
+        spec.add_sensor(
+            name=f"finger{j}_force",
+            type=mujoco.mjtSensor.mjSENS_TOUCH,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"finger{j}_touch",
         )
     return spec
 

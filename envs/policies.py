@@ -89,10 +89,12 @@ class ScriptedPlanPolicy:
                     targets[f] = world[slot]
         return targets + shift
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
+    def __call__(self, obs: np.ndarray | None = None) -> np.ndarray:
+        """The action for ``obs``; with None, for the env's own observation (useful under
+        wrappers that transform what the agent sees)."""
         env = self.env
         n = env.n_fingers
-        obs = np.asarray(obs, dtype=float)
+        obs = env.observation() if obs is None else np.asarray(obs, dtype=float)
         current = obs[7 : 7 + 2 * n].reshape(n, 2) + obs[0:2]
         target = self.targets(obs, env.elapsed + env.dt)
         velocity = (target - current) / env.dt

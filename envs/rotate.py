@@ -125,7 +125,7 @@ class StableSupportRotateEnv(gym.Env):
     Terminates when the object is dropped (its COM falls 10 cm, strays 30 cm sideways, touches
     no finger for 0.25 s, or the physics reports a warning or NaN), or on success: ``|angle
     error| < 1 deg`` with the object nearly at rest (``|omega| < 0.05 rad/s``, speed < 1 cm/s)
-    for 0.2 s. Truncation is left to ``TimeLimit`` (``max_episode_steps=8000`` at registration,
+    for 0.2 s. Truncation is left to ``TimeLimit`` (``max_episode_steps=4000`` at registration,
     80 s at the default dt: enough for two full turns with their hand-offs).
 
     ## Arguments
@@ -140,7 +140,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
     | ``max_force_ratio`` | 8.0 | the planner prefers plans whose two contact forces stay under this multiple of the weight, and plans without the bound where no such plan exists (None: no bound) |
-    | ``frame_skip`` | 10 | MuJoCo steps (1 ms) per env step |
+    | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
@@ -170,7 +170,7 @@ class StableSupportRotateEnv(gym.Env):
         n_fingers: int | None = None,
         include_boundaries: bool = False,
         max_force_ratio: float | None = 8.0,
-        frame_skip: int = 10,
+        frame_skip: int = 20,
         max_finger_speed: float = 0.1,
         angular_speed: float = 0.4,
         progress_weight: float = 1.0,
@@ -327,7 +327,34 @@ class StableSupportRotateEnv(gym.Env):
             ]
         )
         self._geom_to_finger = {int(g): j for j, g in enumerate(self._tip_geoms)}
-        self._force = np.zeros(6)
+        # The object's joints come first and its geom before the tips (build_spec's order), so
+        # slices read the state and the larger geom id of an object contact is the finger's.
+        assert list(self._qadr) == [0, 1, 2] and list(self._vadr) == [0, 1, 2]
+        assert (self._tip_geoms > self._object_geom).all()
+        assert (np.diff(self._tip_geoms) == 1).all()
+        self._tips = slice(int(self._tip_geoms[0]), int(self._tip_geoms[-1]) + 1)
+        # Views into the data's fixed buffers (valid for the life of this MjData).
+        d = self.data
+        self._qpos, self._qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
+        adr = [m.sensor(f"finger{j}_force").adr[0] for j in range(self.n_fingers)]
+        assert adr == list(range(adr[0], adr[0] + self.n_fingers))
+        self._touch = d.sensordata[adr[0] : adr[0] + self.n_fingers]
+        self._dt = m.opt.timestep * self.frame_skip
+        self._step_length = self.max_finger_speed * self._dt
+        self._action_shape = (2 * self.n_fingers,)
+        self._noisy_fingers = (
+            self.domain_randomization is not None and self.domain_randomization.finger_noise > 0
+        )
+        n = self.n_fingers
+        self._obs_buf = np.zeros(12 + 3 * n)
+        self._obs_rel = self._obs_buf[7 : 7 + 2 * n].reshape(n, 2)  # finger minus COM, a view
+
+    def _refresh_obs_constants(self) -> None:
+        """The observation entries fixed for an episode: the goal and the control limits."""
+        n = self.n_fingers
+        o = self._obs_buf
+        o[7 + 3 * n], o[8 + 3 * n] = math.sin(self.goal), math.cos(self.goal)
+        o[10 + 3 * n], o[11 + 3 * n] = self.max_finger_speed, self._dt
         if getattr(self, "_renderer", None) is not None:
             self._renderer.close()
             self._renderer = None
@@ -366,47 +393,28 @@ class StableSupportRotateEnv(gym.Env):
         """(n, 2) commanded finger positions (the mocap bodies) in the world plane (m)."""
         return self.data.mocap_pos[: self.n_fingers][:, [0, 2]].copy()
 
-    def contact_forces(self) -> np.ndarray:
-        """(n,) normal force of each finger on the object (N)."""
-        forces = np.zeros(self.n_fingers)
-        d = self.data
-        for c in range(d.ncon):
-            con = d.contact[c]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if self._object_geom not in (g1, g2):
-                continue
-            j = self._geom_to_finger.get(g2 if g1 == self._object_geom else g1)
-            if j is None:
-                continue
-            mujoco.mj_contactForce(self.model, d, c, self._force)
-            forces[j] += self._force[0]
-        return forces
-
     def angle_error(self) -> float:
         """Goal minus theta, unwrapped (rad)."""
         return float(self.goal - self.data.qpos[self._qadr[2]])
 
     def _obs(self) -> np.ndarray:
-        x, z, th = self.object_pose()
-        vel = self.object_velocity()
-        rel = self.finger_positions() - np.array([x, z])
-        forces = self.contact_forces()
-        self._last_forces = forces
-        return np.concatenate(
-            [
-                [x, z, math.sin(th), math.cos(th)],
-                vel,
-                rel.ravel(),
-                forces,
-                [
-                    math.sin(self.goal),
-                    math.cos(self.goal),
-                    self.goal - th,
-                    self.max_finger_speed,
-                    self.dt,
-                ],
-            ]
-        )
+        n = self.n_fingers
+        o = self._obs_buf
+        x, z, th = self._qpos[0:3].tolist()
+        o[0], o[1], o[2], o[3] = x, z, math.sin(th), math.cos(th)
+        o[4:7] = self._qvel[0:3]
+        np.subtract(self._geom_xpos[self._tips, ::2], (x, z), out=self._obs_rel)
+        o[7 + 2 * n : 7 + 3 * n] = self._touch  # the finger{j}_force touch sensors
+        o[9 + 3 * n] = self.goal - th
+        return o.copy()
+
+    def observation(self) -> np.ndarray:
+        """The current observation (as ``reset`` and ``step`` return it), computed afresh."""
+        return self._obs()
+
+    def contact_forces(self) -> np.ndarray:
+        """(n,) normal force of each finger on the object (N)."""
+        return self._obs()[7 + 2 * self.n_fingers : 7 + 3 * self.n_fingers]
 
     # -- planning ------------------------------------------------------------------------------
 
@@ -478,6 +486,7 @@ class StableSupportRotateEnv(gym.Env):
         super().reset(seed=seed)
         self._sample_task()
         self._make_plan()
+        self._refresh_obs_constants()
         d = self.data
         mujoco.mj_resetData(self.model, d)
         dr = self.domain_randomization
@@ -517,56 +526,72 @@ class StableSupportRotateEnv(gym.Env):
     def step(self, action):
         a = np.asarray(action, dtype=np.float64)
         n = self.n_fingers
-        if a.shape != (2 * n,):
+        if a.shape != self._action_shape:
             raise ValueError(
                 f"Action dimension mismatch. Expected shape {(2 * n,)}, found {a.shape}"
             )
-        if not np.isfinite(a).all():
+        sq = float(a @ a)
+        if not math.isfinite(sq):
             raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
+        if sq > 1.0 and np.abs(a).max() > 1.0:  # some |a_i| > 1 needs a @ a > 1
+            a = np.clip(a, -1.0, 1.0)
+            sq = float(a @ a)
         d = self.data
-        self._command += a.reshape(n, 2) * (self.max_finger_speed * self.dt)
-        np.clip(self._command, WORKSPACE[0], WORKSPACE[1], out=self._command)
-        self._set_fingers(self._command)
+        cmd = self._command
+        cmd += a.reshape(n, 2) * self._step_length
+        np.maximum(cmd, WORKSPACE[0], out=cmd)
+        np.minimum(cmd, WORKSPACE[1], out=cmd)
+        if self._noisy_fingers:
+            self._set_fingers(cmd)
+        else:
+            d.mocap_pos[:n, 0] = cmd[:, 0]
+            d.mocap_pos[:n, 2] = cmd[:, 1]
+        t_before = d.time
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
-        self.elapsed += self.dt
+        self.elapsed += self._dt
         obs = self._obs()
 
-        warning = any(
-            d.warning[w].number > 0
-            for w in (
-                mujoco.mjtWarning.mjWARN_BADQACC,
-                mujoco.mjtWarning.mjWARN_BADQVEL,
-                mujoco.mjtWarning.mjWARN_BADQPOS,
-            )
-        )
-        warning = warning or not np.isfinite(obs).all()
-        x, z, _ = self.object_pose()
-        touching = bool((self._last_forces > 0).any())
-        self._no_contact_time = 0.0 if touching else self._no_contact_time + self.dt
-        dropped = bool(warning or z < -0.1 or abs(x) > 0.3 or self._no_contact_time > 0.25)
-        err = self.angle_error()
-        vel = self.object_velocity()
-        at_rest = abs(vel[2]) < 0.05 and math.hypot(vel[0], vel[1]) < 0.01
-        if abs(err) < _DEG and at_rest and not dropped:
-            self._success_time += self.dt
+        x, z, th = self._qpos[0:3].tolist()
+        # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the clock
+        # then runs back. Non-finite poses are caught too.
+        warning = d.time < t_before or not math.isfinite(x + z + th)
+        touching = self._touch.max() > 0.0
+        self._no_contact_time = 0.0 if touching else self._no_contact_time + self._dt
+        dropped = warning or z < -0.1 or abs(x) > 0.3 or self._no_contact_time > 0.25
+        err = self.goal - th
+        abs_err = abs(err)
+        vx, vz, w = self._qvel[0:3].tolist()
+        at_rest = abs(w) < 0.05 and math.hypot(vx, vz) < 0.01
+        if abs_err < _DEG and at_rest and not dropped:
+            self._success_time += self._dt
         else:
             self._success_time = 0.0
         success = self._success_time >= 0.2 - 1e-9
-
-        terms = {
-            "progress": self.progress_weight * (self._prev_abs_error - abs(err)),
-            "success": self.success_bonus if success else 0.0,
-            "drop": -self.drop_penalty if dropped else 0.0,
-            "effort": -self.effort_weight * float(np.mean(a * a)),
+        r_progress = self.progress_weight * (self._prev_abs_error - abs_err)
+        r_success = self.success_bonus if success else 0.0
+        r_drop = -self.drop_penalty if dropped else 0.0
+        r_effort = -self.effort_weight * sq / a.size
+        self._prev_abs_error = abs_err
+        info = {
+            "is_success": success,
+            "dropped": dropped,
+            "physics_warning": warning,
+            "angle_error": err,
+            "time": self.elapsed,
+            "reward_progress": r_progress,
+            "reward_success": r_success,
+            "reward_drop": r_drop,
+            "reward_effort": r_effort,
         }
-        self._prev_abs_error = abs(err)
-        reward = float(sum(terms.values()))
-        info = self._info(dropped=dropped, success=success, warning=warning)
-        info.update({f"reward_{k}": float(v) for k, v in terms.items()})
         if warning:
             obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return obs, reward, bool(dropped or success), False, info
+        return (
+            obs,
+            r_progress + r_success + r_drop + r_effort,
+            bool(dropped or success),
+            False,
+            info,
+        )
 
     def _info(self, dropped: bool, success: bool, warning: bool) -> dict:
         return {
@@ -628,6 +653,7 @@ class StableSupportRotateEnv(gym.Env):
         self.__dict__.update(state)
         self._renderer = None
         self._build(self.polygon)
+        self._refresh_obs_constants()
         for k, v in fields.items():
             getattr(self.model, k)[:] = v
         mujoco.mj_setConst(self.model, self.data)  # before the state: it resets qpos

@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
-from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _bench import header, record  # noqa: E402
 from tqdm import tqdm
 
 
@@ -86,14 +86,10 @@ def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dic
     }
 
 
-def markdown(result: dict, command: str) -> str:
-    lines = [
-        "## Planner: time against vertex count",
-        "",
-        f"Command: `{command}`  ",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"numpy {version('numpy')}, shapely {version('shapely')}",
-        "",
+def markdown(result: dict, command: list[str] | None) -> str:
+    lines = header(
+        "Planner: time against vertex count", "bench_planner.py", command, "numpy", "shapely"
+    ) + [
         "| n | edge pairs | regions | permissible_regions (ms) | four-finger full turn: regions+graph+plan (ms) | hand-offs | three-finger half turn (ms) |",
         "|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -134,17 +130,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1:
         parser.error("argument --repeats: must be >= 1")
     result = run(args.sizes, args.repeats, args.seed, args.three_finger_max)
-    command = "python scripts/bench_planner.py " + " ".join(
-        argv if argv is not None else sys.argv[1:]
-    )
-    table = markdown(result, command.strip())
+    table = markdown(result, argv)
     print(table)
     if args.json:
         args.json.write_text(json.dumps(result, indent=2))
     if args.record:
-        path = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
-        text = path.read_text() if path.exists() else "# Benchmarks\n\n"
-        path.write_text(text.rstrip() + "\n\n" + table)
+        record(table, "## Planner: time against vertex count")
     return 0
 
 

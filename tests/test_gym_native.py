@@ -48,7 +48,10 @@ def test_stable_baselines3_checker(env_id):
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_make_vec(env_id, mode):
-    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
+    # Workers start with "spawn": forking a process that already holds GL contexts or encoder
+    # threads (earlier tests do) can deadlock.
+    kwargs = {"vector_kwargs": {"context": "spawn"}} if mode == "async" else {}
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, **kwargs)
     try:
         obs, _ = envs.reset(seed=[1, 2])
         for _ in range(5):
@@ -68,6 +71,7 @@ def test_rendering_in_async_workers():
         render_mode="rgb_array",
         width=160,
         height=120,
+        vector_kwargs={"context": "spawn"},
     )
     try:
         envs.reset(seed=0)

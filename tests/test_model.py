@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 from stable_support.envs import build_model, model_xml, write_model_xml
+from stable_support.envs.validation import hold_test
 from stable_support.planner import ConvexPolygon
 from stable_support.planner.regions import gravity_direction, pair_geometry
-from stable_support.planner.trajectory import rotation_matrix
 
 GOLDEN = Path(__file__).parent / "golden" / "square_model.xml"
 SQUARE = ConvexPolygon.from_name("square")
@@ -95,30 +95,9 @@ def test_bad_model_arguments(kwargs, match):
 
 
 def hold(poly, edges, focus, psi, radius, kick=0.05, seconds=2.0, mode="mocap"):
-    """Tips at the eq. 17 contacts of a focus, body at psi with a small angular kick.
-
-    Returns (held, final orientation error in degrees).
-    """
-    m = build_model(poly, n_fingers=2, finger_radius=radius, finger_mode=mode)
-    d = mujoco.MjData(m)
-    geom = pair_geometry(poly, edges, radius)
-    for j, e in enumerate(geom.edges):
-        n, t = poly.normals[e], poly.tangents[e]
-        w = rotation_matrix(psi) @ (-(poly.distances[e] + radius) * n + (focus @ t) * t)
-        d.mocap_pos[j] = [w[0], 0, w[1]]
-    if mode == "weld":
-        for j in range(2):
-            d.qpos[m.joint(f"tip{j}_x").qposadr[0]] = d.mocap_pos[j][0]
-            d.qpos[m.joint(f"tip{j}_z").qposadr[0]] = d.mocap_pos[j][2] - 0.5
-    d.qpos[2] = psi
-    d.qvel[2] = kick
-    mujoco.mj_forward(m, d)
-    for _ in range(int(seconds / m.opt.timestep)):
-        mujoco.mj_step(m, d)
-        if d.qpos[1] < -0.05:
-            return False, math.nan
-    err = math.degrees(d.qpos[2] - psi)
-    return abs(err) < 3.0 and abs(d.qpos[1]) < 0.01, err
+    """(held, final orientation error in degrees) of tips at a focus's contacts."""
+    r = hold_test(poly, edges, focus, radius, psi=psi, kick=kick, seconds=seconds, finger_mode=mode)
+    return r.held, r.error_deg
 
 
 PSI = -45 * math.pi / 180  # the square on its corner

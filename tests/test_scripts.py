@@ -5,6 +5,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 
@@ -45,3 +48,130 @@ def test_bench_planner_rejects_bad_sizes(tmp_path):
         text=True,
     )
     assert res.returncode == 2 and "--sizes" in res.stderr
+
+
+def test_bench_env_tiny(tmp_path):
+    out = tmp_path / "env.json"
+    _run(
+        [
+            str(SCRIPTS / "bench_env.py"),
+            "--steps",
+            "50",
+            "--repeats",
+            "1",
+            "--frames",
+            "3",
+            "--frame-skips",
+            "20",
+            "--json",
+            str(out),
+        ],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    s = data["step"]
+    assert s["frame_skip"] == 20 and 0 < s["ratio"] <= 1.5
+    assert {r["num_envs"] for r in data["vector"]} == {1, 2, 4}
+    assert [r["size"] for r in data["render"]] == ["640x480", "320x240"]
+    assert all(r["render_fps"] > 0 for r in data["render"])
+
+
+def test_bench_success_tiny(tmp_path):
+    out = tmp_path / "success.json"
+    res = _run(
+        [
+            str(SCRIPTS / "bench_success.py"),
+            "--random",
+            "1",
+            "--no-named",
+            "--variants",
+            "default",
+            "no_tip_compensation",
+            "--json",
+            str(out),
+            "--plots",
+            str(tmp_path),
+        ],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    assert set(data["summary"]) == {"default", "no_tip_compensation"}
+    s = data["summary"]["default"]
+    assert s["tasks"] == 1 and 0 <= s["success"] <= s["planned"] <= 1
+    assert (tmp_path / "success_by_variant.png").exists()
+    assert "| default |" in res.stdout
+
+
+def test_bench_theory_tiny(tmp_path):
+    out = tmp_path / "theory.json"
+    _run(
+        [str(SCRIPTS / "bench_theory.py"), "--foci", "4", "--radii", "3", "--json", str(out)],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    cells = np.array(data["3"]["clear"]) + np.array(data["3"]["near"])
+    assert cells.sum() == 4
+
+
+def test_scripts_have_help():
+    for script in ("bench_planner.py", "bench_env.py", "bench_success.py", "bench_theory.py"):
+        res = subprocess.run(
+            [sys.executable, str(SCRIPTS / script), "--help"], capture_output=True, text=True
+        )
+        assert res.returncode == 0 and "usage" in res.stdout
+
+
+def test_train_ppo_tiny_run_writes_its_evaluation(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "ppo"
+    _run(
+        [
+            str(SCRIPTS / "train_ppo.py"),
+            "--total-timesteps",
+            "256",
+            "--n-envs",
+            "2",
+            "--eval-episodes",
+            "2",
+            "--no-video",
+            "--out",
+            str(out),
+        ],
+        tmp_path,
+    )
+    data = json.loads((out / "evaluation.json").read_text())
+    assert 0.0 <= data["success_rate"] <= 1.0
+    for who in ("ppo", "scripted", "random"):
+        assert data[who]["episodes"] == 2
+        assert {
+            "success_rate",
+            "mean_final_error_deg",
+            "median_final_error_deg",
+            "drop_rate",
+            "mean_episode_length",
+        } <= set(data[who])
+    assert data["scripted"]["success_rate"] == 1.0
+    assert (out / "model.zip").exists() and (out / "progress.csv").exists()
+
+
+def test_train_bc_tiny_run_writes_its_evaluation(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "bc"
+    _run(
+        [
+            str(SCRIPTS / "train_bc.py"),
+            "--episodes",
+            "2",
+            "--epochs",
+            "2",
+            "--eval-episodes",
+            "1",
+            "--out",
+            str(out),
+        ],
+        tmp_path,
+    )
+    data = json.loads((out / "evaluation.json").read_text())
+    assert data["transitions"] > 100 and len(data["bc_loss"]) == 2
+    assert data["bc_loss"][1] <= data["bc_loss"][0] * 1.5
+    assert data["scripted"]["success_rate"] == 1.0

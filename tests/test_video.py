@@ -62,7 +62,7 @@ def test_overlays_draw_the_theory():
 def test_record_video_reads_back(tmp_path, suffix):
     env = _env(width=240, height=176, goal=0.3)
     path = tmp_path / f"clip{suffix}"
-    result = record_video(env, ScriptedPlanPolicy(env), path, fps=20, progress=False)
+    result = record_video(env, ScriptedPlanPolicy(env), path, fps=25, progress=False)
     assert result.info["is_success"]
     frames = imageio.mimread(str(path), memtest=False)
     if suffix == ".mp4":
@@ -84,7 +84,7 @@ def test_record_video_reads_back(tmp_path, suffix):
         frames[0][..., :3].astype(int) - frames[len(frames) // 2][..., :3].astype(int)
     ).mean()
     assert diff > 0.5  # the object moves
-    assert result.fps == pytest.approx(20.0)
+    assert result.fps == pytest.approx(25.0)  # every second step of dt = 20 ms
 
 
 def test_record_video_refuses_bad_paths_and_modes(tmp_path):

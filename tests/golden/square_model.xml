@@ -38,9 +38,16 @@
     </body>
     <body name="finger0" pos="0 0 0.5" mocap="true">
       <geom name="finger0_tip" size="0.003" contype="4" conaffinity="0" condim="1" solref="0.002" density="0" material="finger"/>
+      <site name="finger0_touch" size="0.0055" rgba="0 0 0 0"/>
     </body>
     <body name="finger1" pos="0 0 0.5" mocap="true">
       <geom name="finger1_tip" size="0.003" contype="4" conaffinity="0" condim="1" solref="0.002" density="0" material="finger"/>
+      <site name="finger1_touch" size="0.0055" rgba="0 0 0 0"/>
     </body>
   </worldbody>
+
+  <sensor>
+    <touch site="finger0_touch" name="finger0_force"/>
+    <touch site="finger1_touch" name="finger1_force"/>
+  </sensor>
 </mujoco>

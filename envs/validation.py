@@ -1,0 +1,75 @@
+"""Physical checks of the theory in MuJoCo: does a focus hold the body?"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from stable_support.planner import ConvexPolygon, equilibrium_orientation
+from stable_support.planner.regions import pair_geometry
+from stable_support.planner.trajectory import rotation_matrix
+
+from .model import build_model
+
+__all__ = ["HoldResult", "hold_test"]
+
+
+@dataclass(frozen=True)
+class HoldResult:
+    """Outcome of ``hold_test``: ``held`` and the final orientation error (deg, NaN if dropped)."""
+
+    held: bool
+    error_deg: float
+    dropped: bool
+
+
+def hold_test(
+    poly: ConvexPolygon,
+    edges: tuple[int, int],
+    focus: np.ndarray,
+    finger_radius: float = 0.003,
+    psi: float | None = None,
+    kick: float = 0.05,
+    seconds: float = 5.0,
+    tolerance_deg: float = 3.0,
+    finger_mode: str = "mocap",
+) -> HoldResult:
+    """Place two fixed tips at the eq. 17 contacts of ``focus`` with the body at its equilibrium
+    orientation, kick it (``kick`` rad/s), simulate ``seconds`` and report whether it stayed
+    within ``tolerance_deg`` of that orientation and 1 cm of its position.
+
+    An unstable equilibrium diverges slowly near the stability boundary, so the verdict of a
+    short simulation can err there; far from it the outcome is clear.
+    """
+    if psi is None:
+        psi = equilibrium_orientation(poly, edges, focus)
+        if psi is None:
+            raise ValueError(
+                f"focus {np.asarray(focus).tolist()} has no equilibrium orientation on edges {edges}"
+            )
+    m = build_model(poly, n_fingers=2, finger_radius=finger_radius, finger_mode=finger_mode)
+    d = mujoco.MjData(m)
+    geom = pair_geometry(poly, edges, finger_radius)
+    focus = np.asarray(focus, dtype=float)
+    for j, e in enumerate(geom.edges):
+        n, t = poly.normals[e], poly.tangents[e]
+        w = rotation_matrix(psi) @ (-(poly.distances[e] + finger_radius) * n + (focus @ t) * t)
+        d.mocap_pos[j] = [w[0], 0, w[1]]
+    if finger_mode == "weld":
+        for j in range(2):
+            d.qpos[m.joint(f"tip{j}_x").qposadr[0]] = d.mocap_pos[j][0]
+            d.qpos[m.joint(f"tip{j}_z").qposadr[0]] = d.mocap_pos[j][2] - 0.5
+    d.qpos[2] = psi
+    d.qvel[2] = kick
+    mujoco.mj_forward(m, d)
+    steps = int(round(seconds / m.opt.timestep))
+    chunk = 100
+    for _ in range(0, steps, chunk):
+        mujoco.mj_step(m, d, nstep=chunk)
+        if d.qpos[1] < -0.05:
+            return HoldResult(False, math.nan, True)
+    err = math.degrees(d.qpos[2] - psi)
+    held = abs(err) < tolerance_deg and math.hypot(d.qpos[0], d.qpos[1]) < 0.01
+    return HoldResult(held, err, False)

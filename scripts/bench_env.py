@@ -1,0 +1,249 @@
+"""Environment speed, measured side by side in one process.
+
+    python scripts/bench_env.py [--steps 2000] [--repeats 5] [--json out.json] [--record]
+
+* env.step against raw ``mujoco.mj_step(model, data, nstep=frame_skip)`` on the same model and
+  data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
+  in MuJoCo);
+* the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0);
+* ``gym.make_vec`` sync and async with 1, 2 and 4 envs (total env steps per second);
+* render frames per second at 640x480 and 320x240 (plain, with overlays and caption), and
+  render + H.264 encoding.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
+from tqdm import tqdm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _bench import header, record  # noqa: E402
+
+MARKER = "## Environment: step, reset, vectorisation and rendering"
+
+
+def best(fn, repeats: int) -> float:
+    out = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out = min(out, time.perf_counter() - t0)
+    return out
+
+
+def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
+    import gymnasium as gym
+    import mujoco
+
+    env = gym.make("StableSupport/Rotate-v0", frame_skip=frame_skip).unwrapped
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape)
+    m, d = env.model, env.data
+    t_env = t_raw = np.inf
+    for _ in range(repeats):  # interleaved so that both see the same machine state
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(action)
+        t_env = min(t_env, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(m, d, nstep=frame_skip)
+        t_raw = min(t_raw, time.perf_counter() - t0)
+    return {
+        "frame_skip": frame_skip,
+        "env_step_us": 1e6 * t_env / steps,
+        "raw_us": 1e6 * t_raw / steps,
+        "ratio": t_raw / t_env,
+        "env_steps_per_s": steps / t_env,
+    }
+
+
+def policy_and_reset(steps: int, repeats: int) -> dict:
+    import gymnasium as gym
+    from stable_support.envs import ScriptedPlanPolicy
+
+    env = gym.make("StableSupport/Rotate-v0")
+    obs, _ = env.reset(seed=0)
+    policy = ScriptedPlanPolicy(env)
+    n = min(steps, 500)
+
+    def run_policy():
+        o = obs
+        for _ in range(n):
+            policy(o)
+
+    t_policy = best(run_policy, repeats) / n
+    t_reset = best(lambda: env.reset(seed=0), repeats)
+    rnd = gym.make("StableSupport/RotateRandom-v0")
+    seeds = iter(range(10_000))
+    t_random = best(lambda: rnd.reset(seed=next(seeds)), repeats)
+    return {
+        "policy_us": 1e6 * t_policy,
+        "reset_ms": 1e3 * t_reset,
+        "random_reset_ms": 1e3 * t_random,
+    }
+
+
+def vector_scaling(steps: int) -> list[dict]:
+    import gymnasium as gym
+
+    rows = []
+    for mode in ("sync", "async"):
+        for n in (1, 2, 4):
+            kwargs = {"vector_kwargs": {"context": "spawn"}} if mode == "async" else {}
+            envs = gym.make_vec(
+                "StableSupport/Rotate-v0", num_envs=n, vectorization_mode=mode, **kwargs
+            )
+            envs.reset(seed=0)
+            actions = np.zeros(envs.action_space.shape)
+            k = max(50, steps // (2 * n))
+            for _ in range(20):
+                envs.step(actions)
+            t0 = time.perf_counter()
+            for _ in range(k):
+                envs.step(actions)
+            dt = time.perf_counter() - t0
+            envs.close()
+            rows.append({"mode": mode, "num_envs": n, "steps_per_s": n * k / dt})
+    return rows
+
+
+def rendering(frames: int) -> list[dict]:
+    import gymnasium as gym
+    import imageio.v2 as imageio
+    from stable_support.envs.video import render_frame
+
+    rows = []
+    for w, h in ((640, 480), (320, 240)):
+        env = gym.make("StableSupport/Rotate-v0", render_mode="rgb_array", width=w, height=h)
+        env.reset(seed=0)
+        env.render()  # create the context outside the timing
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            env.render()
+        plain = frames / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            render_frame(env)
+        decorated = frames / (time.perf_counter() - t0)
+        with tempfile.TemporaryDirectory() as tmp:
+            writer = imageio.get_writer(
+                str(Path(tmp) / "x.mp4"),
+                fps=25,
+                codec="libx264",
+                quality=7,
+                pixelformat="yuv420p",
+                macro_block_size=2,
+            )
+            t0 = time.perf_counter()
+            for _ in range(frames):
+                writer.append_data(render_frame(env))
+            writer.close()
+            encoded = frames / (time.perf_counter() - t0)
+        env.close()
+        rows.append(
+            {
+                "size": f"{w}x{h}",
+                "render_fps": plain,
+                "overlay_fps": decorated,
+                "render_encode_fps": encoded,
+            }
+        )
+    return rows
+
+
+def markdown(r: dict, argv) -> str:
+    s = r["step"]
+    lines = header(
+        MARKER[3:], "bench_env.py", argv, "mujoco", "gymnasium", "numpy", "imageio-ffmpeg"
+    ) + [
+        "| frame_skip | env.step (us) | raw mj_step(nstep=frame_skip) (us) | raw / env | env steps/s |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    for row in r["steps"]:
+        lines.append(
+            f"| {row['frame_skip']} | {row['env_step_us']:.1f} | {row['raw_us']:.1f} | **{row['ratio']:.2f}** | {row['env_steps_per_s']:.0f} |"
+        )
+    p = r["policy"]
+    lines += [
+        "",
+        f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step. "
+        f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; reset: {p['reset_ms']:.2f} ms (Rotate-v0, plan cached), "
+        f"{p['random_reset_ms']:.1f} ms (RotateRandom-v0: new polygon, plan and model).",
+        "",
+        "| vectorisation | 1 env | 2 envs | 4 envs |",
+        "|---|---:|---:|---:|",
+    ]
+    for mode in ("sync", "async"):
+        vals = [row["steps_per_s"] for row in r["vector"] if row["mode"] == mode]
+        lines.append(f"| {mode} (env steps/s) | " + " | ".join(f"{v:.0f}" for v in vals) + " |")
+    lines += [
+        "",
+        "| size | render only (fps) | + overlays and caption (fps) | + H.264 encoding (fps) |",
+        "|---|---:|---:|---:|",
+    ]
+    for row in r["render"]:
+        lines.append(
+            f"| {row['size']} | {row['render_fps']:.1f} | {row['overlay_fps']:.1f} | {row['render_encode_fps']:.1f} |"
+        )
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--steps", type=int, default=2000, help="env steps per timing (default 2000)"
+    )
+    parser.add_argument("--repeats", type=int, default=5, help="best of this many (default 5)")
+    parser.add_argument(
+        "--frames", type=int, default=60, help="frames per rendering timing (default 60)"
+    )
+    parser.add_argument(
+        "--frame-skips",
+        type=int,
+        nargs="+",
+        default=[20, 10],
+        help="first one is the default's row",
+    )
+    parser.add_argument("--skip-render", action="store_true", help="leave rendering out")
+    parser.add_argument("--json", type=Path, help="write the results as JSON here")
+    parser.add_argument(
+        "--record", action="store_true", help="write the table into docs/benchmarks.md"
+    )
+    args = parser.parse_args(argv)
+    for name in ("steps", "repeats", "frames"):
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name}: must be >= 1")
+    tasks = ["step", "policy", "vector"] + ([] if args.skip_render else ["render"])
+    result: dict = {}
+    for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
+        if task == "step":
+            result["steps"] = [step_ratio(args.steps, args.repeats, fs) for fs in args.frame_skips]
+            result["step"] = result["steps"][0]
+        elif task == "policy":
+            result["policy"] = policy_and_reset(args.steps, args.repeats)
+        elif task == "vector":
+            result["vector"] = vector_scaling(args.steps)
+        else:
+            result["render"] = rendering(args.frames)
+    result.setdefault("render", [])
+    table = markdown(result, argv)
+    print(table)
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=2))
+    if args.record:
+        record(table, MARKER)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

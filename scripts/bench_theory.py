@@ -1,0 +1,127 @@
+"""Does MuJoCo confirm the theory's stable / unstable verdict? A confusion matrix on random foci.
+
+    python scripts/bench_theory.py [--foci 200] [--seed 0] [--radii 0.5 5] [--json out.json] [--record]
+
+For random convex polygons (3-8 vertices, 6-12 cm) and random edge pairs, foci are drawn in
+the body frame and kept where an equilibrium exists with both contacts on their edges (at least
+1 mm from the edge ends) and a contact-force sum under 10 weights. The theory's verdict is
+``is_stable_support`` (eq. 16 for edge lines offset by the tip radius); MuJoCo's is
+``hold_test``: tips fixed at the eq. 17 contacts, a 0.05 rad/s kick, 5 s, held if the body stays
+within 3 deg and 1 cm. Foci near a boundary (``|r / r_max - 1| < 0.15`` on the stability circle,
+within 5 deg of the equilibrium cone's edge) are reported apart: near them an unstable
+equilibrium diverges too slowly for a finite simulation to call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
+from tqdm import tqdm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _bench import header, record  # noqa: E402
+
+MARKER = "## Theory against physics: stability verdicts on random foci"
+
+
+def draw_focus(rng, radius):
+    """A random (polygon, edges, focus, near_boundary) with a feasible equilibrium."""
+    from stable_support.planner import equilibrium_orientation, random_convex_polygon
+    from stable_support.planner.regions import gravity_direction, pair_geometry
+
+    while True:
+        poly = random_convex_polygon(rng)
+        pairs = poly.independent_pairs()
+        edges = pairs[int(rng.integers(len(pairs)))]
+        geom = pair_geometry(poly, edges, radius)
+        c = rng.uniform(-1.0, 1.0, 2) * poly.circumradius
+        psi = equilibrium_orientation(poly, edges, c)
+        if psi is None or np.hypot(*c) < 1e-3:
+            continue
+        t = geom.tangents @ c
+        if not ((t > geom.extents[:, 0] + 1e-3) & (t < geom.extents[:, 1] - 1e-3)).all():
+            continue
+        if geom.force_ratio(psi) > 10:
+            continue
+        g = gravity_direction(psi)
+        r = float(c @ g)
+        r_max = 0.5 * float(geom.virtual_vertex @ g)
+        near_cone = math.degrees(min(psi - geom.psi_lo, geom.psi_lo + geom.psi_span - psi)) < 5.0
+        near_circle = r > 0 and abs(r / r_max - 1.0) < 0.15
+        return poly, edges, c, psi, near_cone or near_circle
+
+
+def run(n: int, seed: int, radii_mm: list[float]) -> dict:
+    from stable_support.envs.validation import hold_test
+    from stable_support.planner import is_stable_support
+
+    out = {}
+    for radius_mm in radii_mm:
+        radius = radius_mm / 1000.0
+        rng = np.random.default_rng(seed)
+        cells = {"clear": np.zeros((2, 2), int), "near": np.zeros((2, 2), int)}
+        for _ in tqdm(range(n), desc=f"foci, {radius_mm:g} mm tips", file=sys.stderr):
+            poly, edges, c, psi, near = draw_focus(rng, radius)
+            theory = bool(is_stable_support(poly, edges, c, finger_radius=radius))
+            sim = hold_test(poly, edges, c, finger_radius=radius, psi=psi).held
+            cells["near" if near else "clear"][int(not theory), int(not sim)] += 1
+        out[f"{radius_mm:g}"] = {k: v.tolist() for k, v in cells.items()}
+    return out
+
+
+def markdown(result: dict, argv) -> str:
+    lines = header(MARKER[3:], "bench_theory.py", argv, "mujoco", "shapely") + [
+        "Rows: the theory's verdict; columns: MuJoCo's. Agreement = (stable-held + unstable-lost) / all.",
+        "",
+        "| tips | foci | theory stable: held / lost | theory unstable: held / lost | stable held | unstable lost | agreement |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for radius, cells in result.items():
+        for kind in ("clear", "near"):
+            (sh, sl), (uh, ul) = cells[kind]
+            total = sh + sl + uh + ul
+            if not total:
+                continue
+            rate = lambda a, b: f"{100 * a / (a + b):.1f} %" if a + b else "-"  # noqa: E731
+            lines.append(
+                f"| {radius} mm | {'clear of' if kind == 'clear' else 'near'} a boundary ({total}) | {sh} / {sl} | {uh} / {ul} | {rate(sh, sl)} | {rate(ul, uh)} | "
+                f"**{100 * (sh + ul) / total:.1f} %** |"
+            )
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--foci", type=int, default=200, help="foci per tip radius (default 200)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--radii", type=float, nargs="+", default=[0.5, 5.0], help="tip radii in mm (default 0.5 5)"
+    )
+    parser.add_argument("--json", type=Path, help="write the results as JSON here")
+    parser.add_argument(
+        "--record", action="store_true", help="write the table into docs/benchmarks.md"
+    )
+    args = parser.parse_args(argv)
+    if args.foci < 1:
+        parser.error("argument --foci: must be >= 1")
+    if any(not (0 < r <= 20) for r in args.radii):
+        parser.error("argument --radii: tip radii must be in (0, 20] mm")
+    result = run(args.foci, args.seed, args.radii)
+    table = markdown(result, argv)
+    print(table)
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1))
+    if args.record:
+        record(table, MARKER)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,218 @@
+"""Behaviour cloning from the planner (ScriptedPlanPolicy as the expert), then optional PPO.
+
+    python scripts/train_bc.py --episodes 40 --epochs 30 --out DIR
+    python scripts/train_bc.py --task handoff --episodes 60 --finetune-timesteps 100000 --out DIR
+
+The expert runs closed loop on the task with a small reset noise (``--noise`` rad, for varied
+states); its (observation, action) pairs train the actor of an SB3 PPO policy (the Gaussian
+mean, mean squared error, Adam). With ``--finetune-timesteps`` PPO continues from the cloned
+policy. ``--residual`` instead learns a correction added to the expert's action
+(``ResidualPolicyWrapper``: the agent sees the env's observation, the env receives
+``clip(expert + agent)``); PPO then trains that residual from zero. Writes ``evaluation.json``
+(BC, fine-tuned or residual agent, and the scripted plan on the same seeds), ``bc_model.zip``
+and ``progress.csv`` / ``learning_curve.png`` when PPO runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
+from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
+from train_ppo import TqdmCallback, build_ppo  # noqa: E402
+
+
+class ResidualPolicyWrapper(gym.Wrapper):
+    """The env with the scripted plan's action added to the agent's: ``clip(expert + action)``."""
+
+    def __init__(self, env: gym.Env, scale: float = 0.5):
+        super().__init__(env)
+        self.scale = float(scale)
+        self.expert = ScriptedPlanPolicy(env)
+        self._obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.expert.reset()
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        total = np.clip(self.expert() + self.scale * np.asarray(action), -1.0, 1.0)
+        obs, reward, terminated, truncated, info = self.env.step(total)
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+def collect(spec: dict, episodes: int, noise: float, seed: int):
+    from tqdm import tqdm
+
+    obs_list, act_list = [], []
+    for k in tqdm(range(episodes), desc="expert episodes", file=sys.stderr):
+        env = rl_common.make_env(spec, reset_noise_scale=noise)
+        obs, _ = env.reset(seed=seed + k)
+        expert = ScriptedPlanPolicy(env)
+        after_success = 0
+        while True:
+            action = expert()  # acts on the env's own observation; the agent sees the wrapped one
+            obs_list.append(obs)
+            act_list.append(action)
+            obs, _, terminated, truncated, info = env.step(action)
+            # Keep recording a while after success, so that the clone also learns to hold still.
+            after_success += bool(info["is_success"] or after_success)
+            if truncated or info["dropped"] or after_success > 50:
+                break
+        env.close()
+    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)
+
+
+def clone(
+    model, obs: np.ndarray, actions: np.ndarray, epochs: int, batch: int, lr: float, seed: int
+) -> list[float]:
+    """Fit the policy's action mean to the expert's actions (MSE)."""
+    import torch
+    from tqdm import tqdm
+
+    policy = model.policy
+    opt = torch.optim.Adam(policy.parameters(), lr=lr)
+    x = torch.as_tensor(obs)
+    y = torch.as_tensor(actions)
+    gen = torch.Generator().manual_seed(seed)
+    losses = []
+    for _ in tqdm(range(epochs), desc="cloning", file=sys.stderr):
+        perm = torch.randperm(len(x), generator=gen)
+        total = 0.0
+        for i in range(0, len(x), batch):
+            idx = perm[i : i + batch]
+            mean = policy.get_distribution(x[idx]).distribution.mean
+            loss = ((mean - y[idx]) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss) * len(idx)
+        losses.append(total / len(x))
+    return losses
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env-id", default=None)
+    parser.add_argument("--task", default="single_pair", choices=list(rl_common.TASKS))
+    parser.add_argument("--episodes", type=int, default=40, help="expert episodes (default 40)")
+    parser.add_argument(
+        "--noise", type=float, default=0.02, help="reset noise of the expert episodes (rad)"
+    )
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--learning-rate", type=float, default=1e-3)
+    parser.add_argument(
+        "--finetune-timesteps", type=int, default=0, help="PPO steps after cloning (0: none)"
+    )
+    parser.add_argument(
+        "--residual", action="store_true", help="train a residual on top of the expert with PPO"
+    )
+    parser.add_argument("--residual-timesteps", type=int, default=20_000)
+    parser.add_argument("--n-envs", type=int, default=4)
+    parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    for name in ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes"):
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
+    try:
+        spec = rl_common.task_for(args.env_id, args.task)
+    except ValueError as exc:
+        parser.error(f"argument --env-id: {exc}")
+    try:
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.logger import configure
+    except ImportError:
+        parser.error(
+            'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
+        )
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(10_000 + args.seed, 10_000 + args.seed + args.eval_episodes))
+    result = {"env_id": spec["env_id"], "task": args.task, "eval_seeds": seeds, "seed": args.seed}
+
+    if args.residual:
+        venv = make_vec_env(
+            lambda: ResidualPolicyWrapper(rl_common.make_env(spec)),
+            n_envs=args.n_envs,
+            seed=args.seed,
+        )
+        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4)
+        model.set_logger(configure(str(out), ["csv"]))
+        model.learn(
+            total_timesteps=args.residual_timesteps,
+            callback=TqdmCallback.make(args.residual_timesteps),
+        )
+        model.save(str(out / "residual_model.zip"))
+        rl_common.learning_curve(
+            out / "progress.csv", out / "learning_curve.png", "residual PPO on the scripted plan"
+        )
+        experts: dict[int, ScriptedPlanPolicy] = {}
+
+        def residual_act(env, obs):
+            key = id(env.unwrapped)
+            if key not in experts:
+                experts[key] = ScriptedPlanPolicy(env)
+            return np.clip(experts[key]() + 0.5 * model.predict(obs, deterministic=True)[0], -1, 1)
+
+        result["residual"] = rl_common.evaluate(spec, residual_act, seeds)
+        result["residual_timesteps"] = args.residual_timesteps
+        result["success_rate"] = result["residual"]["success_rate"]
+    else:
+        t0 = time.perf_counter()
+        obs, actions = collect(spec, args.episodes, args.noise, args.seed)
+        venv = make_vec_env(lambda: rl_common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
+        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4)
+        losses = clone(
+            model, obs, actions, args.epochs, args.batch_size, args.learning_rate, args.seed
+        )
+        model.save(str(out / "bc_model.zip"))
+        result.update(
+            {
+                "transitions": int(len(obs)),
+                "bc_loss": losses,
+                "bc_seconds": time.perf_counter() - t0,
+            }
+        )
+        result["bc"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+        result["success_rate"] = result["bc"]["success_rate"]
+        if args.finetune_timesteps > 0:
+            model.set_logger(configure(str(out), ["csv"]))
+            model.learn(
+                total_timesteps=args.finetune_timesteps,
+                callback=TqdmCallback.make(args.finetune_timesteps),
+            )
+            model.save(str(out / "bc_ppo_model.zip"))
+            rl_common.learning_curve(
+                out / "progress.csv", out / "learning_curve.png", "PPO fine-tuning from BC"
+            )
+            result["bc_ppo"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+            result["finetune_timesteps"] = args.finetune_timesteps
+    result["scripted"] = rl_common.evaluate(spec, rl_common.scripted_actor(), seeds)
+    (out / "evaluation.json").write_text(json.dumps(result, indent=1))
+    for who in ("bc", "bc_ppo", "residual", "scripted"):
+        if who in result:
+            r = result[who]
+            print(
+                f"{who:>8}: success {100 * r['success_rate']:5.1f} %  drop {100 * r['drop_rate']:5.1f} %  "
+                f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
+            )
+    print(f"wrote {out / 'evaluation.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""Train PPO (stable-baselines3) on a stable-support task and compare it with the scripted plan.
+
+    python scripts/train_ppo.py --total-timesteps 2048 --eval-episodes 2 --out DIR
+    python scripts/train_ppo.py --task handoff --total-timesteps 500000 --n-envs 4 --out DIR
+    python scripts/train_ppo.py --env-id StableSupport/RotateRandom-v0 --task random --out DIR
+
+Tasks: ``single_pair`` (default: the default polygon's -45 to 0 deg rotation, one edge pair, no
+hand-off), ``handoff`` (the full -45 to 180 deg rotation) and ``random`` (RotateRandom-v0).
+Writes into ``--out``: ``progress.csv`` (SB3's log), ``learning_curve.png``, ``checkpoints/``,
+``model.zip``, ``evaluation.json`` (PPO, the scripted plan and a random agent on the same
+evaluation seeds: success_rate, mean and median final angle error, drop rate, episode length)
+and ``agent.mp4`` (the trained agent with the theory overlays; ``--no-video`` skips it).
+Needs the ``rl`` extra (stable-baselines3 and a CPU build of torch).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
+
+
+def build_ppo(venv, seed: int, out: Path, n_steps: int, batch_size: int, learning_rate: float):
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=batch_size,
+        learning_rate=learning_rate,
+        gamma=0.99,
+        gae_lambda=0.95,
+        ent_coef=0.0,
+        clip_range=0.2,
+        policy_kwargs={"net_arch": [128, 128], "log_std_init": -1.0},
+        seed=seed,
+        verbose=0,
+        device="cpu",
+    )
+
+
+class TqdmCallback:
+    """A tqdm bar over training timesteps (SB3's own bar needs the rich package)."""
+
+    @staticmethod
+    def make(total: int):
+        from stable_baselines3.common.callbacks import BaseCallback
+        from tqdm import tqdm
+
+        class _Bar(BaseCallback):
+            def _on_training_start(self) -> None:
+                self.bar = tqdm(
+                    total=total, desc="train", unit="step", file=sys.stderr, mininterval=1.0
+                )
+
+            def _on_step(self) -> bool:
+                self.bar.update(self.training_env.num_envs)
+                return True
+
+            def _on_training_end(self) -> None:
+                self.bar.close()
+
+        return _Bar()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--env-id",
+        default=None,
+        help="StableSupport/Rotate-v0 (default) or StableSupport/RotateRandom-v0",
+    )
+    parser.add_argument("--task", default="single_pair", choices=list(rl_common.TASKS))
+    parser.add_argument("--total-timesteps", type=int, default=100_000)
+    parser.add_argument("--n-envs", type=int, default=4)
+    parser.add_argument(
+        "--n-steps", type=int, default=256, help="rollout length per env per update"
+    )
+    parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--learning-rate", type=float, default=3e-4)
+    parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument(
+        "--checkpoint-every", type=int, default=50_000, help="timesteps between checkpoints"
+    )
+    parser.add_argument("--init", type=Path, help="start from this saved model (e.g. a BC policy)")
+    parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
+    args = parser.parse_args(argv)
+    for name in (
+        "total_timesteps",
+        "n_envs",
+        "n_steps",
+        "batch_size",
+        "eval_episodes",
+        "checkpoint_every",
+    ):
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
+    try:
+        spec = rl_common.task_for(args.env_id, args.task)
+    except ValueError as exc:
+        parser.error(f"argument --env-id: {exc}")
+    try:
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.logger import configure
+    except ImportError:
+        parser.error(
+            'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
+        )
+
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    venv = make_vec_env(lambda: rl_common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
+    if args.init:
+        model = PPO.load(str(args.init), env=venv, device="cpu")
+    else:
+        model = build_ppo(
+            venv,
+            args.seed,
+            out,
+            min(args.n_steps, max(8, args.total_timesteps // args.n_envs)),
+            args.batch_size,
+            args.learning_rate,
+        )
+    model.set_logger(configure(str(out), ["csv"]))
+    callbacks = CallbackList(
+        [
+            CheckpointCallback(
+                max(1, args.checkpoint_every // args.n_envs),
+                str(out / "checkpoints"),
+                name_prefix="ppo",
+            ),
+            TqdmCallback.make(args.total_timesteps),
+        ]
+    )
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=args.total_timesteps, callback=callbacks)
+    train_s = time.perf_counter() - t0
+    model.save(str(out / "model.zip"))
+    rl_common.learning_curve(
+        out / "progress.csv", out / "learning_curve.png", f"PPO on {spec['env_id']} ({args.task})"
+    )
+
+    seeds = list(range(10_000 + args.seed, 10_000 + args.seed + args.eval_episodes))
+    result = {
+        "env_id": spec["env_id"],
+        "task": args.task,
+        "total_timesteps": args.total_timesteps,
+        "train_seconds": train_s,
+        "seed": args.seed,
+        "eval_seeds": seeds,
+        "ppo": rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds),
+        "scripted": rl_common.evaluate(spec, rl_common.scripted_actor(), seeds),
+        "random": rl_common.evaluate(spec, rl_common.random_actor(args.seed), seeds),
+    }
+    result["success_rate"] = result["ppo"]["success_rate"]
+    (out / "evaluation.json").write_text(json.dumps(result, indent=1))
+    if args.video:
+        from stable_support.envs.video import record_video
+
+        env = rl_common.make_env(spec, render_mode="rgb_array")
+        record_video(
+            env,
+            lambda obs: model.predict(obs, deterministic=True)[0],
+            out / "agent.mp4",
+            seed=seeds[0],
+        )
+        env.close()
+    for who in ("ppo", "scripted", "random"):
+        r = result[who]
+        print(
+            f"{who:>8}: success {100 * r['success_rate']:5.1f} %  drop {100 * r['drop_rate']:5.1f} %  "
+            f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
+        )
+    print(f"wrote {out / 'evaluation.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
