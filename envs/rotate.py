@@ -418,15 +418,19 @@ class StableSupportRotateEnv(gym.Env):
 
     # -- planning ------------------------------------------------------------------------------
 
-    def _make_plan(self) -> None:
-        key = (self.start, self.goal)
+    def _make_plan(self, strict: bool = False) -> None:
+        """Plan this episode's rotation (cached per polygon, start and goal) and its trajectory.
+
+        Raises NoPlanError when there is none and ``require_plan`` (or ``strict``) is set.
+        """
+        key = (id(self.polygon), self.start, self.goal)
         if self._plan_cache is not None and self._plan_cache[0] == key:
             self.plan, self.trajectory = self._plan_cache[1:]
             return
         try:
             plan = self._plan_preferring_force_bound(self.goal)
         except NoPlanError:
-            if self.require_plan:
+            if self.require_plan or strict:
                 raise
             plan = self._hold_plan()
         traj = finger_trajectory(
@@ -481,6 +485,17 @@ class StableSupportRotateEnv(gym.Env):
 
     def _sample_task(self) -> None:
         """Choose this episode's polygon, start and goal (fixed here; variants draw them)."""
+
+    def _try_task(self, polygon: ConvexPolygon, start: float, goal: float) -> bool:
+        """Adopt a task if the planner finds a plan for it (the plan is kept for the reset)."""
+        previous = (self.polygon, self.start, self.goal)
+        self.polygon, self.start, self.goal = polygon, start, goal
+        try:
+            self._make_plan(strict=True)
+        except NoPlanError:
+            self.polygon, self.start, self.goal = previous
+            return False
+        return True
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 from gymnasium import spaces
-from stable_support.planner import NoPlanError, plan_rotation, random_convex_polygon
+from stable_support.planner import random_convex_polygon
 
 from .rotate import StableSupportRotateEnv, _check_number
 
@@ -118,27 +118,15 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
             for _ in range(10):
                 start = float(rng.uniform(-math.pi, math.pi))
                 turn = float(rng.uniform(*self.rotation_range)) * float(rng.choice([-1.0, 1.0]))
-                try:
-                    plan_rotation(
-                        poly,
-                        start,
-                        start + turn,
-                        strategy=self.strategy,
-                        finger_radius=self.plan_finger_radius,
-                        include_boundaries=self.include_boundaries,
-                    )
-                except NoPlanError:
-                    continue
-                self.start, self.goal = start, start + turn
-                self._set_polygon(poly)
-                return
+                if self._try_task(poly, start, start + turn):
+                    self._set_polygon(poly)
+                    return
         raise RuntimeError(
             "no plannable random task found in 2000 draws; widen n_vertices or rotation"
         )
 
     def _set_polygon(self, poly) -> None:
         self.polygon = poly
-        self._plan_cache = None
         self._build(poly)
         block = np.zeros(3 * self.max_vertices)
         block[: 2 * poly.n] = poly.vertices.ravel()
@@ -224,19 +212,8 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
                 float(rng.uniform(-math.pi, math.pi)) if self.random_start else self._fixed_start
             )
             turn = float(rng.uniform(*self.rotation_range)) * float(rng.choice([-1.0, 1.0]))
-            try:
-                plan_rotation(
-                    self.polygon,
-                    start,
-                    start + turn,
-                    strategy=self.strategy,
-                    finger_radius=self.plan_finger_radius,
-                    include_boundaries=self.include_boundaries,
-                )
-            except NoPlanError:
-                continue
-            self.start, self.goal = start, start + turn
-            return
+            if self._try_task(self.polygon, start, start + turn):
+                return
         raise RuntimeError(
             "no plannable goal found in 200 draws for this polygon; check start and rotation"
         )
