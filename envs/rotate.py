@@ -139,7 +139,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |
     | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
-    | ``max_force_ratio`` | 8.0 | the planner prefers plans whose two contact forces stay under this multiple of the weight, and plans without the bound where no such plan exists (None: no bound) |
+    | ``max_force_ratio`` | 8.0 | the planner prefers plans whose two contact forces stay under this multiple of the weight, and plans without the bound where no such plan exists or the bounded one needs a hand-off through an unstable boundary (None: no bound) |
     | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
@@ -149,6 +149,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, or ``"weld"``: dynamic tips held to them |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
     | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
+    | ``shadows`` | True | render shadows (about half the frame rate of ``False`` with software GL) |
 
     Bad arguments raise ``ValueError`` naming the argument and the accepted values.
 
@@ -186,6 +187,7 @@ class StableSupportRotateEnv(gym.Env):
         height: int = 480,
         camera_name: str | None = None,
         camera_id: int | None = None,
+        shadows: bool = True,
         **unknown: Any,
     ):
         if unknown:
@@ -262,6 +264,7 @@ class StableSupportRotateEnv(gym.Env):
                 raise ValueError(f"{name} must be an integer in [16, 4096], got {val!r}")
         self.width, self.height = int(width), int(height)
         self.camera_name, self.camera_id = camera_name, camera_id
+        self.shadows = bool(shadows)
 
         self._build(self.polygon)
         if (
@@ -445,20 +448,29 @@ class StableSupportRotateEnv(gym.Env):
         self._plan_cache = (key, plan, traj)
 
     def _plan_preferring_force_bound(self, goal: float) -> Plan:
-        """Plan with the contact-force bound; where none exists, without it."""
+        """Plan with the contact-force bound where that gives a plan whose hand-offs all have
+        overlap (a hand-off through an unstable boundary, bottleneck 0, is worse than a hard
+        squeeze); else without the bound."""
         kwargs = {
             "strategy": self.strategy,
             "finger_radius": self.plan_finger_radius,
             "include_boundaries": self.include_boundaries,
         }
+        bounded = None
         if self.max_force_ratio is not None:
             try:
-                return plan_rotation(
-                    self.polygon, self.start, goal, max_force_ratio=self.max_force_ratio, **kwargs
-                )
+                bounded = plan_rotation(self.polygon, self.start, goal, max_force_ratio=self.max_force_ratio, **kwargs)
             except NoPlanError:
-                pass
-        return plan_rotation(self.polygon, self.start, goal, **kwargs)
+                bounded = None
+            if bounded is not None and bounded.bottleneck > 0:
+                return bounded
+        try:
+            free = plan_rotation(self.polygon, self.start, goal, **kwargs)
+        except NoPlanError:
+            if bounded is not None:
+                return bounded
+            raise
+        return bounded if bounded is not None and free.bottleneck <= bounded.bottleneck else free
 
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
@@ -634,6 +646,7 @@ class StableSupportRotateEnv(gym.Env):
 
         if self._renderer is None:
             self._renderer = make_renderer(self.model, self.width, self.height)
+            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self.shadows)
         camera = self.camera_id if self.camera_id is not None else (self.camera_name or "front")
         self._renderer.update_scene(self.data, camera=camera)
         if decorate is not None:
