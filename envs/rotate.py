@@ -459,7 +459,9 @@ class StableSupportRotateEnv(gym.Env):
         bounded = None
         if self.max_force_ratio is not None:
             try:
-                bounded = plan_rotation(self.polygon, self.start, goal, max_force_ratio=self.max_force_ratio, **kwargs)
+                bounded = plan_rotation(
+                    self.polygon, self.start, goal, max_force_ratio=self.max_force_ratio, **kwargs
+                )
             except NoPlanError:
                 bounded = None
             if bounded is not None and bounded.bottleneck > 0:

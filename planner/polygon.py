@@ -70,6 +70,10 @@ def _validate(arr: np.ndarray) -> np.ndarray:
     scale = float(np.ptp(arr, axis=0).max())
     if scale == 0.0:
         raise InvalidPolygonError("all vertices coincide: the polygon has negligible area")
+    if scale > 1e100 or np.abs(arr).max() > 1e100:
+        raise InvalidPolygonError(
+            f"the coordinates are too large to compute with (size {scale:.3g}); give them in metres"
+        )
     dist = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=2)
     dup_i, dup_j = np.nonzero(np.triu(dist <= _DUPLICATE_TOL * scale, k=1))
     if dup_i.size:

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from conftest import convex_polygons
 from hypothesis import given
+from hypothesis import strategies as st
 from stable_support.planner import ConvexPolygon, InvalidPolygonError
 
 SQUARE = [[0, 0], [0.1, 0], [0.1, 0.1], [0, 0.1]]
@@ -160,3 +161,31 @@ def test_random_polygons_centroid_frame(poly):
     assert (poly.distances > 0).all()
     np.testing.assert_allclose(np.linalg.norm(poly.normals, axis=1), 1)
     assert ConvexPolygon(v[::-1]).area == pytest.approx(poly.area)
+
+
+_GARBAGE = st.one_of(
+    st.none(),
+    st.text(max_size=5),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
+    st.lists(
+        st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=2), st.none()),
+        max_size=6,
+    ),
+    st.lists(
+        st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=0, max_size=3),
+        max_size=8,
+    ),
+    st.lists(st.tuples(st.floats(-1e300, 1e300), st.floats(-1e300, 1e300)), max_size=8),
+    st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), max_size=8),
+)
+
+
+@given(_GARBAGE)
+def test_malformed_input_raises_only_invalid_polygon_error(value):
+    try:
+        poly = ConvexPolygon(value)
+    except InvalidPolygonError as exc:
+        assert str(exc)
+        return
+    # What is accepted is a proper convex polygon.
+    assert poly.area > 0 and np.isfinite(poly.vertices).all() and (poly.distances > 0).all()
