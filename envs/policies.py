@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from stable_support.planner.regions import pair_geometry
 from stable_support.planner.trajectory import rotation_matrix
 
 __all__ = ["ScriptedPlanPolicy"]
@@ -22,9 +23,11 @@ class ScriptedPlanPolicy:
     orientation lag ``psi_plan - theta_observed`` and the COM's offset from the hold point are
     low-pass filtered (time constant ``filter_time``), since the supported body is a lightly
     damped oscillator that a fast correction would excite. The contact fingers of a rotating
-    segment are then placed for ``psi_plan + orientation_gain * lag`` (clamped to the segment
-    and to ``max_correction``), at the eq. 17 contacts of a focus a little further along its
-    path, and every finger is shifted by ``position_gain`` times the COM offset (clamped to
+    segment are then placed for ``psi_plan + orientation_gain * lag`` (clamped to
+    ``max_correction``), at the eq. 17 contacts of the focus a little further along its straight
+    path (extended past its ends while the focus stays strictly permissible). After the plan
+    ends, the lag is also integrated, which removes steady offsets (a COM off the centroid,
+    unequal contact compliance). Every finger is shifted by ``position_gain`` times the COM offset (clamped to
     3 mm), which undoes the sinking of soft contacts. ``closed_loop=False`` replays the
     trajectory open loop.
     """
@@ -49,8 +52,10 @@ class ScriptedPlanPolicy:
     def reset(self) -> None:
         """Forget the filtered errors (called automatically when the env's episode restarts)."""
         self._lag = 0.0
+        self._hold = 0.0
         self._offset = np.zeros(2)
         self._last_time = -1.0
+        self._geoms: dict = {}
 
     def targets(self, obs: np.ndarray, t: float) -> np.ndarray:
         """(n, 2) world finger targets at time t given the observation."""
@@ -76,18 +81,34 @@ class ScriptedPlanPolicy:
         plan = traj.plan
         seg = plan.segments[pt.segment]
         rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
-        if rotating:
-            lo, hi = sorted((seg.psi_start, seg.psi_end))
-            corr = np.clip(
-                self.orientation_gain * self._lag, -self.max_correction, self.max_correction
-            )
-            psi_cmd = float(np.clip(pt.theta + corr, lo, hi))
-            body = seg.contacts(plan.polygon, seg.focus_at_psi(psi_cmd), traj.finger_radius)
-            world = traj.com + body @ rotation_matrix(psi_cmd).T
-            for slot, f in enumerate(traj.assignments[pt.segment]):
-                if pt.in_contact[f]:
-                    targets[f] = world[slot]
+        final_hold = t >= traj.duration and abs(seg.rotation) > 1e-12
+        if final_hold:
+            # After the plan the lag is a steady offset (a COM off the centroid, soft contacts):
+            # integrate it out.
+            self._hold += env.dt * self._lag
+        if rotating or final_hold:
+            corr = self.orientation_gain * self._lag + (self._hold if final_hold else 0.0)
+            psi_cmd = pt.theta + float(np.clip(corr, -self.max_correction, self.max_correction))
+            focus = self._focus_for(seg, psi_cmd)
+            if focus is not None:
+                body = seg.contacts(plan.polygon, focus, traj.finger_radius)
+                world = traj.com + body @ rotation_matrix(psi_cmd).T
+                for slot, f in enumerate(traj.assignments[pt.segment]):
+                    if pt.in_contact[f]:
+                        targets[f] = world[slot]
         return targets + shift
+
+    def _focus_for(self, seg, psi: float) -> np.ndarray | None:
+        """The focus on the segment's straight path, extended past its ends if need be, whose
+        orientation is psi; None if that focus is not strictly permissible."""
+        focus = seg.focus_at_fraction(seg.fraction_at(psi, clip=False))
+        key = (seg.edges, seg.side)
+        geom = self._geoms.get(key)
+        if geom is None:
+            geom = self._geoms[key] = pair_geometry(
+                self.env.polygon, seg.edges, self.env.trajectory.finger_radius
+            )
+        return focus if bool(geom.stable_mask(focus, side=seg.side)) else None
 
     def __call__(self, obs: np.ndarray | None = None) -> np.ndarray:
         """The action for ``obs``; with None, for the env's own observation (useful under

@@ -76,12 +76,13 @@ class Segment:
         psi = math.atan2(-self.side * c[0], -self.side * c[1])
         return lin + math.remainder(psi - lin, 2 * math.pi)
 
-    def fraction_at(self, psi: float) -> float:
+    def fraction_at(self, psi: float, clip: bool = True) -> float:
         """The path fraction at which the focus's orientation is psi (inverse of eq. 12).
 
         The focus ``c0 + s (c1 - c0)`` lies on the line of force of psi when it is parallel to
         ``g_hat(psi)``: ``cross(c0 + s (c1 - c0), g_hat) = 0``, linear in s. For a segment that
-        does not rotate, the fraction is 0 at psi_start.
+        does not rotate, the fraction is 0 at psi_start. ``clip=False`` extends the straight
+        path beyond its ends.
         """
         if abs(self.rotation) <= _PSI_TOL:
             return 0.0
@@ -91,7 +92,7 @@ class Segment:
         if den == 0.0:
             return 0.0
         s = -float(cross2(c0, g)) / den
-        return float(np.clip(s, 0.0, 1.0))
+        return float(np.clip(s, 0.0, 1.0)) if clip else s
 
     def focus_at_psi(self, psi: float) -> np.ndarray:
         """The focus on the segment's path whose equilibrium orientation is psi."""
