@@ -25,9 +25,9 @@ class ScriptedPlanPolicy:
     damped oscillator that a fast correction would excite. The contact fingers of a rotating
     segment are then placed for ``psi_plan + orientation_gain * lag`` (clamped to
     ``max_correction``), at the eq. 17 contacts of the focus a little further along its straight
-    path (extended past its ends while the focus stays strictly permissible). After the plan
-    ends, the lag is also integrated, which removes steady offsets (a COM off the centroid,
-    unequal contact compliance). Every finger is shifted by ``position_gain`` times the COM offset (clamped to
+    path (extended past its ends while the focus, and the focus ``margin`` further on, stay
+    strictly permissible). ``settle_time`` after the plan ends, the remaining lag is integrated
+    instead, which removes steady offsets (a COM off the centroid, unequal contact compliance). Every finger is shifted by ``position_gain`` times the COM offset (clamped to
     3 mm), which undoes the sinking of soft contacts. ``closed_loop=False`` replays the
     trajectory open loop.
     """
@@ -40,6 +40,8 @@ class ScriptedPlanPolicy:
         position_gain: float = 0.5,
         filter_time: float = 0.3,
         max_correction: float = math.radians(2.0),
+        settle_time: float = 0.5,
+        margin: float = math.radians(2.0),
     ):
         self.env = env.unwrapped
         self.closed_loop = bool(closed_loop)
@@ -47,6 +49,8 @@ class ScriptedPlanPolicy:
         self.position_gain = float(position_gain)
         self.filter_time = float(filter_time)
         self.max_correction = float(max_correction)
+        self.settle_time = float(settle_time)
+        self.margin = float(margin)
         self.reset()
 
     def reset(self) -> None:
@@ -81,15 +85,16 @@ class ScriptedPlanPolicy:
         plan = traj.plan
         seg = plan.segments[pt.segment]
         rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
-        final_hold = t >= traj.duration and abs(seg.rotation) > 1e-12
+        final_hold = t >= traj.duration + self.settle_time and abs(seg.rotation) > 1e-12
         if final_hold:
-            # After the plan the lag is a steady offset (a COM off the centroid, soft contacts):
-            # integrate it out.
+            # Once the body has settled after the plan, what lag is left is a steady offset (a
+            # COM off the centroid, unequal contact compliance): integrate it out.
             self._hold += env.dt * self._lag
         if rotating or final_hold:
-            corr = self.orientation_gain * self._lag + (self._hold if final_hold else 0.0)
-            psi_cmd = pt.theta + float(np.clip(corr, -self.max_correction, self.max_correction))
-            focus = self._focus_for(seg, psi_cmd)
+            corr = self._hold if final_hold else self.orientation_gain * self._lag
+            corr = float(np.clip(corr, -self.max_correction, self.max_correction))
+            psi_cmd = pt.theta + corr
+            focus = self._focus_for(seg, psi_cmd, math.copysign(self.margin, corr))
             if focus is not None:
                 body = seg.contacts(plan.polygon, focus, traj.finger_radius)
                 world = traj.com + body @ rotation_matrix(psi_cmd).T
@@ -98,17 +103,17 @@ class ScriptedPlanPolicy:
                         targets[f] = world[slot]
         return targets + shift
 
-    def _focus_for(self, seg, psi: float) -> np.ndarray | None:
+    def _focus_for(self, seg, psi: float, margin: float) -> np.ndarray | None:
         """The focus on the segment's straight path, extended past its ends if need be, whose
-        orientation is psi; None if that focus is not strictly permissible."""
-        focus = seg.focus_at_fraction(seg.fraction_at(psi, clip=False))
+        orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
+        permissible (a correction must not push the body to the edge of its region)."""
         key = (seg.edges, seg.side)
         geom = self._geoms.get(key)
         if geom is None:
-            geom = self._geoms[key] = pair_geometry(
-                self.env.polygon, seg.edges, self.env.trajectory.finger_radius
-            )
-        return focus if bool(geom.stable_mask(focus, side=seg.side)) else None
+            radius = self.env.trajectory.finger_radius
+            geom = self._geoms[key] = pair_geometry(self.env.polygon, seg.edges, radius)
+        foci = [seg.focus_at_fraction(seg.fraction_at(p, clip=False)) for p in (psi, psi + margin)]
+        return foci[0] if bool(geom.stable_mask(np.array(foci), side=seg.side).all()) else None
 
     def __call__(self, obs: np.ndarray | None = None) -> np.ndarray:
         """The action for ``obs``; with None, for the env's own observation (useful under
