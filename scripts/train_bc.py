@@ -1,16 +1,19 @@
 """Behaviour cloning from the planner (ScriptedPlanPolicy as the expert), then optional PPO.
 
-    python scripts/train_bc.py --episodes 40 --epochs 30 --out DIR
+    python scripts/train_bc.py --episodes 40 --epochs 100 --dagger-iters 6 --out DIR
     python scripts/train_bc.py --task handoff --episodes 60 --finetune-timesteps 100000 --out DIR
+    python scripts/train_bc.py --residual --residual-timesteps 20000 --out DIR
 
 The expert runs closed loop on the task with a small reset noise (``--noise`` rad, for varied
-states); its (observation, action) pairs train the actor of an SB3 PPO policy (the Gaussian
-mean, mean squared error, Adam). With ``--finetune-timesteps`` PPO continues from the cloned
-policy. ``--residual`` instead learns a correction added to the expert's action
+states), and on for 50 steps after success (holding still); its (observation, action) pairs
+train the actor of an SB3 PPO policy (the Gaussian mean, mean squared error, Adam).
+``--dagger-iters K`` then runs K rounds of DAgger: the clone acts (the expert, with a share
+that falls from one half to zero), the expert labels every state visited, and the clone is
+retrained on all labels gathered. With ``--finetune-timesteps`` PPO continues from the clone.
+``--residual`` instead learns a correction added to the expert's action
 (``ResidualPolicyWrapper``: the agent sees the env's observation, the env receives
-``clip(expert + agent)``); PPO then trains that residual from zero. Writes ``evaluation.json``
-(BC, fine-tuned or residual agent, and the scripted plan on the same seeds), ``bc_model.zip``
-and ``progress.csv`` / ``learning_curve.png`` when PPO runs.
+``clip(expert + 0.1 * agent)``); PPO trains that residual from a small initial noise. Writes
+``evaluation.json`` (each agent and the scripted plan on the same seeds), the models, and ``progress.csv`` / ``learning_curve.png`` when PPO runs.
 """
 
 from __future__ import annotations
@@ -29,11 +32,13 @@ import rl_common  # noqa: E402 - first: it imports stable_support.envs before mu
 from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
 from train_ppo import TqdmCallback, build_ppo  # noqa: E402
 
+RESIDUAL_SCALE = 0.1  # the residual may change each action by at most this much
+
 
 class ResidualPolicyWrapper(gym.Wrapper):
     """The env with the scripted plan's action added to the agent's: ``clip(expert + action)``."""
 
-    def __init__(self, env: gym.Env, scale: float = 0.5):
+    def __init__(self, env: gym.Env, scale: float = RESIDUAL_SCALE):
         super().__init__(env)
         self.scale = float(scale)
         self.expert = ScriptedPlanPolicy(env)
@@ -166,7 +171,9 @@ def main(argv: list[str] | None = None) -> int:
             key = id(env.unwrapped)
             if key not in experts:
                 experts[key] = ScriptedPlanPolicy(env)
-            return np.clip(experts[key]() + 0.5 * model.predict(obs, deterministic=True)[0], -1, 1)
+            return np.clip(
+                experts[key]() + RESIDUAL_SCALE * model.predict(obs, deterministic=True)[0], -1, 1
+            )
 
         result["residual"] = rl_common.evaluate(spec, residual_act, seeds)
         result["residual_timesteps"] = args.residual_timesteps
@@ -203,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
             result["finetune_timesteps"] = args.finetune_timesteps
     result["scripted"] = rl_common.evaluate(spec, rl_common.scripted_actor(), seeds)
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
-    for who in ("bc", "bc_ppo", "residual", "scripted"):
+    for who in ("bc", "dagger", "bc_ppo", "residual", "scripted"):
         if who in result:
             r = result[who]
             print(

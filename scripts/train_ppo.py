@@ -25,7 +25,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
 
 
-def build_ppo(venv, seed: int, out: Path, n_steps: int, batch_size: int, learning_rate: float):
+def build_ppo(
+    venv,
+    seed: int,
+    out: Path,
+    n_steps: int,
+    batch_size: int,
+    learning_rate: float,
+    log_std_init: float = -1.0,
+):
     from stable_baselines3 import PPO
 
     return PPO(
@@ -38,7 +46,7 @@ def build_ppo(venv, seed: int, out: Path, n_steps: int, batch_size: int, learnin
         gae_lambda=0.95,
         ent_coef=0.0,
         clip_range=0.2,
-        policy_kwargs={"net_arch": [128, 128], "log_std_init": -1.0},
+        policy_kwargs={"net_arch": [128, 128], "log_std_init": log_std_init},
         seed=seed,
         verbose=0,
         device="cpu",
