@@ -56,16 +56,25 @@ def main(argv: list[str] | None = None) -> int:
             if name == "ppo":
                 budget = f"{data['total_timesteps']:,} env steps"
             elif name == "bc":
-                budget = f"{data['transitions']:,} expert transitions" if "dagger" not in data else "40 expert episodes"
+                budget = (
+                    f"{data['transitions']:,} expert transitions"
+                    if "dagger" not in data
+                    else "40 expert episodes"
+                )
             elif name == "dagger":
-                budget = f"{data['dagger_iters']} rounds, {data['transitions']:,} labelled transitions"
+                budget = (
+                    f"{data['dagger_iters']} rounds, {data['transitions']:,} labelled transitions"
+                )
             elif name == "bc_ppo":
                 budget = f"BC + {data['finetune_timesteps']:,} env steps"
             else:
                 budget = f"{data['residual_timesteps']:,} env steps"
             lines.append(row(name, data[name], budget))
     seeds = json.loads((args.runs[0] / "evaluation.json").read_text())["eval_seeds"]
-    lines += ["", f"Evaluation seeds: {seeds[0]} to {seeds[-1]} ({len(seeds)} episodes, deterministic actions)."]
+    lines += [
+        "",
+        f"Evaluation seeds: {seeds[0]} to {seeds[-1]} ({len(seeds)} episodes, deterministic actions).",
+    ]
     print("\n".join(lines))
     return 0
 

@@ -79,6 +79,29 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
     return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)
 
 
+def dagger_round(
+    spec: dict, model, episodes: int, beta: float, seed: int, rng: np.random.Generator
+):
+    """One DAgger round: the learner acts (the expert with probability ``beta`` per step), the
+    expert labels every visited state. The expert can label any state: it reads the plan and
+    the env's own observation, so its label leads back towards the plan."""
+    obs_list, act_list = [], []
+    for k in range(episodes):
+        env = rl_common.make_env(spec)
+        obs, _ = env.reset(seed=seed + k)
+        expert = ScriptedPlanPolicy(env)
+        while True:
+            label = expert()
+            obs_list.append(obs)
+            act_list.append(label)
+            action = label if rng.random() < beta else model.predict(obs, deterministic=True)[0]
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        env.close()
+    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)
+
+
 def clone(
     model, obs: np.ndarray, actions: np.ndarray, epochs: int, batch: int, lr: float, seed: int
 ) -> list[float]:
@@ -124,6 +147,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--residual", action="store_true", help="train a residual on top of the expert with PPO"
     )
+    parser.add_argument(
+        "--dagger-iters", type=int, default=0, help="DAgger rounds after cloning (0: plain BC)"
+    )
+    parser.add_argument(
+        "--dagger-episodes", type=int, default=10, help="learner episodes per DAgger round"
+    )
     parser.add_argument("--residual-timesteps", type=int, default=20_000)
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument("--eval-episodes", type=int, default=20)
@@ -155,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
             n_envs=args.n_envs,
             seed=args.seed,
         )
-        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4)
+        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4, log_std_init=-2.0)
         model.set_logger(configure(str(out), ["csv"]))
         model.learn(
             total_timesteps=args.residual_timesteps,
@@ -196,6 +225,24 @@ def main(argv: list[str] | None = None) -> int:
         )
         result["bc"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
         result["success_rate"] = result["bc"]["success_rate"]
+        if args.dagger_iters > 0:
+            rng = np.random.default_rng(args.seed)
+            for it in range(args.dagger_iters):
+                beta = 0.5 * (1 - it / args.dagger_iters)
+                more = dagger_round(
+                    spec, model, args.dagger_episodes, beta, args.seed + 1000 * (it + 1), rng
+                )
+                obs, actions = np.concatenate([obs, more[0]]), np.concatenate([actions, more[1]])
+                epochs = max(1, args.epochs // 4)
+                losses += clone(
+                    model, obs, actions, epochs, args.batch_size, args.learning_rate, args.seed + it
+                )
+            model.save(str(out / "dagger_model.zip"))
+            result["dagger"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+            result.update(
+                {"dagger_iters": args.dagger_iters, "transitions": int(len(obs)), "bc_loss": losses}
+            )
+            result["success_rate"] = result["dagger"]["success_rate"]
         if args.finetune_timesteps > 0:
             model.set_logger(configure(str(out), ["csv"]))
             model.learn(

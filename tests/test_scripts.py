@@ -163,7 +163,11 @@ def test_train_bc_tiny_run_writes_its_evaluation(tmp_path):
             "--episodes",
             "2",
             "--epochs",
-            "2",
+            "4",
+            "--dagger-iters",
+            "1",
+            "--dagger-episodes",
+            "1",
             "--eval-episodes",
             "1",
             "--out",
@@ -172,6 +176,8 @@ def test_train_bc_tiny_run_writes_its_evaluation(tmp_path):
         tmp_path,
     )
     data = json.loads((out / "evaluation.json").read_text())
-    assert data["transitions"] > 100 and len(data["bc_loss"]) == 2
-    assert data["bc_loss"][1] <= data["bc_loss"][0] * 1.5
+    # 4 epochs of cloning, then 1 DAgger round of 4 // 4 epochs on the grown data set.
+    assert data["transitions"] > 100 and len(data["bc_loss"]) == 5
+    assert data["bc_loss"][3] < data["bc_loss"][0]
+    assert {"bc", "dagger", "scripted"} <= set(data)
     assert data["scripted"]["success_rate"] == 1.0
