@@ -44,7 +44,11 @@ def task_for(env_id: str | None, task: str) -> dict:
         if env_id not in stable_support.envs.ENV_IDS or env_id == "StableSupport/RotateGoal-v0":
             ids = [i for i in stable_support.envs.ENV_IDS if i != "StableSupport/RotateGoal-v0"]
             raise ValueError(f"env id must be one of {', '.join(ids)}, got {env_id!r}")
-        spec = {"env_id": env_id, "kwargs": {}, "max_steps": spec["max_steps"]}
+        spec = {
+            "env_id": env_id,
+            "kwargs": {"reset_noise_scale": NOISE},
+            "max_steps": spec["max_steps"],
+        }
     return spec
 
 

@@ -62,7 +62,7 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
 
     obs_list, act_list = [], []
     for k in tqdm(range(episodes), desc="expert episodes", file=sys.stderr):
-        env = rl_common.make_env(spec, reset_noise_scale=noise)
+        env = rl_common.make_env({**spec, "kwargs": {**spec["kwargs"], "reset_noise_scale": noise}})
         obs, _ = env.reset(seed=seed + k)
         expert = ScriptedPlanPolicy(env)
         after_success = 0
