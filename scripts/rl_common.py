@@ -14,23 +14,25 @@ from stable_support.envs import ScriptedPlanPolicy
 
 DEG = math.pi / 180
 
+# Each task starts with a little pose noise (0.02 rad, 0.2 mm), so that evaluation seeds differ.
+NOISE = 0.02
 TASKS = {
     # One edge pair: the default polygon's first segment of the Fig. 12 rotation, no hand-off.
     "single_pair": {
         "env_id": "StableSupport/Rotate-v0",
-        "kwargs": {"start": -45 * DEG, "goal": 0.0},
+        "kwargs": {"start": -45 * DEG, "goal": 0.0, "reset_noise_scale": NOISE},
         "max_steps": 300,
     },
     # The full Fig. 12 rotation with its hand-offs.
     "handoff": {
         "env_id": "StableSupport/Rotate-v0",
-        "kwargs": {"start": -45 * DEG, "goal": 180 * DEG},
+        "kwargs": {"start": -45 * DEG, "goal": 180 * DEG, "reset_noise_scale": NOISE},
         "max_steps": 1200,
     },
     # A new random polygon and rotation each episode.
     "random": {
         "env_id": "StableSupport/RotateRandom-v0",
-        "kwargs": {"rotation": (45 * DEG, 90 * DEG)},
+        "kwargs": {"rotation": (45 * DEG, 90 * DEG), "reset_noise_scale": NOISE},
         "max_steps": 600,
     },
 }
