@@ -51,8 +51,8 @@ def main(argv: list[str] | None = None) -> int:
                     lines.append(row(name, data[name], "-"))
             baselines_done = True
         for name in ("ppo", "bc", "dagger", "bc_ppo", "residual"):
-            if name not in data:
-                continue
+            if name not in data or (name == "bc" and "dagger" in data):
+                continue  # a DAgger run's plain-BC stage repeats the BC run
             if name == "ppo":
                 budget = f"{data['total_timesteps']:,} env steps"
             elif name == "bc":

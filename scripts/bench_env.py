@@ -7,8 +7,8 @@
   in MuJoCo);
 * the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0);
 * ``gym.make_vec`` sync and async with 1, 2 and 4 envs (total env steps per second);
-* render frames per second at 640x480 and 320x240 (plain, with overlays and caption), and
-  render + H.264 encoding.
+* render frames per second at 640x480 and 320x240 (plain, with overlays and caption, and
+  without shadows), and render + H.264 encoding.
 """
 
 from __future__ import annotations
@@ -149,12 +149,23 @@ def rendering(frames: int) -> list[dict]:
             writer.close()
             encoded = frames / (time.perf_counter() - t0)
         env.close()
+        flat = gym.make(
+            "StableSupport/Rotate-v0", render_mode="rgb_array", width=w, height=h, shadows=False
+        )
+        flat.reset(seed=0)
+        flat.render()
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            flat.render()
+        no_shadow = frames / (time.perf_counter() - t0)
+        flat.close()
         rows.append(
             {
                 "size": f"{w}x{h}",
                 "render_fps": plain,
                 "overlay_fps": decorated,
                 "render_encode_fps": encoded,
+                "no_shadow_fps": no_shadow,
             }
         )
     return rows
@@ -187,12 +198,13 @@ def markdown(r: dict, argv) -> str:
         lines.append(f"| {mode} (env steps/s) | " + " | ".join(f"{v:.0f}" for v in vals) + " |")
     lines += [
         "",
-        "| size | render only (fps) | + overlays and caption (fps) | + H.264 encoding (fps) |",
-        "|---|---:|---:|---:|",
+        "| size | render only (fps) | + overlays and caption (fps) | + H.264 encoding (fps) | render only, shadows=False (fps) |",
+        "|---|---:|---:|---:|---:|",
     ]
     for row in r["render"]:
         lines.append(
-            f"| {row['size']} | {row['render_fps']:.1f} | {row['overlay_fps']:.1f} | {row['render_encode_fps']:.1f} |"
+            f"| {row['size']} | {row['render_fps']:.1f} | {row['overlay_fps']:.1f} | {row['render_encode_fps']:.1f} "
+            f"| {row['no_shadow_fps']:.1f} |"
         )
     lines.append("")
     return "\n".join(lines)
