@@ -6,6 +6,7 @@ import os
 import platform
 import shlex
 import sys
+import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -62,3 +63,13 @@ def record(section: str, marker: str) -> Path:
         text = text.rstrip() + "\n\n" + section.strip() + "\n"
     path.write_text(text)
     return path
+
+
+def best_time(fn, repeats: int) -> float:
+    """The shortest of ``repeats`` wall times of ``fn()`` (s)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best

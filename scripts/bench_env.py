@@ -25,18 +25,9 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import header, record  # noqa: E402
+from _bench import best_time, header, record  # noqa: E402
 
 MARKER = "## Environment: step, reset, vectorisation and rendering"
-
-
-def best(fn, repeats: int) -> float:
-    out = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out = min(out, time.perf_counter() - t0)
-    return out
 
 
 def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
@@ -80,11 +71,11 @@ def policy_and_reset(steps: int, repeats: int) -> dict:
         for _ in range(n):
             policy(o)
 
-    t_policy = best(run_policy, repeats) / n
-    t_reset = best(lambda: env.reset(seed=0), repeats)
+    t_policy = best_time(run_policy, repeats) / n
+    t_reset = best_time(lambda: env.reset(seed=0), repeats)
     rnd = gym.make("StableSupport/RotateRandom-v0")
     seeds = iter(range(10_000))
-    t_random = best(lambda: rnd.reset(seed=next(seeds)), repeats)
+    t_random = best_time(lambda: rnd.reset(seed=next(seeds)), repeats)
     return {
         "policy_us": 1e6 * t_policy,
         "reset_ms": 1e3 * t_reset,

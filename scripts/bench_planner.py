@@ -14,14 +14,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import header, record  # noqa: E402
+from _bench import best_time, header, record  # noqa: E402
 from tqdm import tqdm
 
 
@@ -36,15 +35,6 @@ def plan_or_none(poly: ConvexPolygon, rotation: float, strategy: str):
         return plan_rotation(poly, 0.1, 0.1 + rotation, strategy=strategy)
     except NoPlanError:
         return None
-
-
-def best_time(fn, repeats: int) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:

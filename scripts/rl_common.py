@@ -176,3 +176,22 @@ def learning_curve(csv_path: Path, png_path: Path, title: str) -> Path | None:
     fig.savefig(png_path, dpi=110)
     plt.close(fig)
     return png_path
+
+
+def check_args(parser, args, positive: tuple[str, ...]) -> dict:
+    """Refuse non-positive counts and unknown ids (exit 2, naming the argument), check that
+    stable-baselines3 is installed, and return the task spec."""
+    for name in positive:
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
+    try:
+        spec = task_for(args.env_id, args.task)
+    except ValueError as exc:
+        parser.error(f"argument --env-id: {exc}")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        parser.error(
+            'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
+        )
+    return spec

@@ -159,20 +159,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
-    for name in ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes"):
-        if getattr(args, name) < 1:
-            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
-    try:
-        spec = rl_common.task_for(args.env_id, args.task)
-    except ValueError as exc:
-        parser.error(f"argument --env-id: {exc}")
-    try:
-        from stable_baselines3.common.env_util import make_vec_env
-        from stable_baselines3.common.logger import configure
-    except ImportError:
-        parser.error(
-            'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
-        )
+    spec = rl_common.check_args(
+        parser, args, ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes")
+    )
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.logger import configure
+
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(10_000 + args.seed, 10_000 + args.seed + args.eval_episodes))

@@ -101,29 +101,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--init", type=Path, help="start from this saved model (e.g. a BC policy)")
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
     args = parser.parse_args(argv)
-    for name in (
-        "total_timesteps",
-        "n_envs",
-        "n_steps",
-        "batch_size",
-        "eval_episodes",
-        "checkpoint_every",
-    ):
-        if getattr(args, name) < 1:
-            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
-    try:
-        spec = rl_common.task_for(args.env_id, args.task)
-    except ValueError as exc:
-        parser.error(f"argument --env-id: {exc}")
-    try:
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-        from stable_baselines3.common.env_util import make_vec_env
-        from stable_baselines3.common.logger import configure
-    except ImportError:
-        parser.error(
-            'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
-        )
+    spec = rl_common.check_args(
+        parser,
+        args,
+        (
+            "total_timesteps",
+            "n_envs",
+            "n_steps",
+            "batch_size",
+            "eval_episodes",
+            "checkpoint_every",
+        ),
+    )
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.logger import configure
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
