@@ -50,6 +50,13 @@ def _draw_polygon(ax, poly: ConvexPolygon) -> None:
     ax.plot([0], [0], marker="+", color="black", ms=8, zorder=5)
 
 
+def _square_axes(ax, lim: float) -> None:
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=6)
+
+
 def _draw_region(ax, region, **kw) -> None:
     xy = np.asarray(region.outline) * 1000
     xy = np.vstack([xy, xy[:1]])
@@ -107,10 +114,7 @@ def plot_regions(
             f"{math.degrees(r.psi[0]):.0f}-{math.degrees(r.psi[1]):.0f}" for r in regs
         )
         ax.set_title(f"edges {edges}\npsi {spans} deg", fontsize=8)
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=6)
+        _square_axes(ax, lim)
     fig.suptitle(
         f"Permissible force-focus regions of {poly.name or 'the polygon'} (mm, body frame)\n"
         "blue: focus above the COM; orange: below it, inside the dotted stability circle; dashed: equilibrium cone",
@@ -218,10 +222,7 @@ def plot_plan(plan: Plan):
             f"{j + 1}. edges {seg.edges}: {math.degrees(seg.psi_start):.0f} -> {math.degrees(seg.psi_end):.0f} deg",
             fontsize=8,
         )
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=6)
+        _square_axes(ax, lim)
     fig.suptitle(
         f"{plan.strategy.replace('_', '-')} plan {math.degrees(plan.start):.0f} -> {math.degrees(plan.goal):.0f} deg: "
         "focus paths (red) in their regions, mm",

@@ -195,3 +195,15 @@ def check_args(parser, args, positive: tuple[str, ...]) -> dict:
             'stable-baselines3 is missing: pip install torch==2.13.0 && pip install -e ".[rl]"'
         )
     return spec
+
+
+def report(result: dict, names: tuple[str, ...], out: Path) -> None:
+    """Print one line per evaluated agent and where the evaluation went."""
+    for who in names:
+        if who in result:
+            r = result[who]
+            print(
+                f"{who:>8}: success {100 * r['success_rate']:5.1f} %  drop {100 * r['drop_rate']:5.1f} %  "
+                f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
+            )
+    print(f"wrote {out / 'evaluation.json'}")

@@ -249,14 +249,7 @@ def main(argv: list[str] | None = None) -> int:
             result["finetune_timesteps"] = args.finetune_timesteps
     result["scripted"] = rl_common.evaluate(spec, rl_common.scripted_actor(), seeds)
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
-    for who in ("bc", "dagger", "bc_ppo", "residual", "scripted"):
-        if who in result:
-            r = result[who]
-            print(
-                f"{who:>8}: success {100 * r['success_rate']:5.1f} %  drop {100 * r['drop_rate']:5.1f} %  "
-                f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
-            )
-    print(f"wrote {out / 'evaluation.json'}")
+    rl_common.report(result, ("bc", "dagger", "bc_ppo", "residual", "scripted"), out)
     return 0
 
 

@@ -176,13 +176,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=seeds[0],
         )
         env.close()
-    for who in ("ppo", "scripted", "random"):
-        r = result[who]
-        print(
-            f"{who:>8}: success {100 * r['success_rate']:5.1f} %  drop {100 * r['drop_rate']:5.1f} %  "
-            f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
-        )
-    print(f"wrote {out / 'evaluation.json'}")
+    rl_common.report(result, ("ppo", "scripted", "random"), out)
     return 0
 
 
