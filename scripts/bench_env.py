@@ -201,6 +201,36 @@ def markdown(r: dict, argv) -> str:
     return "\n".join(lines)
 
 
+def plot_scaling(result: dict, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for mode, marker in (("sync", "o"), ("async", "s")):
+        rows = [r for r in result["vector"] if r["mode"] == mode]
+        ax.plot(
+            [r["num_envs"] for r in rows],
+            [r["steps_per_s"] for r in rows],
+            marker=marker,
+            label=mode,
+        )
+    single = result["step"]["env_steps_per_s"]
+    ax.axhline(single, color="k", ls="--", lw=1, label="one env, no wrapper")
+    ax.set_xlabel("number of envs")
+    ax.set_ylabel("env steps per second (all envs)")
+    ax.set_xticks([1, 2, 4])
+    ax.set_title("gym.make_vec throughput on this machine", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "vector_scaling.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -218,6 +248,9 @@ def main(argv: list[str] | None = None) -> int:
         help="first one is the default's row",
     )
     parser.add_argument("--skip-render", action="store_true", help="leave rendering out")
+    parser.add_argument(
+        "--plots", type=Path, help="write the vectorisation scaling plot (PNG) into this directory"
+    )
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
@@ -241,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
     result.setdefault("render", [])
     table = markdown(result, argv)
     print(table)
+    if args.plots and result.get("vector"):
+        print(f"wrote {plot_scaling(result, args.plots)}")
     if args.json:
         args.json.write_text(json.dumps(result, indent=2))
     if args.record:
