@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _bench import best_time, header, record  # noqa: E402
 
 MARKER = "## Environment: step, reset, vectorisation and rendering"
+SEED = 0  # reset seed of every env here (--seed)
 
 
 def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
@@ -35,7 +36,7 @@ def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
     import mujoco
 
     env = gym.make("StableSupport/Rotate-v0", frame_skip=frame_skip).unwrapped
-    env.reset(seed=0)
+    env.reset(seed=SEED)
     action = np.zeros(env.action_space.shape)
     m, d = env.model, env.data
     t_env = t_raw = np.inf
@@ -62,7 +63,7 @@ def policy_and_reset(steps: int, repeats: int) -> dict:
     from stable_support.envs import ScriptedPlanPolicy
 
     env = gym.make("StableSupport/Rotate-v0")
-    obs, _ = env.reset(seed=0)
+    obs, _ = env.reset(seed=SEED)
     policy = ScriptedPlanPolicy(env)
     n = min(steps, 500)
 
@@ -72,7 +73,7 @@ def policy_and_reset(steps: int, repeats: int) -> dict:
             policy(o)
 
     t_policy = best_time(run_policy, repeats) / n
-    t_reset = best_time(lambda: env.reset(seed=0), repeats)
+    t_reset = best_time(lambda: env.reset(seed=SEED), repeats)
     rnd = gym.make("StableSupport/RotateRandom-v0")
     seeds = iter(range(10_000))
     t_random = best_time(lambda: rnd.reset(seed=next(seeds)), repeats)
@@ -93,7 +94,7 @@ def vector_scaling(steps: int) -> list[dict]:
             envs = gym.make_vec(
                 "StableSupport/Rotate-v0", num_envs=n, vectorization_mode=mode, **kwargs
             )
-            envs.reset(seed=0)
+            envs.reset(seed=SEED)
             actions = np.zeros(envs.action_space.shape)
             k = max(50, steps // (2 * n))
             for _ in range(20):
@@ -115,7 +116,7 @@ def rendering(frames: int) -> list[dict]:
     rows = []
     for w, h in ((640, 480), (320, 240)):
         env = gym.make("StableSupport/Rotate-v0", render_mode="rgb_array", width=w, height=h)
-        env.reset(seed=0)
+        env.reset(seed=SEED)
         env.render()  # create the context outside the timing
         t0 = time.perf_counter()
         for _ in range(frames):
@@ -143,7 +144,7 @@ def rendering(frames: int) -> list[dict]:
         flat = gym.make(
             "StableSupport/Rotate-v0", render_mode="rgb_array", width=w, height=h, shadows=False
         )
-        flat.reset(seed=0)
+        flat.reset(seed=SEED)
         flat.render()
         t0 = time.perf_counter()
         for _ in range(frames):
@@ -251,11 +252,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--plots", type=Path, help="write the vectorisation scaling plot (PNG) into this directory"
     )
+    parser.add_argument("--seed", type=int, default=0, help="reset seed of the envs (default 0)")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
     )
     args = parser.parse_args(argv)
+    global SEED
+    SEED = args.seed
     for name in ("steps", "repeats", "frames"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
