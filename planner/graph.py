@@ -342,6 +342,22 @@ def _region_for(node: Node, a: float, b: float, closed: bool) -> Region:
     return best
 
 
+def _segment(
+    region: Region, fa, fb, a: float, b: float, hand_off: str, kept_edge: int | None = None
+) -> Segment:
+    """The segment that moves the focus of ``region`` from ``fa`` (at psi a) to ``fb`` (at b)."""
+    return Segment(
+        edges=region.edges,
+        side=region.side,
+        focus_start=(float(fa[0]), float(fa[1])),
+        focus_end=(float(fb[0]), float(fb[1])),
+        psi_start=a,
+        psi_end=b,
+        hand_off=hand_off,
+        kept_edge=kept_edge,
+    )
+
+
 def _four_finger_plan(
     poly, graph: FourFingerGraph, start, goal, finger_radius, closed
 ) -> Plan | None:
@@ -368,18 +384,8 @@ def _four_finger_plan(
         node = graph.nodes[idx]
         a, b = cuts[j], cuts[j + 1]
         region = _region_for(node, a, b, closed)
-        fa, fb = region.focus_at(a), region.focus_at(b)
-        segments.append(
-            Segment(
-                edges=region.edges,
-                side=region.side,
-                focus_start=(float(fa[0]), float(fa[1])),
-                focus_end=(float(fb[0]), float(fb[1])),
-                psi_start=a,
-                psi_end=b,
-                hand_off="start" if j == 0 else "four_finger",
-            )
-        )
+        kind = "start" if j == 0 else "four_finger"
+        segments.append(_segment(region, region.focus_at(a), region.focus_at(b), a, b, kind))
     return Plan(
         polygon=poly,
         segments=tuple(segments),
@@ -474,18 +480,8 @@ def _three_finger_segments(
         fa = focus_prev if focus_prev is not None else r.focus_at(psi_prev)
         fb = focus_next if focus_next is not None else r.focus_at(psi_next)
         kept = parent[state][1].kept_edge if j > 0 else None
-        segments.append(
-            Segment(
-                edges=r.edges,
-                side=r.side,
-                focus_start=(float(fa[0]), float(fa[1])),
-                focus_end=(float(fb[0]), float(fb[1])),
-                psi_start=psi_prev,
-                psi_end=psi_next,
-                hand_off="start" if j == 0 else "three_finger",
-                kept_edge=kept,
-            )
-        )
+        kind = "start" if j == 0 else "three_finger"
+        segments.append(_segment(r, fa, fb, psi_prev, psi_next, kind, kept))
         psi_prev, focus_prev = psi_next, focus_next
     return Plan(
         polygon=poly,

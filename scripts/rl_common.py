@@ -141,6 +141,25 @@ def scripted_actor() -> Callable:
     return act
 
 
+def residual_actor(model, scale: float) -> Callable:
+    """The scripted plan's action plus ``scale`` times a trained residual, clipped."""
+    scripted = scripted_actor()
+    return lambda env, obs: np.clip(
+        scripted(env, obs) + scale * model.predict(obs, deterministic=True)[0], -1, 1
+    )
+
+
+def learn(model, out: Path, steps: int, title: str, name: str) -> None:
+    """Train with SB3's CSV log and a progress bar; save the model and its learning curve."""
+    from stable_baselines3.common.logger import configure
+    from train_ppo import TqdmCallback
+
+    model.set_logger(configure(str(out), ["csv"]))
+    model.learn(total_timesteps=steps, callback=TqdmCallback.make(steps))
+    model.save(str(out / name))
+    learning_curve(out / "progress.csv", out / "learning_curve.png", title)
+
+
 def random_actor(seed: int) -> Callable:
     rng = np.random.default_rng(seed)
     return lambda env, obs: rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)

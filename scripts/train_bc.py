@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
 from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
-from train_ppo import TqdmCallback, build_ppo  # noqa: E402
+from train_ppo import build_ppo  # noqa: E402
 
 RESIDUAL_SCALE = 0.1  # the residual may change each action by at most this much
 
@@ -163,7 +163,6 @@ def main(argv: list[str] | None = None) -> int:
         parser, args, ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes")
     )
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.logger import configure
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -177,25 +176,14 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
         )
         model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4, log_std_init=-2.0)
-        model.set_logger(configure(str(out), ["csv"]))
-        model.learn(
-            total_timesteps=args.residual_timesteps,
-            callback=TqdmCallback.make(args.residual_timesteps),
+        rl_common.learn(
+            model,
+            out,
+            args.residual_timesteps,
+            "residual PPO on the scripted plan",
+            "residual_model.zip",
         )
-        model.save(str(out / "residual_model.zip"))
-        rl_common.learning_curve(
-            out / "progress.csv", out / "learning_curve.png", "residual PPO on the scripted plan"
-        )
-        experts: dict[int, ScriptedPlanPolicy] = {}
-
-        def residual_act(env, obs):
-            key = id(env.unwrapped)
-            if key not in experts:
-                experts[key] = ScriptedPlanPolicy(env)
-            return np.clip(
-                experts[key]() + RESIDUAL_SCALE * model.predict(obs, deterministic=True)[0], -1, 1
-            )
-
+        residual_act = rl_common.residual_actor(model, RESIDUAL_SCALE)
         result["residual"] = rl_common.evaluate(spec, residual_act, seeds)
         result["residual_timesteps"] = args.residual_timesteps
         result["success_rate"] = result["residual"]["success_rate"]
@@ -236,14 +224,8 @@ def main(argv: list[str] | None = None) -> int:
             )
             result["success_rate"] = result["dagger"]["success_rate"]
         if args.finetune_timesteps > 0:
-            model.set_logger(configure(str(out), ["csv"]))
-            model.learn(
-                total_timesteps=args.finetune_timesteps,
-                callback=TqdmCallback.make(args.finetune_timesteps),
-            )
-            model.save(str(out / "bc_ppo_model.zip"))
-            rl_common.learning_curve(
-                out / "progress.csv", out / "learning_curve.png", "PPO fine-tuning from BC"
+            rl_common.learn(
+                model, out, args.finetune_timesteps, "PPO fine-tuning from BC", "bc_ppo_model.zip"
             )
             result["bc_ppo"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
             result["finetune_timesteps"] = args.finetune_timesteps

@@ -181,3 +181,23 @@ def test_train_bc_tiny_run_writes_its_evaluation(tmp_path):
     assert data["bc_loss"][3] < data["bc_loss"][0]
     assert {"bc", "dagger", "scripted"} <= set(data)
     assert data["scripted"]["success_rate"] == 1.0
+
+
+def test_train_bc_residual_tiny_run(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "residual"
+    args = [
+        "--residual",
+        "--residual-timesteps",
+        "256",
+        "--n-envs",
+        "2",
+        "--eval-episodes",
+        "1",
+        "--out",
+        str(out),
+    ]
+    _run([str(SCRIPTS / "train_bc.py"), *args], tmp_path)
+    data = json.loads((out / "evaluation.json").read_text())
+    assert data["residual_timesteps"] == 256 and data["residual"]["episodes"] == 1
+    assert (out / "residual_model.zip").exists() and (out / "learning_curve.png").exists()
