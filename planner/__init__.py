@@ -1,5 +1,11 @@
-"""Pure geometry of stable support (paper secs. 3-4): numpy and shapely only."""
+"""Pure geometry of stable support (paper secs. 3-4): numpy and shapely only.
 
+Modules by kind: ``geometry`` (planar primitives), ``intervals`` (orientation intervals on the
+circle), ``checks`` (argument checks every layer uses), ``polygon``, ``regions`` (sec. 3),
+``graph`` (sec. 4), ``plan`` and ``trajectory`` (eq. 17).
+"""
+
+from .geometry import cross2, gravity_direction, rotation_matrix, wrap_pi
 from .graph import (
     FourFingerGraph,
     ThreeFingerGraph,
@@ -7,7 +13,8 @@ from .graph import (
     plan_rotation,
     three_finger_graph,
 )
-from .plan import NoPlanError, Plan, PlanValidationError, Segment
+from .intervals import circular_overlap, merge_intervals
+from .plan import NoPlanError, Plan, PlanValidationError, Segment, contact_points
 from .polygon import ConvexPolygon, InvalidPolygonError, random_convex_polygon
 from .regions import (
     ABOVE,
@@ -25,6 +32,13 @@ __all__ = [
     "ABOVE",
     "BELOW",
     "ConvexPolygon",
+    "circular_overlap",
+    "contact_points",
+    "cross2",
+    "gravity_direction",
+    "merge_intervals",
+    "rotation_matrix",
+    "wrap_pi",
     "FourFingerGraph",
     "InvalidPolygonError",
     "NoPlanError",

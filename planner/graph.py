@@ -20,16 +20,12 @@ from functools import cached_property
 
 import numpy as np
 
+from .checks import check_choice, check_number
+from .geometry import TWO_PI
+from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
 from .plan import NoPlanError, Plan, Segment
 from .polygon import ConvexPolygon
-from .regions import (
-    ANGLE_TOL,
-    TWO_PI,
-    Region,
-    _merge,
-    permissible_regions,
-    unsupportable_orientations,
-)
+from .regions import Region, permissible_regions, unsupportable_orientations
 
 __all__ = [
     "FourFingerGraph",
@@ -79,7 +75,7 @@ class FourFingerGraph:
         out = []
         for a in range(len(nodes)):
             for b in range(a + 1, len(nodes)):
-                ov = _circular_overlap(nodes[a].psi, nodes[b].psi)
+                ov = circular_overlap(nodes[a].psi, nodes[b].psi)
                 if ov > ANGLE_TOL or (self.include_boundaries and ov > -ANGLE_TOL):
                     out.append((a, b, max(ov, 0.0)))
         return tuple(out)
@@ -110,14 +106,6 @@ class ThreeFingerGraph:
     transitions: tuple[Transition, ...]
 
 
-def _circular_overlap(a: tuple[float, float], b: tuple[float, float]) -> float:
-    """Largest overlap (rad, may be negative) of two intervals on the circle."""
-    best = -math.inf
-    for shift in (-TWO_PI, 0.0, TWO_PI):
-        best = max(best, min(a[1], b[1] + shift) - max(a[0], b[0] + shift))
-    return best
-
-
 def four_finger_graph(
     poly: ConvexPolygon,
     finger_radius: float = 0.0,
@@ -132,8 +120,8 @@ def four_finger_graph(
         by_pair.setdefault(r.edges, []).append(r)
     nodes: list[Node] = []
     for edges, regs in by_pair.items():
-        for lo, hi in _merge([r.psi for r in regs], closed=False)[0]:
-            members = [r for r in regs if _circular_overlap(r.psi, (lo, hi)) > ANGLE_TOL]
+        for lo, hi in merge_intervals([r.psi for r in regs], closed=False)[0]:
+            members = [r for r in regs if circular_overlap(r.psi, (lo, hi)) > ANGLE_TOL]
             spanning = [r for r in members if r.span >= (hi - lo) - ANGLE_TOL]
             if spanning:
                 rest = [r for r in members if r is not spanning[0]]
@@ -166,7 +154,7 @@ def three_finger_graph(
             shared = set(ra.edges) & set(rb.edges)
             if len(shared) != 1 or ra.side != rb.side:
                 continue
-            if _circular_overlap(ra.psi, rb.psi) <= ANGLE_TOL:
+            if circular_overlap(ra.psi, rb.psi) <= ANGLE_TOL:
                 continue
             hit = _transition(ra, rb, shared.pop())
             if hit is not None:
@@ -209,16 +197,6 @@ def _transition(ra: Region, rb: Region, kept: int):
 
 
 # -- search ------------------------------------------------------------------------------------
-
-
-def _check_angle(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an angle in radians, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be a finite angle in radians, got {value!r}")
-    return v
 
 
 def _deg_ranges(ranges: list[tuple[float, float]]) -> str:
@@ -386,16 +364,7 @@ def _four_finger_plan(
         region = _region_for(node, a, b, closed)
         kind = "start" if j == 0 else "four_finger"
         segments.append(_segment(region, region.focus_at(a), region.focus_at(b), a, b, kind))
-    return Plan(
-        polygon=poly,
-        segments=tuple(segments),
-        start=start,
-        goal=goal,
-        strategy="four_finger",
-        finger_radius=finger_radius,
-        include_boundaries=closed,
-        bottleneck=width,
-    )
+    return _make_plan(poly, segments, start, goal, "four_finger", finger_radius, closed, width)
 
 
 def _three_finger_plan(
@@ -483,12 +452,16 @@ def _three_finger_segments(
         kind = "start" if j == 0 else "three_finger"
         segments.append(_segment(r, fa, fb, psi_prev, psi_next, kind, kept))
         psi_prev, focus_prev = psi_next, focus_next
+    return _make_plan(poly, segments, start, goal, "three_finger", finger_radius, closed, width)
+
+
+def _make_plan(poly, segments, start, goal, strategy, finger_radius, closed, width) -> Plan:
     return Plan(
         polygon=poly,
         segments=tuple(segments),
         start=start,
         goal=goal,
-        strategy="three_finger",
+        strategy=strategy,
         finger_radius=finger_radius,
         include_boundaries=closed,
         bottleneck=width,
@@ -558,16 +531,10 @@ def plan_rotation(
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    start = _check_angle("start", start)
-    goal = _check_angle("goal", goal)
-    if strategy not in STRATEGIES:
-        raise ValueError(
-            f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {strategy!r}"
-        )
-    if direction not in DIRECTIONS:
-        raise ValueError(
-            f"direction must be one of {', '.join(map(repr, DIRECTIONS))}, got {direction!r}"
-        )
+    start = check_number("start", start, unit="rad")
+    goal = check_number("goal", goal, unit="rad")
+    check_choice("strategy", strategy, STRATEGIES)
+    check_choice("direction", direction, DIRECTIONS)
     closed = bool(include_boundaries)
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)

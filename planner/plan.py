@@ -17,15 +17,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .polygon import ConvexPolygon, cross2
-from .regions import BELOW, PairGeometry, gravity_direction, pair_geometry
+from .geometry import cross2, gravity_direction
+from .polygon import ConvexPolygon
+from .regions import BELOW, PairGeometry, pair_geometry
 
-__all__ = ["HAND_OFF_KINDS", "NoPlanError", "Plan", "PlanValidationError", "Segment"]
+__all__ = [
+    "HAND_OFF_KINDS",
+    "NoPlanError",
+    "contact_points",
+    "Plan",
+    "PlanValidationError",
+    "Segment",
+]
 
 HAND_OFF_KINDS = ("start", "four_finger", "three_finger")
 """How a segment is entered: the plan's first support, or one of the two hand-off kinds."""
 
 _PSI_TOL = 1e-9
+
+
+def contact_points(
+    poly: ConvexPolygon, edges: tuple[int, int], focus: np.ndarray, finger_radius: float = 0.0
+) -> np.ndarray:
+    """(2, 2) body-frame tip centres that put the force focus at ``focus`` on ``edges``
+    (the bracket of paper eq. 17): ``-(d_j + R) n_j + (c . t_j) t_j`` for each edge j, the
+    focus's projection onto the edge line offset outward by the tip radius R."""
+    focus = np.asarray(focus, dtype=float)
+    idx = list(edges)
+    n, t = poly.normals[idx], poly.tangents[idx]
+    d = poly.distances[idx] + finger_radius
+    return -d[:, None] * n + (t @ focus)[:, None] * t
 
 
 class NoPlanError(ValueError):
@@ -106,11 +127,7 @@ class Segment:
         The projection of the focus onto each edge line, offset outward by the tip radius:
         ``-(d_j + R) n_j + (c . t_j) t_j``.
         """
-        focus = np.asarray(focus, dtype=float)
-        idx = list(self.edges)
-        n, t = poly.normals[idx], poly.tangents[idx]
-        d = poly.distances[idx] + finger_radius
-        return -d[:, None] * n + (t @ focus)[:, None] * t
+        return contact_points(poly, self.edges, focus, finger_radius)
 
     def to_dict(self) -> dict:
         return {

@@ -13,6 +13,8 @@ from functools import cached_property
 import numpy as np
 import shapely
 
+from .geometry import cross2
+
 __all__ = ["ConvexPolygon", "InvalidPolygonError", "cross2", "random_convex_polygon"]
 
 # Relative tolerances, scaled by the polygon's size where they compare lengths.
@@ -24,13 +26,6 @@ _PARALLEL_TOL = 1e-12
 
 class InvalidPolygonError(ValueError):
     """Raised for vertex data that do not describe a proper convex polygon."""
-
-
-def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z component of the planar cross product ``a x b`` (broadcasts over leading axes)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def _as_vertex_array(vertices: object) -> np.ndarray:
@@ -174,6 +169,31 @@ class ConvexPolygon:
         poly = cls(load_polygon_vertices(name), density=density)
         poly.name = name
         return poly
+
+    @classmethod
+    def coerce(cls, polygon: object, default: str | None = None) -> ConvexPolygon:
+        """A ConvexPolygon from a ConvexPolygon (returned as is), a library name, or an (n, 2)
+        vertex array (m); None gives the library polygon ``default`` where one is named.
+
+        Raises ValueError naming the library's polygons for an unknown name, and
+        InvalidPolygonError (a ValueError) naming the problem for bad vertices.
+        """
+        if polygon is None and default is not None:
+            polygon = default
+        if isinstance(polygon, cls):
+            return polygon
+        if isinstance(polygon, str):
+            names = cls.names()
+            if polygon not in names:
+                raise ValueError(
+                    f"polygon {polygon!r} is not a library name; available: {', '.join(names)}"
+                )
+            return cls.from_name(polygon)
+        if polygon is None:
+            raise ValueError(
+                "polygon must be a ConvexPolygon, a library name or (n, 2) vertices, got None"
+            )
+        return cls(polygon)
 
     @staticmethod
     def names() -> list[str]:

@@ -32,6 +32,9 @@ from functools import cached_property
 import numpy as np
 import shapely
 
+from .checks import check_number
+from .geometry import TWO_PI, gravity_direction, wrap_pi
+from .intervals import ANGLE_TOL, merge_intervals
 from .polygon import ConvexPolygon
 
 __all__ = [
@@ -48,8 +51,6 @@ __all__ = [
     "unsupportable_orientations",
 ]
 
-TWO_PI = 2.0 * math.pi
-
 BELOW = 1
 """``Region.side`` of foci on the gravity side of the centre of mass (``r > 0`` in eq. 12)."""
 ABOVE = -1
@@ -57,19 +58,6 @@ ABOVE = -1
 
 # Segments of the inscribed polygon that draws a whole stability circle.
 _CIRCLE_SEGMENTS = 1024
-# Interval end points closer than this (rad) are taken as the same angle.
-ANGLE_TOL = 1e-9
-
-
-def _wrap_pi(a: float | np.ndarray) -> float | np.ndarray:
-    """Wrap angles to [-pi, pi)."""
-    return np.mod(np.asarray(a) + math.pi, TWO_PI) - math.pi
-
-
-def gravity_direction(psi: float | np.ndarray) -> np.ndarray:
-    """The unit gravity direction in the body frame at orientation psi (paper eq. 1)."""
-    psi = np.asarray(psi, dtype=float)
-    return -np.stack([np.sin(psi), np.cos(psi)], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,7 +123,7 @@ class PairGeometry:
         """psi of foci on ``side`` (eq. 12), in ``psi_lo + [-pi, pi)``; no range check."""
         focus = np.asarray(focus, dtype=float)
         psi = np.arctan2(-side * focus[..., 0], -side * focus[..., 1])
-        return self.psi_lo + _wrap_pi(psi - self.psi_lo)
+        return self.psi_lo + wrap_pi(psi - self.psi_lo)
 
     def in_psi_range(self, psi: float, closed: bool = False) -> bool:
         """Whether psi (any representative mod 2 pi) is in the usable range: the equilibrium
@@ -209,7 +197,7 @@ def pair_geometry(
 ) -> PairGeometry:
     """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
     i, k = poly.edge_pair(*edges)
-    finger_radius = _check_radius(finger_radius)
+    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
     idx = [i, k]
     tangents = poly.tangents[idx]
     starts = poly.vertices[idx]
@@ -296,7 +284,7 @@ class Region:
     def unwrap_psi(self, psi: float) -> float:
         """The representative of psi mod 2 pi nearest the middle of ``self.psi``."""
         mid = 0.5 * (self.psi[0] + self.psi[1])
-        return float(mid + _wrap_pi(psi - mid))
+        return float(mid + wrap_pi(psi - mid))
 
     def chord(self, psi: float) -> tuple[np.ndarray, np.ndarray] | None:
         """End points (body frame) of the region's intersection with the line of force at psi.
@@ -319,18 +307,6 @@ class Region:
     def orientation(self, focus: np.ndarray) -> float:
         """The equilibrium orientation (eq. 12) of a focus of this region, unwrapped near psi."""
         return self.unwrap_psi(float(self.geometry.orientation_of(focus, self.side)))
-
-
-def _check_radius(finger_radius: float) -> float:
-    try:
-        r = float(finger_radius)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"finger_radius must be a number >= 0 (m), got {finger_radius!r}"
-        ) from None
-    if not math.isfinite(r) or r < 0:
-        raise ValueError(f"finger_radius must be a finite number >= 0 (m), got {finger_radius!r}")
-    return r
 
 
 def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
@@ -578,7 +554,7 @@ def permissible_regions(
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    finger_radius = _check_radius(finger_radius)
+    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
     if max_force_ratio is not None:
         try:
             max_force_ratio = float(max_force_ratio)
@@ -674,55 +650,6 @@ def equilibrium_orientation(
     return geom.psi_lo + float(np.clip(d, 0.0, geom.psi_span))
 
 
-def _merge(
-    intervals: list[tuple[float, float]], closed: bool
-) -> tuple[list[tuple[float, float]], bool]:
-    """Union of intervals on the circle, as sorted (lo, hi) with lo in [0, 2 pi), and whether
-    the union is the whole circle (then the list is ``[(0, 2 pi)]``).
-
-    Open intervals that only touch stay separate (the shared end point is not covered); closed
-    ones merge.
-    """
-    if not intervals:
-        return [], False
-    ivs = sorted(
-        (float(np.mod(lo, TWO_PI)), float(np.mod(lo, TWO_PI)) + (hi - lo)) for lo, hi in intervals
-    )
-    # Unroll onto [0, 4 pi) so wrapping intervals merge with the ones they reach.
-    ext = ivs + [(lo + TWO_PI, hi + TWO_PI) for lo, hi in ivs]
-    merged: list[list[float]] = []
-    for lo, hi in ext:
-        joins = (
-            lo < merged[-1][1] - ANGLE_TOL or (closed and lo <= merged[-1][1] + ANGLE_TOL)
-            if merged
-            else False
-        )
-        if joins:
-            merged[-1][1] = max(merged[-1][1], hi)
-        else:
-            merged.append([lo, hi])
-    full = TWO_PI - ANGLE_TOL if closed else TWO_PI + ANGLE_TOL
-    for lo, hi in merged:
-        if hi - lo >= full:
-            return [(0.0, TWO_PI)], True
-    # Keep one copy of each interval: those starting in [0, 2 pi), dropping ones that are
-    # covered by a wrapping predecessor.
-    out = []
-    for lo, hi in merged:
-        if lo >= TWO_PI:
-            break
-        out.append((lo, hi))
-    if len(out) > 1:
-        first_lo = out[0][0] + TWO_PI
-        last = out[-1]
-        joins = first_lo < last[1] - ANGLE_TOL or (closed and first_lo <= last[1] + ANGLE_TOL)
-        if joins:
-            # The last interval wraps into the first: fold them together.
-            out[-1] = (last[0], max(last[1], out[0][1] + TWO_PI))
-            out = out[1:]
-    return out, False
-
-
 def supportable_orientations(
     poly: ConvexPolygon,
     finger_radius: float = 0.0,
@@ -739,7 +666,7 @@ def supportable_orientations(
     """
     if regions is None:
         regions = permissible_regions(poly, finger_radius, include_boundaries)
-    return _merge([r.psi for r in regions], closed=include_boundaries)[0]
+    return merge_intervals([r.psi for r in regions], closed=include_boundaries)[0]
 
 
 def unsupportable_orientations(
@@ -755,7 +682,7 @@ def unsupportable_orientations(
     """
     if regions is None:
         regions = permissible_regions(poly, finger_radius, include_boundaries)
-    sup, full = _merge([r.psi for r in regions], closed=include_boundaries)
+    sup, full = merge_intervals([r.psi for r in regions], closed=include_boundaries)
     if full:
         return []
     if not sup:

@@ -26,18 +26,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import check_integer, check_number
+from .geometry import rotation_matrix
 from .plan import Plan, Segment
 
-__all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory", "rotation_matrix"]
+__all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
 _PSI_STEP = math.radians(0.5)  # resolution of the rotation's time law
 _TABLE_TRAVEL = 5e-4  # most contact travel (m) in one step of that table
-
-
-def rotation_matrix(theta: float) -> np.ndarray:
-    """CCW rotation by theta."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass(frozen=True)
@@ -85,9 +81,6 @@ class TrajectoryPoint:
         theta: planned body orientation (rad, unwrapped).
         fingers: (n, 2) tip centres in the world plane (m).
         in_contact: (n,) whether each finger is at its planned contact.
-        contacts_body: (n, 2) planned tip centres in the body frame for fingers in contact
-            (NaN for the others), for controllers that correct the world targets from the
-            observed pose.
         segment: index of the plan segment that holds the body.
     """
 
@@ -95,7 +88,6 @@ class TrajectoryPoint:
     theta: float
     fingers: np.ndarray
     in_contact: np.ndarray
-    contacts_body: np.ndarray
     segment: int
 
 
@@ -155,49 +147,36 @@ class FingerTrajectory:
         n = self.n_fingers
         fingers = np.empty((n, 2))
         in_contact = np.zeros(n, dtype=bool)
-        body = np.full((n, 2), np.nan)
         for f in range(n):
-            pos, contact = self._finger_at(f, t, theta)
-            fingers[f] = pos
-            if contact is not None:
-                in_contact[f] = True
-                body[f] = contact
-        return TrajectoryPoint(t, theta, fingers, in_contact, body, seg_idx)
+            fingers[f], in_contact[f] = self._finger_at(f, t)
+        return TrajectoryPoint(t, theta, fingers, in_contact, seg_idx)
 
-    def _finger_at(self, f: int, t: float, theta: float) -> tuple[np.ndarray, np.ndarray | None]:
+    def _finger_at(self, f: int, t: float) -> tuple[np.ndarray, bool]:
+        """Finger f's planned tip centre at time t, and whether it is at a contact then."""
         last = None
         for leg in self.legs[f]:
             if t < leg.t0:
                 break
             last = leg
             if t <= leg.t1:
-                return self._eval(leg, t, theta)
+                return self._eval(leg, t)
         if last is None:
-            first = self.plan.segments[0]
-            if f in self.assignments[0]:
-                body = self._contact_body(first, first.edges[self.assignments[0].index(f)], 0.0)
-                return self.start_positions[f].copy(), body
-            return self.start_positions[f].copy(), None
+            return self.start_positions[f].copy(), f in self.assignments[0]
         # Between legs a finger holds the end of its last one.
-        return self._eval(
-            last, last.t1, self.theta_at(last.t1)[0] if last.kind == "contact" else theta
-        )
+        return self._eval(last, last.t1)
 
-    def _eval(self, leg: _Leg, t: float, theta: float) -> tuple[np.ndarray, np.ndarray | None]:
+    def _eval(self, leg: _Leg, t: float) -> tuple[np.ndarray, bool]:
         u = 1.0 if leg.t1 <= leg.t0 else (t - leg.t0) / (leg.t1 - leg.t0)
         if leg.kind == "line":
-            pos = (1 - u) * leg.p0 + u * leg.p1
-            if leg.in_contact:
-                return pos, rotation_matrix(-theta) @ (pos - self.com)
-            return pos, None
+            return (1 - u) * leg.p0 + u * leg.p1, leg.in_contact
         if leg.kind == "arc":
             a = leg.a0 + u * (leg.a1 - leg.a0)
-            return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), None
+            return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), False
         seg = self.plan.segments[leg.segment]
         rot = self._rotation_at(t)
         frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
         body = self._contact_body(seg, leg.edge, frac)
-        return self.com + rotation_matrix(seg.psi_at_fraction(frac)) @ body, body
+        return self.com + rotation_matrix(seg.psi_at_fraction(frac)) @ body, True
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),
@@ -237,7 +216,6 @@ def _exit_distance(q: np.ndarray, direction: np.ndarray, com: np.ndarray, radius
 class _Builder:
     def __init__(self, plan, n_fingers, com, radius, keep_out, omega, vmax, approach_speed):
         self.plan = plan
-        self.n = n_fingers
         self.com = com
         self.radius = radius
         self.keep_out = keep_out
@@ -294,6 +272,49 @@ class _Builder:
             ]
         )
         return pts, psis
+
+    def hand_off(
+        self, j: int, seg: Segment, nxt: Segment, assignments, t: float, dwell: float
+    ) -> float:
+        """The hand-off from segment j to the next at ``seg.psi_end`` (Fig. 8: receivers touch
+        before releasers retract); returns the time it ends."""
+        plan = self.plan
+        psi = seg.psi_end
+        receivers = [f for f in assignments[j + 1] if f not in assignments[j]]
+        releasers = [f for f in assignments[j] if f not in assignments[j + 1]]
+        targets = _world_contacts(plan, nxt, nxt.focus_start, psi, self.com, self.radius)
+        # Receivers: along the circle to where the approach line leaves it (they may have set
+        # off during the rotation), then in along the edge normal.
+        arrive = t
+        entry_points = {}
+        for f in receivers:
+            slot = assignments[j + 1].index(f)
+            q = targets[slot]
+            n_w = _world_normal(plan, nxt.edges[slot], psi)
+            entry = q - _exit_distance(q, -n_w, self.com, self.keep_out) * n_w
+            entry_points[f] = q
+            arrive = max(arrive, self.travel_on_circle(f, entry, self.free_at[f]))
+        touched = {f: self.line(f, entry_points[f], arrive, self.v_app) for f in receivers}
+        # All fingers hold together for a dwell, so that the load passes to the receivers.
+        touch = max(touched.values(), default=arrive) + dwell
+        # Releasers: only once the receivers touch, out along their normals to the circle.
+        done = touch
+        for f in releasers:
+            slot = assignments[j].index(f)
+            p = self.pos[f]
+            n_w = _world_normal(plan, seg.edges[slot], psi)
+            out = p - _exit_distance(p, -n_w, self.com, self.keep_out) * n_w
+            self.hold(f, t, touch)
+            self.free_at[f] = self.line(f, out, touch, self.v_app)
+            done = max(done, self.free_at[f])
+        for f in receivers:
+            self.hold(f, touched[f], done)
+        for f in assignments[j]:
+            if f in assignments[j + 1]:
+                self.hold(f, t, done)  # the kept contact of a three-finger hand-off
+        if done > t:
+            self.holds.append((t, done, psi, j + 1))
+        return done
 
     def rotation(self, j: int, seg: Segment, fingers: tuple[int, int], t0: float) -> float:
         """Carry the body through segment j with its contact fingers; returns the end time.
@@ -381,25 +402,21 @@ def finger_trajectory(
         finger_radius: tip radius for eq. 17 (m); defaults to the plan's.
     """
     need = 4 if plan.strategy == "four_finger" else 3
-    if n_fingers is None:
-        n_fingers = need
-    if not isinstance(n_fingers, (int, np.integer)) or n_fingers < need:
-        raise ValueError(
-            f"n_fingers must be an integer >= {need} for a {plan.strategy} plan, got {n_fingers!r}"
-        )
-    for name, val in (
-        ("angular_speed", angular_speed),
-        ("max_finger_speed", max_finger_speed),
-        ("margin", margin),
-    ):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be a finite number > 0, got {val!r}")
-    if not (isinstance(dwell, (int, float)) and math.isfinite(dwell) and dwell >= 0):
-        raise ValueError(f"dwell must be a finite number >= 0, got {dwell!r}")
-    if approach_speed is None:
-        approach_speed = 0.5 * max_finger_speed
-    if not (math.isfinite(approach_speed) and 0 < approach_speed <= max_finger_speed):
-        raise ValueError(f"approach_speed must be in (0, max_finger_speed], got {approach_speed!r}")
+    n_fingers = check_integer("n_fingers", need if n_fingers is None else n_fingers, lo=need)
+    angular_speed = check_number("angular_speed", angular_speed, lo=0.0, lo_open=True, unit="rad/s")
+    max_finger_speed = check_number(
+        "max_finger_speed", max_finger_speed, lo=0.0, lo_open=True, unit="m/s"
+    )
+    margin = check_number("margin", margin, lo=0.0, lo_open=True, unit="m")
+    dwell = check_number("dwell", dwell, lo=0.0, unit="s")
+    approach_speed = check_number(
+        "approach_speed",
+        0.5 * max_finger_speed if approach_speed is None else approach_speed,
+        lo=0.0,
+        hi=max_finger_speed,
+        lo_open=True,
+        unit="m/s, at most max_finger_speed",
+    )
     radius = plan.finger_radius if finger_radius is None else float(finger_radius)
     com = np.asarray(com, dtype=float).reshape(2)
     keep_out = plan.polygon.circumradius + radius + margin
@@ -426,43 +443,7 @@ def finger_trajectory(
         t = b.rotation(j, seg, assignments[j], t)
         if j + 1 == len(segs):
             break
-        nxt = segs[j + 1]
-        psi = seg.psi_end
-        receivers = [f for f in assignments[j + 1] if f not in assignments[j]]
-        releasers = [f for f in assignments[j] if f not in assignments[j + 1]]
-        targets = _world_contacts(plan, nxt, nxt.focus_start, psi, com, radius)
-        # Receivers: along the circle to where the approach line leaves it (they may have set
-        # off during the rotation), then in along the edge normal.
-        arrive = t
-        entry_points = {}
-        for f in receivers:
-            slot = assignments[j + 1].index(f)
-            q = targets[slot]
-            n_w = _world_normal(plan, nxt.edges[slot], psi)
-            entry = q - _exit_distance(q, -n_w, com, keep_out) * n_w
-            entry_points[f] = q
-            arrive = max(arrive, b.travel_on_circle(f, entry, b.free_at[f]))
-        touched = {f: b.line(f, entry_points[f], arrive, approach_speed) for f in receivers}
-        # All fingers hold together for a dwell, so that the load passes to the receivers.
-        touch = max(touched.values(), default=arrive) + dwell
-        # Releasers: only once the receivers touch, out along their normals to the circle.
-        done = touch
-        for f in releasers:
-            slot = assignments[j].index(f)
-            p = b.pos[f]
-            n_w = _world_normal(plan, seg.edges[slot], psi)
-            out = p - _exit_distance(p, -n_w, com, keep_out) * n_w
-            b.hold(f, t, touch)
-            b.free_at[f] = b.line(f, out, touch, approach_speed)
-            done = max(done, b.free_at[f])
-        for f in receivers:
-            b.hold(f, touched[f], done)
-        for f in assignments[j]:
-            if f in assignments[j + 1]:
-                b.hold(f, t, done)  # the kept contact of a three-finger hand-off
-        if done > t:
-            b.holds.append((t, done, psi, j + 1))
-        t = done
+        t = b.hand_off(j, seg, segs[j + 1], assignments, t, dwell)
     for f in range(n_fingers):
         b.legs[f].sort(key=lambda leg: leg.t0)
     return FingerTrajectory(

@@ -136,8 +136,8 @@ def test_zero_rotation_plan_holds_the_start():
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"start": float("nan")}, "start must be a finite angle"),
-        ({"goal": "up"}, "goal must be an angle"),
+        ({"start": float("nan")}, "start must be a finite number"),
+        ({"goal": "up"}, "goal must be a number"),
         ({"strategy": "five_finger"}, "strategy must be one of 'four_finger', 'three_finger'"),
         ({"direction": "left"}, "direction must be one of"),
         ({"finger_radius": -1.0}, "finger_radius"),

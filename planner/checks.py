@@ -1,0 +1,123 @@
+"""Argument checks shared by every layer: each returns the cleaned value or raises a
+``ValueError`` that names the argument, the accepted values and what it got.
+
+>>> check_number("finger_radius", 0.003, lo=0.0, unit="m")
+0.003
+>>> check_number("finger_radius", -1, lo=0.0, unit="m")
+Traceback (most recent call last):
+...
+ValueError: finger_radius must be a finite number in [0.0, inf] (m), got -1
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+__all__ = ["check_choice", "check_integer", "check_number", "check_pair", "check_unknown"]
+
+
+def _is_real(value: object) -> bool:
+    return not isinstance(value, (bool, np.bool_)) and isinstance(
+        value, (int, float, np.integer, np.floating)
+    )
+
+
+def check_number(
+    name: str,
+    value: object,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
+    """A finite real in ``[lo, hi]`` (either end open or absent), as a float."""
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number{_unit(unit)}, got {value!r}") from None
+    bad = (
+        not math.isfinite(v)
+        or (lo is not None and (v < lo or (lo_open and v == lo)))
+        or (hi is not None and (v > hi or (hi_open and v == hi)))
+    )
+    if bad:
+        rng = (
+            ""
+            if lo is None and hi is None
+            else f" in {'(' if lo_open else '['}{lo if lo is not None else '-inf'}, "
+            f"{hi if hi is not None else 'inf'}{')' if hi_open else ']'}"
+        )
+        raise ValueError(f"{name} must be a finite number{rng}{_unit(unit)}, got {value!r}")
+    return v
+
+
+def check_integer(name: str, value: object, lo: int | None = None, hi: int | None = None) -> int:
+    """An integer (not a bool) in ``[lo, hi]``."""
+    ok = not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, np.integer))
+    if ok:
+        ok = (lo is None or value >= lo) and (hi is None or value <= hi)  # type: ignore[operator]
+    if not ok:
+        if lo is not None and hi is not None:
+            rng = f"in [{lo}, {hi}]"
+        elif lo is not None:
+            rng = f">= {lo}"
+        elif hi is not None:
+            rng = f"<= {hi}"
+        else:
+            rng = ""
+        raise ValueError(f"{name} must be an integer {rng}, got {value!r}".replace("  ", " "))
+    return int(value)  # type: ignore[arg-type]
+
+
+def check_choice(name: str, value: object, choices: Iterable[object]) -> object:
+    """One of ``choices``."""
+    choices = tuple(choices)
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+def check_pair(
+    name: str, value: object, lo: float, hi: float, integer: bool = False, unit: str = ""
+) -> tuple:
+    """A pair ``(a, b)`` with ``lo <= a <= b <= hi``: integers, or finite reals."""
+    try:
+        a, b = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (lo, hi){_unit(unit)}, got {value!r}") from None
+    if integer:
+        ok = all(
+            not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, np.integer)) for x in (a, b)
+        )
+        if not ok:
+            raise ValueError(f"{name} must be a pair of integers (lo, hi), got {value!r}")
+        a, b = int(a), int(b)
+    else:
+        if not (_is_real(a) and _is_real(b)):
+            raise ValueError(
+                f"{name} must be a pair of numbers (lo, hi){_unit(unit)}, got {value!r}"
+            )
+        a, b = float(a), float(b)
+    if not (math.isfinite(a) and math.isfinite(b) and lo <= a <= b <= hi):
+        raise ValueError(
+            f"{name} must satisfy {lo} <= lo <= hi <= {hi}{_unit(unit)}, got {value!r}"
+        )
+    return a, b
+
+
+def check_unknown(owner: str, given: Iterable[str], accepted: Iterable[str]) -> None:
+    """Refuse keyword arguments outside ``accepted``, listing the accepted ones."""
+    unknown = sorted(set(given) - set(accepted))
+    if unknown:
+        raise ValueError(
+            f"{owner}: unknown argument(s) {', '.join(map(repr, unknown))}; "
+            f"accepted: {', '.join(sorted(accepted))}"
+        )
+
+
+def _unit(unit: str) -> str:
+    return f" ({unit})" if unit else ""
