@@ -11,15 +11,27 @@ import_mujoco()
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
+from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig  # noqa: E402
 from .model import build_model, build_spec, model_xml, write_model_xml  # noqa: E402
+from .observation import ObservationLayout  # noqa: E402
+from .physics import Physics  # noqa: E402
 from .policies import ScriptedPlanPolicy  # noqa: E402
 from .randomization import DomainRandomization  # noqa: E402
 from .rotate import StableSupportRotateEnv  # noqa: E402
+from .task import GoalTask, RandomPolygonTask, RotationTask  # noqa: E402
 from .variants import StableSupportRotateGoalEnv, StableSupportRotateRandomEnv  # noqa: E402
 
 __all__ = [
     "ENV_IDS",
     "DomainRandomization",
+    "GoalTask",
+    "GoalTaskConfig",
+    "ObservationLayout",
+    "Physics",
+    "RandomPolygonTask",
+    "RandomTaskConfig",
+    "RotateConfig",
+    "RotationTask",
     "ScriptedPlanPolicy",
     "StableSupportRotateEnv",
     "StableSupportRotateGoalEnv",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from stable_support.planner import rotation_matrix
 from stable_support.planner.regions import pair_geometry
-from stable_support.planner.trajectory import rotation_matrix
 
 __all__ = ["ScriptedPlanPolicy"]
 
@@ -71,12 +71,12 @@ class ScriptedPlanPolicy:
         targets = pt.fingers.copy()
         if not self.closed_loop:
             return targets
-        n = env.n_fingers
         if env.elapsed < self._last_time:
             self.reset()
         self._last_time = env.elapsed
-        theta_obs = env.goal - float(obs[9 + 3 * n])
-        com_obs = np.asarray(obs[0:2], dtype=float)
+        layout = env.layout
+        theta_obs = env.goal - float(obs[layout.angle_error])
+        com_obs = np.asarray(obs[layout.com], dtype=float)
         now, _ = traj.theta_at(env.elapsed)
         alpha = min(1.0, env.dt / self.filter_time)
         self._lag += alpha * ((now - theta_obs) - self._lag)
@@ -119,9 +119,12 @@ class ScriptedPlanPolicy:
         """The action for ``obs``; with None, for the env's own observation (useful under
         wrappers that transform what the agent sees)."""
         env = self.env
-        n = env.n_fingers
-        obs = env.observation() if obs is None else np.asarray(obs, dtype=float)
-        current = obs[7 : 7 + 2 * n].reshape(n, 2) + obs[0:2]
+        layout = env.layout
+        obs = env.observation() if obs is None else obs
+        if isinstance(obs, dict):  # the goal env's observation
+            obs = obs["observation"]
+        obs = np.asarray(obs, dtype=float)
+        current = obs[layout.fingers].reshape(-1, 2) + obs[layout.com]
         target = self.targets(obs, env.elapsed + env.dt)
         velocity = (target - current) / env.dt
         return np.clip(velocity / env.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()

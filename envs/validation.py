@@ -5,13 +5,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
-from stable_support.planner import ConvexPolygon, equilibrium_orientation
+from stable_support.planner import (
+    ConvexPolygon,
+    contact_points,
+    equilibrium_orientation,
+    rotation_matrix,
+)
 from stable_support.planner.regions import pair_geometry
-from stable_support.planner.trajectory import rotation_matrix
 
-from .model import build_model
+from .physics import Physics
 
 __all__ = ["HoldResult", "hold_test"]
 
@@ -49,25 +52,20 @@ def hold_test(
             raise ValueError(
                 f"focus {np.asarray(focus).tolist()} has no equilibrium orientation on edges {edges}"
             )
-    m = build_model(poly, n_fingers=2, finger_radius=finger_radius, finger_mode=finger_mode)
-    d = mujoco.MjData(m)
-    geom = pair_geometry(poly, edges, finger_radius)
-    focus = np.asarray(focus, dtype=float)
-    for j, e in enumerate(geom.edges):
-        n, t = poly.normals[e], poly.tangents[e]
-        w = rotation_matrix(psi) @ (-(poly.distances[e] + finger_radius) * n + (focus @ t) * t)
-        d.mocap_pos[j] = [w[0], 0, w[1]]
-    if finger_mode == "weld":
-        for j in range(2):
-            d.qpos[m.joint(f"tip{j}_x").qposadr[0]] = d.mocap_pos[j][0]
-            d.qpos[m.joint(f"tip{j}_z").qposadr[0]] = d.mocap_pos[j][2] - 0.5
-    d.qpos[2] = psi
-    d.qvel[2] = kick
-    mujoco.mj_forward(m, d)
+    physics = Physics(poly, 2, finger_radius, finger_mode)
+    edges = pair_geometry(poly, edges, finger_radius).edges
+    tips = contact_points(poly, edges, np.asarray(focus, dtype=float), finger_radius)
+    world = tips @ rotation_matrix(psi).T
+    physics.set_fingers(world)
+    physics.place_tips(world)
+    physics.qpos[2] = psi
+    physics.qvel[2] = kick
+    physics.forward()
+    m, d = physics.model, physics.data
     steps = int(round(seconds / m.opt.timestep))
     chunk = 100
     for _ in range(0, steps, chunk):
-        mujoco.mj_step(m, d, nstep=chunk)
+        physics.step(chunk)
         if d.qpos[1] < -0.05:
             return HoldResult(False, math.nan, True)
     err = math.degrees(d.qpos[2] - psi)

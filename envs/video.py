@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from stable_support.planner.trajectory import rotation_matrix
+from stable_support.planner import rotation_matrix
 
 __all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "write_video"]
 
@@ -76,32 +76,18 @@ class Overlays:
             if self.focus:
                 add.sphere(_world(focus, -0.014), 0.0022, (0.9, 0.1, 0.1, 1.0))
         if self.force_arrows:
-            self._force_arrows(add, u, mujoco)
+            self._force_arrows(add, u)
 
-    def _force_arrows(self, add, u, mujoco) -> None:
-        d, m = u.data, u.model
-        force = np.zeros(6)
-        for c in range(d.ncon):
-            con = d.contact[c]
-            if u._object_geom not in (int(con.geom1), int(con.geom2)):
-                continue
-            other = int(con.geom2) if int(con.geom1) == u._object_geom else int(con.geom1)
-            if other not in u._geom_to_finger:
-                continue
-            mujoco.mj_contactForce(m, d, c, force)
-            normal = con.frame[:3].copy()
-            # The contact normal points from geom1 to geom2; the force on the object pushes
-            # from the finger into it.
-            if int(con.geom1) == u._object_geom:
-                normal = -normal
-            length = min(
-                0.05, self.force_scale * force[0] / (u.model.body("object").mass[0] * 9.81)
-            )
+    def _force_arrows(self, add, u) -> None:
+        weight = u.physics.weight
+        for _, pos, normal, force in u.physics.finger_contacts():
+            # The force on the object pushes from the finger into it, along the normal.
+            length = min(0.05, self.force_scale * force / weight)
             if length < 1e-4:
                 continue
-            start = con.pos - normal * length
+            start = pos - normal * length
             start[1] = end_y = _FRONT
-            end = con.pos.copy()
+            end = pos.copy()
             end[1] = end_y
             add.arrow(start, end, 0.0018, (0.95, 0.55, 0.0, 1.0))
 

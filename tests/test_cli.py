@@ -2,7 +2,7 @@ import subprocess
 import sys
 
 import pytest
-from stable_support.envs.cli import main
+from stable_support.app.cli import main
 
 
 def test_demo_prints_regions_table(capsys):
@@ -43,7 +43,7 @@ def test_bad_arguments_exit_2(argv, match, capsys):
 
 def test_console_script_runs():
     res = subprocess.run(
-        [sys.executable, "-m", "stable_support.envs.cli", "demo"],
+        [sys.executable, "-m", "stable_support.app.cli", "demo"],
         capture_output=True,
         text=True,
         check=True,

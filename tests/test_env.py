@@ -188,7 +188,7 @@ def test_bad_actions(action, match):
         ({"n_fingers": 2}, r"n_fingers must be an integer in \[4, 8\]"),
         ({"frame_skip": 0}, "frame_skip"),
         ({"max_finger_speed": -1}, "max_finger_speed"),
-        ({"render_mode": "human"}, "render_mode must be None or one of 'rgb_array', 'depth_array'"),
+        ({"render_mode": "human"}, "render_mode must be one of None, 'rgb_array', 'depth_array'"),
         ({"width": 5}, "width"),
         ({"camera_name": "top"}, "camera_name 'top'"),
         ({"gravity": 3}, "unknown argument.*'gravity'.*accepted: .*goal"),

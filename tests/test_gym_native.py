@@ -151,7 +151,7 @@ def test_wrong_action_shapes_are_refused(env_id):
         (
             "StableSupport/RotateGoal-v0",
             {"reward_type": "shaped"},
-            "reward_type must be 'sparse' or 'dense'",
+            "reward_type must be one of 'sparse', 'dense'",
         ),
         ("StableSupport/RotateGoal-v0", {"goal": 1.0}, "drawn at every reset"),
         (

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import stable_support.envs  # noqa: F401
 from stable_support.envs import ScriptedPlanPolicy
-from stable_support.envs.cli import main
+from stable_support.app.cli import main
 from stable_support.envs.video import Overlays, record_video, render_frame
 
 
@@ -162,7 +162,7 @@ def test_cli_demo_in_an_empty_directory(tmp_path):
         [
             sys.executable,
             "-m",
-            "stable_support.envs.cli",
+            "stable_support.app.cli",
             "demo",
             "--size",
             "320x240",

@@ -110,11 +110,11 @@ def _plan(args: argparse.Namespace):
 def _cmd_regions(args: argparse.Namespace) -> int:
     print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
     if args.out:
-        from stable_support.envs.figures import _pyplot, plot_regions
+        from stable_support.app.figures import pyplot, plot_regions
 
         fig = plot_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries)
         fig.savefig(args.out, dpi=110)
-        _pyplot().close(fig)
+        pyplot().close(fig)
         print(f"wrote {args.out}")
     return 0
 
@@ -126,7 +126,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
-    from stable_support.envs.figures import save_figures
+    from stable_support.app.figures import save_figures
 
     for path in save_figures(_plan(args), args.out):
         print(f"wrote {path}")
@@ -146,7 +146,7 @@ def _video(args: argparse.Namespace, out: Path, progress: bool = True):
         start=math.radians(args.start),
         goal=math.radians(args.goal),
         strategy=args.strategy,
-        finger_radius=radius if radius > 0 else 0.003,
+        finger_radius=radius,
         include_boundaries=args.include_boundaries,
         render_mode="rgb_array",
         width=args.size[0],
@@ -180,7 +180,7 @@ def _cmd_video(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from stable_support.envs.figures import save_figures
+    from stable_support.app.figures import save_figures
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

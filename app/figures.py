@@ -26,13 +26,14 @@ from stable_support.planner import (
     unsupportable_orientations,
 )
 
-__all__ = ["plot_graph", "plot_orientations", "plot_plan", "plot_regions", "save_figures"]
+__all__ = ["pyplot", "plot_graph", "plot_orientations", "plot_plan", "plot_regions", "save_figures"]
 
 _ABOVE_COLOR = "#3b7dd8"
 _BELOW_COLOR = "#e07b39"
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the Agg back end, or an ImportError naming the extra."""
     try:
         import matplotlib
 
@@ -72,7 +73,7 @@ def plot_regions(
     max_cols: int = 5,
 ):
     """Permissible regions of every edge pair (one panel each), in mm, body frame."""
-    plt = _pyplot()
+    plt = pyplot()
     regions = permissible_regions(poly, finger_radius, include_boundaries)
     pairs = sorted({r.edges for r in regions})
     cols = min(max_cols, max(1, len(pairs)))
@@ -126,7 +127,7 @@ def plot_regions(
 
 def plot_graph(poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False):
     """The four-finger planning graph: each node's psi interval as a bar, arcs as overlaps."""
-    plt = _pyplot()
+    plt = pyplot()
     graph = four_finger_graph(poly, finger_radius, include_boundaries)
     nodes = sorted(range(len(graph.nodes)), key=lambda i: graph.nodes[i].psi[0])
     row = {idx: k for k, idx in enumerate(nodes)}
@@ -158,7 +159,7 @@ def plot_orientations(
     poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False
 ):
     """Supportable orientations of each edge pair and their union, gaps in red (Fig. 10d)."""
-    plt = _pyplot()
+    plt = pyplot()
     regions = permissible_regions(poly, finger_radius, include_boundaries)
     fig = plt.figure(figsize=(5.5, 5.5))
     ax = fig.add_subplot(projection="polar")
@@ -190,7 +191,7 @@ def plot_orientations(
 
 def plot_plan(plan: Plan):
     """A plan's focus paths drawn in their regions (Fig. 12), one panel per segment."""
-    plt = _pyplot()
+    plt = pyplot()
     poly = plan.polygon
     regions = permissible_regions(poly, plan.finger_radius, plan.include_boundaries)
     n = len(plan.segments)
@@ -234,7 +235,7 @@ def plot_plan(plan: Plan):
 
 def save_figures(plan: Plan, out_dir: str | Path, prefix: str = "") -> list[Path]:
     """Write the four figures for a plan's polygon as PNG files; returns their paths."""
-    plt = _pyplot()
+    plt = pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     poly = plan.polygon

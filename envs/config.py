@@ -1,0 +1,204 @@
+"""Frozen configurations of the rotation envs: every keyword argument, its default and its
+check, in one place (the env classes document them in their docstrings).
+
+``RotateConfig`` holds what every id shares; ``RandomTaskConfig`` and ``GoalTaskConfig`` hold
+what RotateRandom-v0 and RotateGoal-v0 add. ``create`` checks each value and raises a
+``ValueError`` naming the argument and the accepted values.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from stable_support.assets import DEFAULT_POLYGON
+from stable_support.planner import ConvexPolygon
+from stable_support.planner.checks import (
+    check_choice,
+    check_integer,
+    check_number,
+    check_pair,
+    check_unknown,
+)
+from stable_support.planner.graph import STRATEGIES
+
+from .model import FINGER_MODES
+from .randomization import DomainRandomization
+
+__all__ = ["RENDER_MODES", "GoalTaskConfig", "RandomTaskConfig", "RotateConfig", "split_kwargs"]
+
+RENDER_MODES = ("rgb_array", "depth_array")
+
+
+@dataclass(frozen=True)
+class RotateConfig:
+    """The arguments of ``StableSupport/Rotate-v0`` (see its docstring for their meaning)."""
+
+    polygon: Any = None
+    start: float = -math.pi / 4
+    goal: float = math.pi
+    strategy: str = "four_finger"
+    finger_radius: float = 0.003
+    plan_finger_radius: float | None = None
+    n_fingers: int | None = None
+    include_boundaries: bool = False
+    max_force_ratio: float | None = 8.0
+    frame_skip: int = 20
+    max_finger_speed: float = 0.1
+    angular_speed: float = 0.4
+    progress_weight: float = 1.0
+    success_bonus: float = 10.0
+    drop_penalty: float = 10.0
+    effort_weight: float = 0.01
+    reset_noise_scale: float = 0.0
+    domain_randomization: Any = None
+    finger_mode: str = "mocap"
+    require_plan: bool = True
+    render_mode: str | None = None
+    width: int = 640
+    height: int = 480
+    camera_name: str | None = None
+    camera_id: int | None = None
+    shadows: bool = True
+
+    @classmethod
+    def create(cls, **kwargs: Any) -> RotateConfig:
+        """A checked configuration; unknown names are refused with the accepted ones listed."""
+        check_unknown(cls.__name__, kwargs, [f.name for f in fields(cls)])
+        raw = cls(**kwargs)
+        strategy = check_choice("strategy", raw.strategy, STRATEGIES)
+        finger_radius = check_number(
+            "finger_radius", raw.finger_radius, 0.0, 0.05, lo_open=True, unit="m"
+        )
+        need = 4 if strategy == "four_finger" else 3
+        n_fingers = raw.n_fingers if raw.n_fingers is not None else need
+        try:
+            n_fingers = check_integer("n_fingers", n_fingers, need, 8)
+        except ValueError:
+            raise ValueError(
+                f"n_fingers must be an integer in [{need}, 8] for strategy {strategy!r}, got {n_fingers!r}"
+            ) from None
+        if raw.render_mode is not None:
+            check_choice("render_mode", raw.render_mode, (None, *RENDER_MODES))
+        return cls(
+            polygon=ConvexPolygon.coerce(raw.polygon, default=DEFAULT_POLYGON),
+            start=check_number("start", raw.start, unit="rad"),
+            goal=check_number("goal", raw.goal, unit="rad"),
+            strategy=strategy,
+            finger_radius=finger_radius,
+            plan_finger_radius=finger_radius
+            if raw.plan_finger_radius is None
+            else check_number("plan_finger_radius", raw.plan_finger_radius, 0.0, 0.05, unit="m"),
+            n_fingers=n_fingers,
+            include_boundaries=bool(raw.include_boundaries),
+            max_force_ratio=None
+            if raw.max_force_ratio is None
+            else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
+            frame_skip=check_integer("frame_skip", raw.frame_skip, lo=1),
+            max_finger_speed=check_number(
+                "max_finger_speed", raw.max_finger_speed, 0.0, 10.0, lo_open=True, unit="m/s"
+            ),
+            angular_speed=check_number(
+                "angular_speed", raw.angular_speed, 0.0, 10.0, lo_open=True, unit="rad/s"
+            ),
+            progress_weight=check_number("progress_weight", raw.progress_weight, 0.0),
+            success_bonus=check_number("success_bonus", raw.success_bonus, 0.0),
+            drop_penalty=check_number("drop_penalty", raw.drop_penalty, 0.0),
+            effort_weight=check_number("effort_weight", raw.effort_weight, 0.0),
+            reset_noise_scale=check_number(
+                "reset_noise_scale", raw.reset_noise_scale, 0.0, 0.2, unit="rad"
+            ),
+            domain_randomization=DomainRandomization.parse(raw.domain_randomization),
+            finger_mode=check_choice("finger_mode", raw.finger_mode, FINGER_MODES),
+            require_plan=bool(raw.require_plan),
+            render_mode=raw.render_mode,
+            width=check_integer("width", raw.width, 16, 4096),
+            height=check_integer("height", raw.height, 16, 4096),
+            camera_name=raw.camera_name,
+            camera_id=raw.camera_id,
+            shadows=bool(raw.shadows),
+        )
+
+
+@dataclass(frozen=True)
+class RandomTaskConfig:
+    """What ``StableSupport/RotateRandom-v0`` draws at each reset, and from which ranges."""
+
+    n_vertices: tuple[int, int] = (3, 8)
+    size: tuple[float, float] = (0.06, 0.12)
+    rotation: tuple[float, float] = (math.pi / 4, 2 * math.pi)
+    density: float = 10.0
+    max_vertices: int = 8
+
+    @classmethod
+    def create(cls, **kwargs: Any) -> RandomTaskConfig:
+        raw = cls(**kwargs)
+        n_vertices = check_pair("n_vertices", raw.n_vertices, 3, 64, integer=True)
+        try:
+            max_vertices = check_integer("max_vertices", raw.max_vertices, lo=n_vertices[1])
+        except ValueError:
+            raise ValueError(
+                f"max_vertices must be an integer >= the largest vertex count {n_vertices[1]}, got {raw.max_vertices!r}"
+            ) from None
+        return cls(
+            n_vertices=n_vertices,
+            size=check_pair("size", raw.size, 0.01, 0.3, unit="m"),
+            rotation=check_pair("rotation", raw.rotation, 0.0, 8 * math.pi, unit="rad"),
+            density=check_number("density", raw.density, 0.0, lo_open=True, unit="kg/m^2"),
+            max_vertices=max_vertices,
+        )
+
+
+@dataclass(frozen=True)
+class GoalTaskConfig:
+    """What ``StableSupport/RotateGoal-v0`` adds: goal sampling and the goal reward."""
+
+    rotation: tuple[float, float] = (math.pi / 4, 1.5 * math.pi)
+    random_start: bool = False
+    reward_type: str = "sparse"
+    distance_threshold: float = math.pi / 180
+
+    @classmethod
+    def create(cls, **kwargs: Any) -> GoalTaskConfig:
+        raw = cls(**kwargs)
+        return cls(
+            rotation=check_pair("rotation", raw.rotation, 0.0, 8 * math.pi, unit="rad"),
+            random_start=bool(raw.random_start),
+            reward_type=check_choice("reward_type", raw.reward_type, ("sparse", "dense")),
+            distance_threshold=check_number(
+                "distance_threshold", raw.distance_threshold, 0.0, math.pi, lo_open=True, unit="rad"
+            ),
+        )
+
+
+def split_kwargs(
+    env_name: str, kwargs: dict, task_config: type | None, drawn: tuple[str, ...] = ()
+) -> tuple[dict, dict]:
+    """Split an env's keyword arguments into the RotateConfig part and the task part, refusing
+    the names the task draws itself (``drawn``) and unknown names."""
+    for name in drawn:
+        if name in kwargs:
+            raise ValueError(
+                f"{name!r} is drawn at every reset in {env_name}; use StableSupport/Rotate-v0 to fix it"
+            )
+    task_names = {f.name for f in fields(task_config)} if task_config is not None else set()
+    base_names = {f.name for f in fields(RotateConfig)} - set(drawn)
+    check_unknown(env_name, kwargs, base_names | task_names)
+    task = {k: v for k, v in kwargs.items() if k in task_names}
+    base = {k: v for k, v in kwargs.items() if k not in task_names}
+    return base, task
+
+
+def signature_of(*configs: type, drop: tuple[str, ...] = ()) -> inspect.Signature:
+    """A keyword-only signature listing the configurations' fields with their defaults, so that
+    ``help()`` and ``inspect`` show an env's real arguments."""
+    params, seen = [], set()
+    for config in configs:
+        for f in fields(config):
+            if f.name in drop or f.name in seen:
+                continue
+            seen.add(f.name)
+            params.append(inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default))
+    return inspect.Signature([inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD), *params])

@@ -1,0 +1,177 @@
+"""The physics layer: one compiled model and its data, with named readers and writers.
+
+As in dm_control's ``Physics``, the task and the observation read the simulation only through
+these accessors, each of which states its frame and units. World-plane coordinates are MuJoCo's
+``(x, z)``: the planner's ``(x, y)``.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from stable_support.planner import ConvexPolygon
+
+from .model import build_model
+from .randomization import DomainRandomization, ModelRandomizer
+
+__all__ = ["WORKSPACE", "Physics"]
+
+WORKSPACE = (np.array([-0.5, -0.19]), np.array([0.5, 0.5]))
+"""The fingers' reach in the world plane, (x, z) low and high corners (m): above the floor."""
+
+_WELD_TIP_HEIGHT = 0.5  # the weld-mode tip bodies' frames start this high (m)
+
+
+class Physics:
+    """A stable-support model (``build_model``) and its ``MjData``.
+
+    Attributes:
+        model, data: the ``mujoco.MjModel`` and ``mujoco.MjData``.
+        n_fingers: number of fingers.
+        finger_mode: ``"mocap"`` or ``"weld"`` (see ``stable_support.envs.model``).
+        randomizer: applies a ``DomainRandomization`` to the model at reset.
+    """
+
+    def __init__(
+        self, polygon: ConvexPolygon, n_fingers: int, finger_radius: float, finger_mode: str
+    ):
+        self.polygon = polygon
+        self.n_fingers = n_fingers
+        self.finger_radius = finger_radius
+        self.finger_mode = finger_mode
+        self.model = m = build_model(
+            polygon, n_fingers=n_fingers, finger_radius=finger_radius, finger_mode=finger_mode
+        )
+        self.data = d = mujoco.MjData(m)
+        self.randomizer = ModelRandomizer(m, finger_radius, n_fingers)
+        names = ("object_x", "object_z", "object_theta")
+        qadr = [m.joint(n).qposadr[0] for n in names]
+        vadr = [m.joint(n).dofadr[0] for n in names]
+        self.object_geom = m.geom("object_geom").id
+        tips = np.array([m.geom(f"finger{j}_tip").id for j in range(n_fingers)])
+        touch = [m.sensor(f"finger{j}_force").adr[0] for j in range(n_fingers)]
+        # build_spec puts the object's joints first, its geom before the tips and the touch
+        # sensors in finger order, so that slices (views of the data's fixed buffers) read them.
+        assert qadr == [0, 1, 2] and vadr == [0, 1, 2]
+        assert (tips > self.object_geom).all() and (np.diff(tips) == 1).all()
+        assert touch == list(range(touch[0], touch[0] + n_fingers))
+        self.tip_geoms = tips
+        self._finger_of_geom = {int(g): j for j, g in enumerate(tips)}
+        self._tips = slice(int(tips[0]), int(tips[-1]) + 1)
+        self.qpos, self.qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
+        self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
+        if finger_mode == "weld":
+            self._tip_qadr = np.array(
+                [
+                    [m.joint(f"tip{j}_x").qposadr[0], m.joint(f"tip{j}_z").qposadr[0]]
+                    for j in range(n_fingers)
+                ]
+            )
+
+    # -- readers ---------------------------------------------------------------------------------
+
+    @property
+    def timestep(self) -> float:
+        """MuJoCo's timestep (s)."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def weight(self) -> float:
+        """The object's weight (N), with its randomised mass."""
+        return float(self.model.body("object").mass[0] * -self.model.opt.gravity[2])
+
+    def object_pose(self) -> np.ndarray:
+        """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
+        return self.qpos[0:3].copy()
+
+    def object_velocity(self) -> np.ndarray:
+        """(vx, vz, omega): the COM's world velocity (m/s) and the angular velocity (rad/s)."""
+        return self.qvel[0:3].copy()
+
+    def finger_positions(self) -> np.ndarray:
+        """(n, 2) finger tip centres in the world plane (x, z) (m)."""
+        return self._geom_xpos[self._tips, ::2].copy()
+
+    def finger_offsets(self, out: np.ndarray) -> np.ndarray:
+        """Tip centres minus the object's COM, world axes (m), written into ``out`` (n, 2)."""
+        return np.subtract(self._geom_xpos[self._tips, ::2], self.qpos[0:2], out=out)
+
+    def touch_forces(self) -> np.ndarray:
+        """(n,) normal force each finger's touch sensor reads (N)."""
+        return self.touch.copy()
+
+    def finger_of_geom(self, geom: int) -> int | None:
+        """The finger whose tip is geom ``geom``, or None."""
+        return self._finger_of_geom.get(int(geom))
+
+    def finger_contacts(self):
+        """Yield ``(finger, position, normal, force)`` for each finger-object contact: world
+        position (3,), the unit normal pushing the object away from the finger (3,), and the
+        normal force (N)."""
+        m, d = self.model, self.data
+        force = np.zeros(6)
+        for c in range(d.ncon):
+            con = d.contact[c]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self.object_geom not in (g1, g2):
+                continue
+            finger = self.finger_of_geom(g2 if g1 == self.object_geom else g1)
+            if finger is None:
+                continue
+            mujoco.mj_contactForce(m, d, c, force)
+            normal = con.frame[:3].copy()
+            # The contact normal points from geom1 to geom2.
+            if g1 == self.object_geom:
+                normal = -normal
+            yield finger, con.pos.copy(), normal, float(force[0])
+
+    # -- writers ---------------------------------------------------------------------------------
+
+    def reset(
+        self, dr: DomainRandomization | None, rng: np.random.Generator
+    ) -> dict:
+        """Reset the data and apply one draw of ``dr`` to the model; returns what was drawn."""
+        mujoco.mj_resetData(self.model, self.data)
+        return self.randomizer.apply(self.data, dr, rng)
+
+    def set_object_pose(self, pose: np.ndarray) -> None:
+        """Put the object's COM at world (x, z) (m) with orientation theta (rad)."""
+        self.qpos[0:3] = pose
+
+    def set_fingers(self, positions: np.ndarray) -> None:
+        """Command the mocap fingers to world-plane positions (n, 2) (m)."""
+        n = self.n_fingers
+        mocap = self.data.mocap_pos
+        mocap[:n, 0] = positions[:, 0]
+        mocap[:n, 2] = positions[:, 1]
+
+    def place_tips(self, positions: np.ndarray) -> None:
+        """Put the welded tip bodies where their mocap fingers are (weld mode; else a no-op):
+        their slide joints count from the bodies' initial height."""
+        if self.finger_mode == "weld":
+            self.qpos[self._tip_qadr[:, 0]] = positions[:, 0]
+            self.qpos[self._tip_qadr[:, 1]] = positions[:, 1] - _WELD_TIP_HEIGHT
+
+    def forward(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, nstep: int) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    # -- state -----------------------------------------------------------------------------------
+
+    def get_state(self) -> tuple[np.ndarray, dict]:
+        """The full integration state and the randomised model fields, for pickling."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        full = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, full, spec)
+        return full, {k: getattr(self.model, k).copy() for k in ModelRandomizer.FIELDS}
+
+    def set_state(self, state: tuple[np.ndarray, dict]) -> None:
+        """Restore what ``get_state`` returned."""
+        full, model_fields = state
+        for k, v in model_fields.items():
+            getattr(self.model, k)[:] = v
+        mujoco.mj_setConst(self.model, self.data)  # before the state: it resets qpos
+        mujoco.mj_setState(self.model, self.data, full, mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(self.model, self.data)

@@ -1,0 +1,317 @@
+"""The task layer: what an episode asks for and how it is judged.
+
+A task chooses the episode's polygon, start and goal (``sample``), plans the stably supported
+rotation and its finger trajectory (cached by value), sets up the physics for the episode
+(``initialize_episode``) and judges each step (``evaluate``): the end of the episode and the
+reward terms. As in dm_control's ``Task``, it reads the simulation only through ``Physics``.
+
+* ``RotationTask``: a fixed polygon, start and goal (``StableSupport/Rotate-v0``).
+* ``RandomPolygonTask``: a random polygon and rotation at every reset (``RotateRandom-v0``).
+* ``GoalTask``: a random goal, with a goal-conditioned reward (``RotateGoal-v0``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from stable_support.planner import (
+    ConvexPolygon,
+    NoPlanError,
+    Plan,
+    permissible_regions,
+    plan_rotation,
+    random_convex_polygon,
+    supportable_orientations,
+)
+from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
+
+from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig
+from .physics import Physics
+
+__all__ = ["GoalTask", "RandomPolygonTask", "RotationTask", "StepEvaluation"]
+
+_DEG = math.pi / 180
+_PLAN_CACHE_SIZE = 32
+
+# When an episode ends (see the env docstring).
+DROP_HEIGHT = -0.1  # m: the COM fell 10 cm
+STRAY_DISTANCE = 0.3  # m: the COM strayed sideways
+NO_CONTACT_TIME = 0.25  # s without any finger touching
+SUCCESS_TOLERANCE = _DEG  # rad
+REST_ANGULAR_SPEED = 0.05  # rad/s
+REST_SPEED = 0.01  # m/s
+SUCCESS_HOLD_TIME = 0.2  # s within tolerance and at rest
+
+
+@dataclass(frozen=True)
+class StepEvaluation:
+    """How one step ended: the episode flags, the angle error and the reward terms."""
+
+    success: bool
+    dropped: bool
+    physics_warning: bool
+    angle_error: float
+    terms: dict[str, float]
+
+    @property
+    def reward(self) -> float:
+        total = 0.0
+        for value in self.terms.values():
+            total += value
+        return total
+
+
+class RotationTask:
+    """Turn a fixed polygon from ``start`` to ``goal`` along a stably supported plan."""
+
+    def __init__(self, config: RotateConfig):
+        self.config = config
+        self.polygon: ConvexPolygon = config.polygon
+        self.start, self.goal = config.start, config.goal
+        self.plan: Plan | None = None
+        self.trajectory: FingerTrajectory | None = None
+        self._plans: OrderedDict = OrderedDict()
+        self._prev_abs_error = 0.0
+        self._success_time = 0.0
+        self._no_contact_time = 0.0
+
+    # -- the episode's task --------------------------------------------------------------------
+
+    def sample(self, rng: np.random.Generator) -> bool:
+        """Choose this episode's polygon, start and goal; True when the polygon changed (the
+        physics must then be rebuilt). Fixed here; the variants draw them."""
+        return False
+
+    def try_task(self, polygon: ConvexPolygon, start: float, goal: float) -> bool:
+        """Adopt a task if the planner finds a plan for it (the plan is kept for the reset)."""
+        previous = (self.polygon, self.start, self.goal)
+        self.polygon, self.start, self.goal = polygon, start, goal
+        try:
+            self.make_plan(strict=True)
+        except NoPlanError:
+            self.polygon, self.start, self.goal = previous
+            return False
+        return True
+
+    # -- planning --------------------------------------------------------------------------------
+
+    def make_plan(self, strict: bool = False) -> None:
+        """Plan this episode's rotation and its trajectory, cached by value (polygon, start,
+        goal). Raises NoPlanError when there is none and ``require_plan`` (or ``strict``)."""
+        p = self.polygon
+        key = (p.vertices.tobytes(), p.density, self.start, self.goal)
+        cached = self._plans.get(key)
+        if cached is not None:
+            self._plans.move_to_end(key)
+            self.plan, self.trajectory = cached
+            return
+        cfg = self.config
+        try:
+            plan = self._plan_preferring_force_bound(self.goal)
+        except NoPlanError:
+            if cfg.require_plan or strict:
+                raise
+            plan = self._hold_plan()
+        traj = finger_trajectory(
+            plan,
+            n_fingers=cfg.n_fingers,
+            com=(0.0, 0.0),
+            angular_speed=cfg.angular_speed,
+            max_finger_speed=cfg.max_finger_speed,
+            finger_radius=cfg.finger_radius,
+        )
+        self.plan, self.trajectory = plan, traj
+        self._plans[key] = (plan, traj)
+        if len(self._plans) > _PLAN_CACHE_SIZE:
+            self._plans.popitem(last=False)
+
+    def _plan_preferring_force_bound(self, goal: float) -> Plan:
+        """Plan with the contact-force bound where that gives a plan whose hand-offs all have
+        overlap (a hand-off through an unstable boundary, bottleneck 0, is worse than a hard
+        squeeze); else without the bound."""
+        cfg = self.config
+        kwargs = {
+            "strategy": cfg.strategy,
+            "finger_radius": cfg.plan_finger_radius,
+            "include_boundaries": cfg.include_boundaries,
+        }
+        bounded = None
+        if cfg.max_force_ratio is not None:
+            try:
+                bounded = plan_rotation(
+                    self.polygon, self.start, goal, max_force_ratio=cfg.max_force_ratio, **kwargs
+                )
+            except NoPlanError:
+                bounded = None
+            if bounded is not None and bounded.bottleneck > 0:
+                return bounded
+        try:
+            free = plan_rotation(self.polygon, self.start, goal, **kwargs)
+        except NoPlanError:
+            if bounded is not None:
+                return bounded
+            raise
+        return bounded if bounded is not None and free.bottleneck <= bounded.bottleneck else free
+
+    def _hold_plan(self) -> Plan:
+        """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
+        cfg, poly = self.config, self.polygon
+        try:
+            return self._plan_preferring_force_bound(self.start)
+        except NoPlanError:
+            radius, closed = cfg.plan_finger_radius, cfg.include_boundaries
+            sup = supportable_orientations(
+                poly, radius, closed, regions=permissible_regions(poly, radius, closed)
+            )
+            ranges = (
+                ", ".join(f"({math.degrees(a):.1f}, {math.degrees(b):.1f})" for a, b in sup)
+                or "none"
+            )
+            raise ValueError(
+                f"start = {math.degrees(self.start):.2f} deg is not stably supportable for this polygon; "
+                f"supportable orientations (deg, modulo 360): {ranges}"
+            ) from None
+
+    # -- the episode -----------------------------------------------------------------------------
+
+    def initialize_episode(self, physics: Physics, rng: np.random.Generator) -> dict:
+        """Reset the physics for this episode: domain randomisation, the start pose with its
+        noise, the plan's first pair at its contacts. Returns what the randomisation drew."""
+        cfg = self.config
+        dr = cfg.domain_randomization
+        drawn = physics.reset(dr, rng)
+        noise = cfg.reset_noise_scale + (dr.pose_noise if dr is not None else 0.0)
+        pose = np.array([0.0, 0.0, self.start])
+        if noise > 0:
+            pose += rng.uniform(-noise, noise, 3) * np.array([0.01, 0.01, 1.0])
+        physics.set_object_pose(pose)
+        self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
+        self._success_time = 0.0
+        self._no_contact_time = 0.0
+        return drawn
+
+    def evaluate(
+        self, physics: Physics, dt: float, clock_ran_back: bool, action: np.ndarray
+    ) -> StepEvaluation:
+        """Judge the step that just ran: dropped (the COM fell or strayed, no finger touched
+        for a while, or the physics warned), success (within tolerance and at rest for a
+        while), and the reward terms for the (clipped) ``action``."""
+        x, z, th = physics.qpos[0:3].tolist()
+        # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the clock
+        # then runs back. Non-finite poses are caught too.
+        warning = clock_ran_back or not math.isfinite(x + z + th)
+        touching = physics.touch.max() > 0.0
+        self._no_contact_time = 0.0 if touching else self._no_contact_time + dt
+        dropped = (
+            warning
+            or z < DROP_HEIGHT
+            or abs(x) > STRAY_DISTANCE
+            or self._no_contact_time > NO_CONTACT_TIME
+        )
+        err = self.goal - th
+        abs_err = abs(err)
+        vx, vz, w = physics.qvel[0:3].tolist()
+        at_rest = abs(w) < REST_ANGULAR_SPEED and math.hypot(vx, vz) < REST_SPEED
+        if abs_err < SUCCESS_TOLERANCE and at_rest and not dropped:
+            self._success_time += dt
+        else:
+            self._success_time = 0.0
+        success = self._success_time >= SUCCESS_HOLD_TIME - 1e-9
+        terms = self.reward_terms(physics, abs_err, success, dropped, action)
+        self._prev_abs_error = abs_err
+        return StepEvaluation(success, dropped, warning, err, terms)
+
+    def reward_terms(
+        self, physics: Physics, abs_err: float, success: bool, dropped: bool, action: np.ndarray
+    ) -> dict[str, float]:
+        """``reward_progress`` (decrease of |angle error|), ``reward_success``,
+        ``reward_drop`` and ``reward_effort`` (mean squared action), each scaled by its
+        configured weight."""
+        cfg = self.config
+        return {
+            "reward_progress": cfg.progress_weight * (self._prev_abs_error - abs_err),
+            "reward_success": cfg.success_bonus if success else 0.0,
+            "reward_drop": -cfg.drop_penalty if dropped else 0.0,
+            "reward_effort": -cfg.effort_weight * float(action @ action) / action.size,
+        }
+
+
+class RandomPolygonTask(RotationTask):
+    """A random convex polygon and a random plannable rotation at every reset."""
+
+    def __init__(self, config: RotateConfig, task: RandomTaskConfig):
+        self.task_config = task
+        super().__init__(config)
+
+    @staticmethod
+    def placeholder(task: RandomTaskConfig) -> ConvexPolygon:
+        """The polygon the env holds until its first reset draws one."""
+        return random_convex_polygon(
+            np.random.default_rng(0), task.n_vertices, task.size, task.density
+        )
+
+    def sample(self, rng: np.random.Generator) -> bool:
+        tc = self.task_config
+        for _ in range(200):
+            poly = random_convex_polygon(rng, tc.n_vertices, tc.size, tc.density)
+            for _ in range(10):
+                start = float(rng.uniform(-math.pi, math.pi))
+                turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
+                if self.try_task(poly, start, start + turn):
+                    return True
+        raise RuntimeError(
+            "no plannable random task found in 2000 draws; widen n_vertices or rotation"
+        )
+
+
+class GoalTask(RotationTask):
+    """A fixed polygon, a random goal (and optionally start) at every reset, and the goal
+    reward of Gymnasium-Robotics: ``compute_reward(achieved_goal, desired_goal, info)``."""
+
+    def __init__(self, config: RotateConfig, task: GoalTaskConfig):
+        self.task_config = task
+        super().__init__(config)
+        self.goal = self.start
+
+    def sample(self, rng: np.random.Generator) -> bool:
+        tc = self.task_config
+        for _ in range(200):
+            start = float(rng.uniform(-math.pi, math.pi)) if tc.random_start else self.config.start
+            turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
+            if self.try_task(self.polygon, start, start + turn):
+                return False
+        raise RuntimeError(
+            "no plannable goal found in 200 draws for this polygon; check start and rotation"
+        )
+
+    @staticmethod
+    def goal_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        """Angle (rad) between orientations given as (cos, sin), over leading axes."""
+        a = np.asarray(achieved_goal, dtype=float)
+        b = np.asarray(desired_goal, dtype=float)
+        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        dot = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+        return np.abs(np.arctan2(cross, dot))
+
+    def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray:
+        """-1 beyond ``distance_threshold`` and 0 within (sparse), or minus the angle (dense)."""
+        d = self.goal_distance(achieved_goal, desired_goal)
+        if self.task_config.reward_type == "sparse":
+            return -(d > self.task_config.distance_threshold).astype(np.float64)
+        return -d
+
+    @staticmethod
+    def achieved_goal(physics: Physics) -> np.ndarray:
+        th = float(physics.qpos[2])
+        return np.array([math.cos(th), math.sin(th)])
+
+    def desired_goal(self) -> np.ndarray:
+        return np.array([math.cos(self.goal), math.sin(self.goal)])
+
+    def reward_terms(self, physics, abs_err, success, dropped, action) -> dict[str, float]:
+        """``reward_goal`` (``compute_reward``) and ``reward_drop``."""
+        goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), {}))
+        return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
