@@ -110,7 +110,7 @@ def _plan(args: argparse.Namespace):
 def _cmd_regions(args: argparse.Namespace) -> int:
     print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
     if args.out:
-        from stable_support.app.figures import pyplot, plot_regions
+        from stable_support.app.figures import plot_regions, pyplot
 
         fig = plot_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries)
         fig.savefig(args.out, dpi=110)
@@ -205,6 +205,54 @@ def _cmd_export_xml(args: argparse.Namespace) -> int:
     return 0
 
 
+def _polygon_args(p: argparse.ArgumentParser, radius: float) -> None:
+    p.add_argument(
+        "--polygon",
+        type=_polygon_arg,
+        default=DEFAULT_POLYGON,
+        help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m); default {DEFAULT_POLYGON}",
+    )
+    p.add_argument(
+        "--finger-radius",
+        type=float,
+        default=radius,
+        help=f"tip radius in mm (default {radius:g})",
+    )
+    p.add_argument(
+        "--include-boundaries",
+        action="store_true",
+        help="allow hand-offs through unstable boundaries (paper sec. 5)",
+    )
+
+
+def _task_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--start",
+        type=float,
+        default=DEMO_START,
+        help=f"start orientation in degrees (default {DEMO_START:g})",
+    )
+    p.add_argument(
+        "--goal",
+        type=float,
+        default=DEMO_GOAL,
+        help=f"goal orientation in degrees, unwrapped (default {DEMO_GOAL:g})",
+    )
+    p.add_argument(
+        "--strategy",
+        choices=["four_finger", "three_finger"],
+        default="four_finger",
+        help="hand-off strategy",
+    )
+
+
+def _render_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
+    p.add_argument(
+        "--size", type=_size_arg, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stable-support",
@@ -213,94 +261,49 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def polygon(p: argparse.ArgumentParser, radius: float) -> None:
-        p.add_argument(
-            "--polygon",
-            type=_polygon_arg,
-            default=DEFAULT_POLYGON,
-            help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m); default {DEFAULT_POLYGON}",
-        )
-        p.add_argument(
-            "--finger-radius",
-            type=float,
-            default=radius,
-            help=f"tip radius in mm (default {radius:g})",
-        )
-        p.add_argument(
-            "--include-boundaries",
-            action="store_true",
-            help="allow hand-offs through unstable boundaries (paper sec. 5)",
-        )
-
-    def task(p: argparse.ArgumentParser) -> None:
-        p.add_argument(
-            "--start",
-            type=float,
-            default=DEMO_START,
-            help=f"start orientation in degrees (default {DEMO_START:g})",
-        )
-        p.add_argument(
-            "--goal",
-            type=float,
-            default=DEMO_GOAL,
-            help=f"goal orientation in degrees, unwrapped (default {DEMO_GOAL:g})",
-        )
-        p.add_argument(
-            "--strategy",
-            choices=["four_finger", "three_finger"],
-            default="four_finger",
-            help="hand-off strategy",
-        )
-
-    def render(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
-        p.add_argument(
-            "--size", type=_size_arg, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)"
-        )
-
     demo = sub.add_parser(
         "demo", help="the default polygon's Fig. 12-like rotation: video, figures and a summary"
     )
-    polygon(demo, 3.0)
-    task(demo)
-    render(demo)
+    _polygon_args(demo, 3.0)
+    _task_args(demo)
+    _render_args(demo)
     demo.add_argument(
         "--out", default=".", help="output directory (default: the working directory)"
     )
     demo.set_defaults(func=_cmd_demo)
 
     plan = sub.add_parser("plan", help="plan a rotation and print it")
-    polygon(plan, 0.0)
-    task(plan)
+    _polygon_args(plan, 0.0)
+    _task_args(plan)
     plan.add_argument("--json", action="store_true", help="print the plan as JSON")
     plan.set_defaults(func=_cmd_plan)
 
     regions = sub.add_parser(
         "regions", help="table of a polygon's permissible regions (and a figure with --out)"
     )
-    polygon(regions, 0.0)
+    _polygon_args(regions, 0.0)
     regions.add_argument("--out", help="also write the regions figure (PNG)")
     regions.set_defaults(func=_cmd_regions)
 
     figures = sub.add_parser("figures", help="write the paper-style figures for a rotation")
-    polygon(figures, 0.0)
-    task(figures)
+    _polygon_args(figures, 0.0)
+    _task_args(figures)
     figures.add_argument(
         "--out", default=".", help="output directory (default: the working directory)"
     )
     figures.set_defaults(func=_cmd_figures)
 
     video = sub.add_parser("video", help="render a planned rotation executed in MuJoCo")
-    polygon(video, 3.0)
-    task(video)
-    render(video)
+    _polygon_args(video, 3.0)
+    _task_args(video)
+    _render_args(video)
     video.add_argument(
         "--out", default="stable_support.mp4", help="output .mp4 or .gif (default %(default)s)"
     )
     video.set_defaults(func=_cmd_video)
 
     export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
-    polygon(export, 3.0)
+    _polygon_args(export, 3.0)
     export.add_argument(
         "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
     )

@@ -44,24 +44,13 @@ import mujoco
 import numpy as np
 from stable_support.assets import scene_path
 from stable_support.planner import ConvexPolygon
+from stable_support.planner.checks import check_choice, check_integer, check_number
 
 __all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
 
 FINGER_MODES = ("mocap", "weld")
 # Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
 _FLOOR_BIT, _FINGER_BIT = 2, 4
-
-
-def _positive(name: str, value: object, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise ValueError(
-            f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, got {value!r}"
-        )
-    return v
 
 
 def _prism_vertices(poly: ConvexPolygon, thickness: float) -> np.ndarray:
@@ -113,16 +102,12 @@ def build_spec(
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    if isinstance(n_fingers, bool) or not isinstance(n_fingers, (int, np.integer)) or n_fingers < 2:
-        raise ValueError(f"n_fingers must be an integer >= 2, got {n_fingers!r}")
-    finger_radius = _positive("finger_radius", finger_radius)
-    thickness = _positive("thickness", thickness)
-    timestep = _positive("timestep", timestep)
-    joint_damping = _positive("joint_damping", joint_damping, allow_zero=True)
-    if finger_mode not in FINGER_MODES:
-        raise ValueError(
-            f"finger_mode must be one of {', '.join(map(repr, FINGER_MODES))}, got {finger_mode!r}"
-        )
+    n_fingers = check_integer("n_fingers", n_fingers, lo=2)
+    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, lo_open=True, unit="m")
+    thickness = check_number("thickness", thickness, lo=0.0, lo_open=True, unit="m")
+    timestep = check_number("timestep", timestep, lo=0.0, lo_open=True, unit="s")
+    joint_damping = check_number("joint_damping", joint_damping, lo=0.0)
+    check_choice("finger_mode", finger_mode, FINGER_MODES)
     try:
         solref = (float(solref[0]), float(solref[1]))
     except (TypeError, ValueError, IndexError):
@@ -163,46 +148,54 @@ def build_spec(
     obj.add_site(name="object_com", size=[0.002, 0.002, 0.002], rgba=[0.1, 0.1, 0.1, 1])
 
     for j in range(int(n_fingers)):
-        mocap = spec.worldbody.add_body(name=f"finger{j}", mocap=True, pos=[0, 0, 0.5])
-        tip_parent = mocap
-        if finger_mode == "weld":
-            tip_parent = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
-            tip_parent.explicitinertial = True
-            tip_parent.mass = 0.01
-            tip_parent.inertia = [1e-6, 1e-6, 1e-6]
-            tip_parent.add_joint(name=f"tip{j}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
-            tip_parent.add_joint(name=f"tip{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
-            spec.add_equality(
-                name=f"tip{j}_hold",
-                type=mujoco.mjtEq.mjEQ_CONNECT,
-                objtype=mujoco.mjtObj.mjOBJ_BODY,
-                name1=f"tip{j}",
-                name2=f"finger{j}",
-                data=[0.0] * 12,
-                solref=[0.002, 1.0],
-            )
-        tip_parent.add_geom(
-            name=f"finger{j}_tip",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[finger_radius, 0, 0],
-            material="finger",
-            contype=_FINGER_BIT,
-            conaffinity=0,
-            condim=1,
-            solref=list(solref),
-            density=0 if finger_mode == "mocap" else 1000,
-        )
-        # A touch sensor sums the normal forces of contacts inside this site (sensordata[j]).
-        tip_parent.add_site(
-            name=f"finger{j}_touch", size=[finger_radius * 1.5 + 0.001, 0, 0], rgba=[0, 0, 0, 0]
-        )
-        spec.add_sensor(
-            name=f"finger{j}_force",
-            type=mujoco.mjtSensor.mjSENS_TOUCH,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"finger{j}_touch",
-        )
+        _add_finger(spec, j, finger_radius, finger_mode, solref)
     return spec
+
+
+def _add_finger(
+    spec: mujoco.MjSpec, j: int, finger_radius: float, finger_mode: str, solref: tuple
+) -> None:
+    """Finger j: a mocap body, its sphere tip (on it, or on a welded tip body), a touch site
+    and the ``finger{j}_force`` touch sensor."""
+    mocap = spec.worldbody.add_body(name=f"finger{j}", mocap=True, pos=[0, 0, 0.5])
+    tip_parent = mocap
+    if finger_mode == "weld":
+        tip_parent = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
+        tip_parent.explicitinertial = True
+        tip_parent.mass = 0.01
+        tip_parent.inertia = [1e-6, 1e-6, 1e-6]
+        tip_parent.add_joint(name=f"tip{j}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+        tip_parent.add_joint(name=f"tip{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+        spec.add_equality(
+            name=f"tip{j}_hold",
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=f"tip{j}",
+            name2=f"finger{j}",
+            data=[0.0] * 12,
+            solref=[0.002, 1.0],
+        )
+    tip_parent.add_geom(
+        name=f"finger{j}_tip",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[finger_radius, 0, 0],
+        material="finger",
+        contype=_FINGER_BIT,
+        conaffinity=0,
+        condim=1,
+        solref=list(solref),
+        density=0 if finger_mode == "mocap" else 1000,
+    )
+    # A touch sensor sums the normal forces of contacts inside this site (sensordata[j]).
+    tip_parent.add_site(
+        name=f"finger{j}_touch", size=[finger_radius * 1.5 + 0.001, 0, 0], rgba=[0, 0, 0, 0]
+    )
+    spec.add_sensor(
+        name=f"finger{j}_force",
+        type=mujoco.mjtSensor.mjSENS_TOUCH,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname=f"finger{j}_touch",
+    )
 
 
 def build_model(

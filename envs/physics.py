@@ -127,9 +127,7 @@ class Physics:
 
     # -- writers ---------------------------------------------------------------------------------
 
-    def reset(
-        self, dr: DomainRandomization | None, rng: np.random.Generator
-    ) -> dict:
+    def reset(self, dr: DomainRandomization | None, rng: np.random.Generator) -> dict:
         """Reset the data and apply one draw of ``dr`` to the model; returns what was drawn."""
         mujoco.mj_resetData(self.model, self.data)
         return self.randomizer.apply(self.data, dr, rng)

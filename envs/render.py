@@ -10,6 +10,7 @@ import os
 
 __all__ = [
     "RenderingUnavailableError",
+    "SceneRenderer",
     "headless_backend",
     "import_mujoco",
     "make_renderer",
@@ -95,3 +96,37 @@ def make_renderer(model, width: int, height: int):
             "MUJOCO_GL=egl (libEGL, e.g. Mesa's libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
             "(libosmesa6); set it before Python starts."
         ) from exc
+
+
+class SceneRenderer:
+    """Offscreen frames of one model from one camera: RGB or depth, with optional decorations
+    added to the scene before rendering. The GL context is made on the first frame."""
+
+    def __init__(self, model, width: int, height: int, camera, shadows: bool, depth: bool):
+        self.model, self.width, self.height = model, width, height
+        self.camera, self.shadows, self.depth = camera, shadows, depth
+        self._renderer = None
+
+    def render(self, data, decorate=None, env=None):
+        """A frame of ``data``; ``decorate(scene, env)`` may append geoms to the scene first."""
+        import mujoco
+
+        if self._renderer is None:
+            self._renderer = make_renderer(self.model, self.width, self.height)
+            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self.shadows)
+        r = self._renderer
+        r.update_scene(data, camera=self.camera)
+        if decorate is not None:
+            decorate(r.scene, env)
+        if not self.depth:
+            return r.render()
+        r.enable_depth_rendering()
+        try:
+            return r.render()
+        finally:
+            r.disable_depth_rendering()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -14,8 +14,6 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
-from stable_support.planner import ConvexPolygon, Plan
-from stable_support.planner.trajectory import FingerTrajectory
 
 from .config import RENDER_MODES, RotateConfig, signature_of, split_kwargs
 from .observation import ObservationLayout, ObservationWriter
@@ -23,6 +21,11 @@ from .physics import WORKSPACE, Physics
 from .task import RotationTask, StepEvaluation
 
 __all__ = ["WORKSPACE", "StableSupportRotateEnv"]
+
+
+def _reader(layer: str, name: str, doc: str) -> property:
+    """A read-only attribute of the env that reads ``name`` of one of its layers."""
+    return property(lambda self: getattr(getattr(self, layer), name), doc=doc)
 
 
 class StableSupportRotateEnv(gym.Env):
@@ -170,53 +173,18 @@ class StableSupportRotateEnv(gym.Env):
 
     # -- what users and policies read ----------------------------------------------------------
 
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.physics.model
-
-    @property
-    def data(self) -> mujoco.MjData:
-        return self.physics.data
-
-    @property
-    def polygon(self) -> ConvexPolygon:
-        return self.task.polygon
-
-    @property
-    def start(self) -> float:
-        return self.task.start
-
-    @property
-    def goal(self) -> float:
-        return self.task.goal
-
-    @property
-    def plan(self) -> Plan | None:
-        return self.task.plan
-
-    @property
-    def trajectory(self) -> FingerTrajectory | None:
-        return self.task.trajectory
-
-    @property
-    def n_fingers(self) -> int:
-        return self.config.n_fingers
-
-    @property
-    def max_finger_speed(self) -> float:
-        return self.config.max_finger_speed
-
-    @property
-    def domain_randomization(self):
-        return self.config.domain_randomization
-
-    @property
-    def width(self) -> int:
-        return self.config.width
-
-    @property
-    def height(self) -> int:
-        return self.config.height
+    model = _reader("physics", "model", "The compiled ``mujoco.MjModel``.")
+    data = _reader("physics", "data", "The ``mujoco.MjData``.")
+    polygon = _reader("task", "polygon", "The episode's ``ConvexPolygon``.")
+    start = _reader("task", "start", "The episode's start orientation (rad).")
+    goal = _reader("task", "goal", "The episode's goal orientation (rad, unwrapped).")
+    plan = _reader("task", "plan", "The episode's ``Plan`` (None before the first reset).")
+    trajectory = _reader("task", "trajectory", "The plan's ``FingerTrajectory``.")
+    n_fingers = _reader("config", "n_fingers", "Number of fingers.")
+    max_finger_speed = _reader("config", "max_finger_speed", "Finger speed at action 1 (m/s).")
+    domain_randomization = _reader("config", "domain_randomization", "The randomisation.")
+    width = _reader("config", "width", "Frame width (px).")
+    height = _reader("config", "height", "Frame height (px).")
 
     @property
     def dt(self) -> float:
@@ -242,19 +210,13 @@ class StableSupportRotateEnv(gym.Env):
     def _observe(self):
         return self._writer.observe(self.physics)
 
-    def _info(self, evaluation: StepEvaluation | None = None) -> dict:
+    def _info(self, ev: StepEvaluation | None = None) -> dict:
         """The info dict of ``reset`` (no evaluation yet) and ``step``."""
-        if evaluation is None:
-            flags = {"is_success": False, "dropped": False, "physics_warning": False}
-            return {**flags, "angle_error": self.angle_error(), "time": self.elapsed}
-        return {
-            "is_success": evaluation.success,
-            "dropped": evaluation.dropped,
-            "physics_warning": evaluation.physics_warning,
-            "angle_error": evaluation.angle_error,
-            "time": self.elapsed,
-            **evaluation.terms,
-        }
+        flags = (ev.success, ev.dropped, ev.physics_warning) if ev else (False, False, False)
+        info = dict(zip(("is_success", "dropped", "physics_warning"), flags, strict=True))
+        info["angle_error"] = ev.angle_error if ev else self.angle_error()
+        info["time"] = self.elapsed
+        return {**info, **ev.terms} if ev else info
 
     # -- gymnasium API -------------------------------------------------------------------------
 
@@ -323,22 +285,16 @@ class StableSupportRotateEnv(gym.Env):
     def render_with(self, decorate=None):
         """Render the current state; ``decorate(scene, env)`` may add geoms to the scene first
         (the theory overlays of ``stable_support.envs.video`` do)."""
-        from .render import make_renderer
-
-        cfg = self.config
         if self._renderer is None:
-            self._renderer = make_renderer(self.physics.model, cfg.width, cfg.height)
-            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(cfg.shadows)
-        camera = cfg.camera_id if cfg.camera_id is not None else (cfg.camera_name or "front")
-        self._renderer.update_scene(self.physics.data, camera=camera)
-        if decorate is not None:
-            decorate(self._renderer.scene, self)
-        if self.render_mode == "depth_array":
-            self._renderer.enable_depth_rendering()
-            img = self._renderer.render()
-            self._renderer.disable_depth_rendering()
-            return img
-        return self._renderer.render()
+            from .render import SceneRenderer
+
+            cfg = self.config
+            camera = cfg.camera_id if cfg.camera_id is not None else (cfg.camera_name or "front")
+            depth = self.render_mode == "depth_array"
+            self._renderer = SceneRenderer(
+                self.physics.model, cfg.width, cfg.height, camera, cfg.shadows, depth
+            )
+        return self._renderer.render(self.physics.data, decorate, self)
 
     def close(self):
         if getattr(self, "_renderer", None) is not None:

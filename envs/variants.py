@@ -108,7 +108,11 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
         self._setup(RotateConfig.create(**base), task_config)
         goal_box = spaces.Box(-1.0, 1.0, (2,), dtype=np.float64)
         self.observation_space = spaces.Dict(
-            {"observation": self.layout.space(), "achieved_goal": goal_box, "desired_goal": goal_box}
+            {
+                "observation": self.layout.space(),
+                "achieved_goal": goal_box,
+                "desired_goal": goal_box,
+            }
         )
 
     def _make_task(self, config, task_config) -> GoalTask:

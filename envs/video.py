@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from stable_support.planner import rotation_matrix
 
-__all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "write_video"]
+__all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "video_writer", "write_video"]
 
 _Y = 0.0  # the motion plane
 _FRONT = -0.012  # overlays sit just in front of the prism's face (which is at y = -0.01)
@@ -207,7 +207,9 @@ class VideoResult:
     info: dict
 
 
-def _writer(path: Path, fps: float):
+def video_writer(path: str | Path, fps: float):
+    """An imageio writer for H.264 MP4 (libx264, yuv420p) or GIF, chosen by the suffix."""
+    path = Path(path)
     import imageio.v2 as imageio
 
     suffix = path.suffix.lower()
@@ -230,7 +232,7 @@ def write_video(frames, path: str | Path, fps: float) -> Path:
     path = Path(path)
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a number > 0, got {fps!r}")
-    writer = _writer(path, fps)
+    writer = video_writer(path, fps)
     try:
         for f in frames:
             writer.append_data(np.asarray(f))
@@ -280,7 +282,7 @@ def record_video(
     total = (
         max_steps if max_steps is not None else (int(expected / u.dt) + 100 if expected else None)
     )
-    writer = _writer(path, real_fps)
+    writer = video_writer(path, real_fps)
     frames = 0
     try:
         writer.append_data(render_frame(env, overlays, caption))

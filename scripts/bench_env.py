@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -25,7 +24,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import best_time, header, record  # noqa: E402
+from _common import best_time, finish, header  # noqa: E402
 
 MARKER = "## Environment: step, reset, vectorisation and rendering"
 SEED = 0  # reset seed of every env here (--seed)
@@ -110,8 +109,7 @@ def vector_scaling(steps: int) -> list[dict]:
 
 def rendering(frames: int) -> list[dict]:
     import gymnasium as gym
-    import imageio.v2 as imageio
-    from stable_support.envs.video import render_frame
+    from stable_support.envs.video import render_frame, video_writer
 
     rows = []
     for w, h in ((640, 480), (320, 240)):
@@ -127,14 +125,7 @@ def rendering(frames: int) -> list[dict]:
             render_frame(env)
         decorated = frames / (time.perf_counter() - t0)
         with tempfile.TemporaryDirectory() as tmp:
-            writer = imageio.get_writer(
-                str(Path(tmp) / "x.mp4"),
-                fps=25,
-                codec="libx264",
-                quality=7,
-                pixelformat="yuv420p",
-                macro_block_size=2,
-            )
+            writer = video_writer(Path(tmp) / "x.mp4", 25)
             t0 = time.perf_counter()
             for _ in range(frames):
                 writer.append_data(render_frame(env))
@@ -277,14 +268,9 @@ def main(argv: list[str] | None = None) -> int:
             result["render"] = rendering(args.frames)
     result.setdefault("render", [])
     table = markdown(result, argv)
-    print(table)
     if args.plots and result.get("vector"):
         print(f"wrote {plot_scaling(result, args.plots)}")
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=2))
-    if args.record:
-        record(table, MARKER)
-    return 0
+    return finish(table, result, args, MARKER)
 
 
 if __name__ == "__main__":

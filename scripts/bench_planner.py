@@ -12,7 +12,6 @@ docs/benchmarks.md.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import numpy as np
 from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import best_time, header, record  # noqa: E402
+from _common import best_time, finish, header  # noqa: E402
 from tqdm import tqdm
 
 
@@ -121,12 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("argument --repeats: must be >= 1")
     result = run(args.sizes, args.repeats, args.seed, args.three_finger_max)
     table = markdown(result, argv)
-    print(table)
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=2))
-    if args.record:
-        record(table, "## Planner: time against vertex count")
-    return 0
+    return finish(table, result, args, "## Planner: time against vertex count")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ hand-offs, wall time. ``--plots DIR`` writes PNG plots.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -33,7 +32,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import header, record  # noqa: E402
+from _common import finish, header  # noqa: E402
 
 MARKER = "## Success: scripted plans executed in MuJoCo"
 
@@ -268,15 +267,10 @@ def main(argv: list[str] | None = None) -> int:
         if extra:
             result["summary"]["include_boundaries, tasks only it plans"] = summarise(extra)
     table = markdown(result, argv)
-    print(table)
     if args.plots:
         for p in plots(result, args.plots):
             print(f"wrote {p}")
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=1))
-    if args.record:
-        record(table, MARKER)
-    return 0
+    return finish(table, result, args, MARKER)
 
 
 if __name__ == "__main__":

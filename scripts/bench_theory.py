@@ -15,7 +15,6 @@ equilibrium diverges too slowly for a finite simulation to call.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -25,7 +24,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _bench import header, record  # noqa: E402
+from _common import finish, header  # noqa: E402
 
 MARKER = "## Theory against physics: stability verdicts on random foci"
 
@@ -115,12 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("argument --radii: tip radii must be in (0, 20] mm")
     result = run(args.foci, args.seed, args.radii)
     table = markdown(result, argv)
-    print(table)
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=1))
-    if args.record:
-        record(table, MARKER)
-    return 0
+    return finish(table, result, args, MARKER)
 
 
 if __name__ == "__main__":

@@ -28,9 +28,10 @@ import gymnasium as gym
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
+import _common as common  # noqa: E402
+import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backend before mujoco loads
+from _common import build_ppo  # noqa: E402
 from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
-from train_ppo import build_ppo  # noqa: E402
 
 RESIDUAL_SCALE = 0.1  # the residual may change each action by at most this much
 
@@ -42,19 +43,15 @@ class ResidualPolicyWrapper(gym.Wrapper):
         super().__init__(env)
         self.scale = float(scale)
         self.expert = ScriptedPlanPolicy(env)
-        self._obs = None
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         self.expert.reset()
-        self._obs = obs
         return obs, info
 
     def step(self, action):
         total = np.clip(self.expert() + self.scale * np.asarray(action), -1.0, 1.0)
-        obs, reward, terminated, truncated, info = self.env.step(total)
-        self._obs = obs
-        return obs, reward, terminated, truncated, info
+        return self.env.step(total)
 
 
 def collect(spec: dict, episodes: int, noise: float, seed: int):
@@ -62,7 +59,7 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
 
     obs_list, act_list = [], []
     for k in tqdm(range(episodes), desc="expert episodes", file=sys.stderr):
-        env = rl_common.make_env({**spec, "kwargs": {**spec["kwargs"], "reset_noise_scale": noise}})
+        env = common.make_env({**spec, "kwargs": {**spec["kwargs"], "reset_noise_scale": noise}})
         obs, _ = env.reset(seed=seed + k)
         expert = ScriptedPlanPolicy(env)
         after_success = 0
@@ -87,7 +84,7 @@ def dagger_round(
     the env's own observation, so its label leads back towards the plan."""
     obs_list, act_list = [], []
     for k in range(episodes):
-        env = rl_common.make_env(spec)
+        env = common.make_env(spec)
         obs, _ = env.reset(seed=seed + k)
         expert = ScriptedPlanPolicy(env)
         while True:
@@ -133,7 +130,7 @@ def clone(
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env-id", default=None)
-    parser.add_argument("--task", default="single_pair", choices=list(rl_common.TASKS))
+    parser.add_argument("--task", default="single_pair", choices=list(common.TASKS))
     parser.add_argument("--episodes", type=int, default=40, help="expert episodes (default 40)")
     parser.add_argument(
         "--noise", type=float, default=0.02, help="reset noise of the expert episodes (rad)"
@@ -159,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
-    spec = rl_common.check_args(
+    spec = common.check_args(
         parser, args, ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes")
     )
     from stable_baselines3.common.env_util import make_vec_env
@@ -171,27 +168,27 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.residual:
         venv = make_vec_env(
-            lambda: ResidualPolicyWrapper(rl_common.make_env(spec)),
+            lambda: ResidualPolicyWrapper(common.make_env(spec)),
             n_envs=args.n_envs,
             seed=args.seed,
         )
-        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4, log_std_init=-2.0)
-        rl_common.learn(
+        model = build_ppo(venv, args.seed, 256, args.batch_size, 3e-4, log_std_init=-2.0)
+        common.learn(
             model,
             out,
             args.residual_timesteps,
             "residual PPO on the scripted plan",
             "residual_model.zip",
         )
-        residual_act = rl_common.residual_actor(model, RESIDUAL_SCALE)
-        result["residual"] = rl_common.evaluate(spec, residual_act, seeds)
+        residual_act = common.residual_actor(model, RESIDUAL_SCALE)
+        result["residual"] = common.evaluate(spec, residual_act, seeds)
         result["residual_timesteps"] = args.residual_timesteps
         result["success_rate"] = result["residual"]["success_rate"]
     else:
         t0 = time.perf_counter()
         obs, actions = collect(spec, args.episodes, args.noise, args.seed)
-        venv = make_vec_env(lambda: rl_common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
-        model = build_ppo(venv, args.seed, out, 256, args.batch_size, 3e-4)
+        venv = make_vec_env(lambda: common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
+        model = build_ppo(venv, args.seed, 256, args.batch_size, 3e-4)
         losses = clone(
             model, obs, actions, args.epochs, args.batch_size, args.learning_rate, args.seed
         )
@@ -203,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                 "bc_seconds": time.perf_counter() - t0,
             }
         )
-        result["bc"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+        result["bc"] = common.evaluate(spec, common.sb3_actor(model), seeds)
         result["success_rate"] = result["bc"]["success_rate"]
         if args.dagger_iters > 0:
             rng = np.random.default_rng(args.seed)
@@ -218,20 +215,20 @@ def main(argv: list[str] | None = None) -> int:
                     model, obs, actions, epochs, args.batch_size, args.learning_rate, args.seed + it
                 )
             model.save(str(out / "dagger_model.zip"))
-            result["dagger"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+            result["dagger"] = common.evaluate(spec, common.sb3_actor(model), seeds)
             result.update(
                 {"dagger_iters": args.dagger_iters, "transitions": int(len(obs)), "bc_loss": losses}
             )
             result["success_rate"] = result["dagger"]["success_rate"]
         if args.finetune_timesteps > 0:
-            rl_common.learn(
+            common.learn(
                 model, out, args.finetune_timesteps, "PPO fine-tuning from BC", "bc_ppo_model.zip"
             )
-            result["bc_ppo"] = rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds)
+            result["bc_ppo"] = common.evaluate(spec, common.sb3_actor(model), seeds)
             result["finetune_timesteps"] = args.finetune_timesteps
-    result["scripted"] = rl_common.evaluate(spec, rl_common.scripted_actor(), seeds)
+    result["scripted"] = common.evaluate(spec, common.scripted_actor(), seeds)
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
-    rl_common.report(result, ("bc", "dagger", "bc_ppo", "residual", "scripted"), out)
+    common.report(result, ("bc", "dagger", "bc_ppo", "residual", "scripted"), out)
     return 0
 
 

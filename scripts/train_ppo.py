@@ -22,59 +22,9 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import rl_common  # noqa: E402 - first: it imports stable_support.envs before mujoco
-
-
-def build_ppo(
-    venv,
-    seed: int,
-    out: Path,
-    n_steps: int,
-    batch_size: int,
-    learning_rate: float,
-    log_std_init: float = -1.0,
-):
-    from stable_baselines3 import PPO
-
-    return PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=n_steps,
-        batch_size=batch_size,
-        learning_rate=learning_rate,
-        gamma=0.99,
-        gae_lambda=0.95,
-        ent_coef=0.0,
-        clip_range=0.2,
-        policy_kwargs={"net_arch": [128, 128], "log_std_init": log_std_init},
-        seed=seed,
-        verbose=0,
-        device="cpu",
-    )
-
-
-class TqdmCallback:
-    """A tqdm bar over training timesteps (SB3's own bar needs the rich package)."""
-
-    @staticmethod
-    def make(total: int):
-        from stable_baselines3.common.callbacks import BaseCallback
-        from tqdm import tqdm
-
-        class _Bar(BaseCallback):
-            def _on_training_start(self) -> None:
-                self.bar = tqdm(
-                    total=total, desc="train", unit="step", file=sys.stderr, mininterval=1.0
-                )
-
-            def _on_step(self) -> bool:
-                self.bar.update(self.training_env.num_envs)
-                return True
-
-            def _on_training_end(self) -> None:
-                self.bar.close()
-
-        return _Bar()
+import _common as common  # noqa: E402
+import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backend before mujoco loads
+from _common import TqdmCallback, build_ppo  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="StableSupport/Rotate-v0 (default) or StableSupport/RotateRandom-v0",
     )
-    parser.add_argument("--task", default="single_pair", choices=list(rl_common.TASKS))
+    parser.add_argument("--task", default="single_pair", choices=list(common.TASKS))
     parser.add_argument("--total-timesteps", type=int, default=100_000)
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument(
@@ -101,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--init", type=Path, help="start from this saved model (e.g. a BC policy)")
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
     args = parser.parse_args(argv)
-    spec = rl_common.check_args(
+    spec = common.check_args(
         parser,
         args,
         (
@@ -120,14 +70,13 @@ def main(argv: list[str] | None = None) -> int:
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    venv = make_vec_env(lambda: rl_common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
+    venv = make_vec_env(lambda: common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
     if args.init:
         model = PPO.load(str(args.init), env=venv, device="cpu")
     else:
         model = build_ppo(
             venv,
             args.seed,
-            out,
             min(args.n_steps, max(8, args.total_timesteps // args.n_envs)),
             args.batch_size,
             args.learning_rate,
@@ -147,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     model.learn(total_timesteps=args.total_timesteps, callback=callbacks)
     train_s = time.perf_counter() - t0
     model.save(str(out / "model.zip"))
-    rl_common.learning_curve(
+    common.learning_curve(
         out / "progress.csv", out / "learning_curve.png", f"PPO on {spec['env_id']} ({args.task})"
     )
 
@@ -159,16 +108,16 @@ def main(argv: list[str] | None = None) -> int:
         "train_seconds": train_s,
         "seed": args.seed,
         "eval_seeds": seeds,
-        "ppo": rl_common.evaluate(spec, rl_common.sb3_actor(model), seeds),
-        "scripted": rl_common.evaluate(spec, rl_common.scripted_actor(), seeds),
-        "random": rl_common.evaluate(spec, rl_common.random_actor(args.seed), seeds),
+        "ppo": common.evaluate(spec, common.sb3_actor(model), seeds),
+        "scripted": common.evaluate(spec, common.scripted_actor(), seeds),
+        "random": common.evaluate(spec, common.random_actor(args.seed), seeds),
     }
     result["success_rate"] = result["ppo"]["success_rate"]
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
     if args.video:
         from stable_support.envs.video import record_video
 
-        env = rl_common.make_env(spec, render_mode="rgb_array")
+        env = common.make_env(spec, render_mode="rgb_array")
         record_video(
             env,
             lambda obs: model.predict(obs, deterministic=True)[0],
@@ -176,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=seeds[0],
         )
         env.close()
-    rl_common.report(result, ("ppo", "scripted", "random"), out)
+    common.report(result, ("ppo", "scripted", "random"), out)
     return 0
 
 

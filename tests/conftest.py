@@ -19,25 +19,11 @@ settings.load_profile("default")
 
 @st.composite
 def convex_polygons(draw, min_vertices=3, max_vertices=10):
-    """Random convex polygons about 4-12 cm across, with well-separated vertices."""
-    from stable_support.planner import ConvexPolygon
+    """Random convex polygons 4-12 cm across (the library's own sampler), placed anywhere in the
+    input plane: the body frame must not depend on where the vertices were given."""
+    from stable_support.planner import ConvexPolygon, random_convex_polygon
 
     n = draw(st.integers(min_vertices, max_vertices))
-    seed = draw(st.integers(0, 2**32 - 1))
-    rng = np.random.default_rng(seed)
-    while True:
-        gaps = rng.uniform(0.3, 1.0, n)
-        angles = np.cumsum(gaps) / gaps.sum() * 2 * np.pi + rng.uniform(0, 2 * np.pi)
-        radii = rng.uniform(0.02, 0.06, n)
-        pts = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
-        pts[:, 0] *= rng.uniform(0.5, 1.5)
-        import shapely
-
-        hull = shapely.MultiPoint(pts).convex_hull
-        verts = np.array(hull.exterior.coords[:-1])
-        if len(verts) < 3:
-            continue
-        try:
-            return ConvexPolygon(verts + rng.uniform(-0.1, 0.1, 2))
-        except ValueError:
-            continue
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    poly = random_convex_polygon(rng, (n, n), (0.04, 0.12))
+    return ConvexPolygon(poly.vertices + rng.uniform(-0.1, 0.1, 2))

@@ -1,16 +1,9 @@
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from stable_support.app.cli import main
-
-
-def test_demo_prints_regions_table(capsys):
-    assert main(["demo"]) == 0
-    out = capsys.readouterr().out
-    assert "fig12_body" in out
-    assert "permissible regions" in out
-    assert "supportable orientations (deg): (   0.00,  360.00)" in out
 
 
 def test_regions_of_the_gap_triangle_lists_gaps(capsys):
@@ -41,14 +34,30 @@ def test_bad_arguments_exit_2(argv, match, capsys):
     assert match in capsys.readouterr().err
 
 
-def test_console_script_runs():
+def test_console_script_runs(tmp_path):
+    script = Path(sys.executable).with_name("stable-support")
+    assert script.exists(), "the console script is installed beside the interpreter"
     res = subprocess.run(
-        [sys.executable, "-m", "stable_support.app.cli", "demo"],
+        [str(script), "plan", "--start", "-45", "--goal", "180"],
         capture_output=True,
         text=True,
         check=True,
+        cwd=tmp_path,
     )
-    assert "supportable orientations" in res.stdout
+    assert "four_finger" in res.stdout and "hand-off" in res.stdout
+    assert list(tmp_path.iterdir()) == []  # a planner command writes nothing
+
+
+def test_planner_commands_load_neither_mujoco_nor_gymnasium():
+    code = (
+        "import sys\n"
+        "from stable_support.app.cli import main\n"
+        "main(['plan', '--goal', '90'])\n"
+        "main(['regions', '--polygon', 'square'])\n"
+        "print(sorted(m for m in ('mujoco', 'gymnasium') if m in sys.modules))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip().splitlines()[-1] == "[]"
 
 
 def test_export_xml_writes_a_loadable_model(tmp_path, capsys):

@@ -83,6 +83,8 @@ def test_bench_success_tiny(tmp_path):
             str(SCRIPTS / "bench_success.py"),
             "--random",
             "1",
+            "--seed",
+            "1",
             "--no-named",
             "--variants",
             "default",
@@ -97,7 +99,8 @@ def test_bench_success_tiny(tmp_path):
     data = json.loads(out.read_text())
     assert set(data["summary"]) == {"default", "no_tip_compensation"}
     s = data["summary"]["default"]
-    assert s["tasks"] == 1 and 0 <= s["success"] <= s["planned"] <= 1
+    # The seeded random task is plannable, and the default execution succeeds on it.
+    assert (s["tasks"], s["planned"], s["success"], s["dropped"]) == (1, 1, 1, 0)
     assert (tmp_path / "success_by_variant.png").exists()
     assert "| default |" in res.stdout
 
@@ -109,8 +112,11 @@ def test_bench_theory_tiny(tmp_path):
         tmp_path,
     )
     data = json.loads(out.read_text())
-    cells = np.array(data["3"]["clear"]) + np.array(data["3"]["near"])
-    assert cells.sum() == 4
+    clear = np.array(data["3"]["clear"])
+    # Rows: the theory's verdict (stable, unstable); columns: MuJoCo's (held, lost). Away from
+    # the constraint boundaries the two agree on every focus drawn.
+    assert clear[0, 1] == 0 and clear[1, 0] == 0
+    assert np.trace(clear) >= 3
 
 
 def test_scripts_have_help():
@@ -140,7 +146,8 @@ def test_train_ppo_tiny_run_writes_its_evaluation(tmp_path):
         tmp_path,
     )
     data = json.loads((out / "evaluation.json").read_text())
-    assert 0.0 <= data["success_rate"] <= 1.0
+    assert data["success_rate"] == data["ppo"]["success_rate"]
+    assert data["scripted"]["success_rate"] == 1.0  # the planner's own rotation succeeds
     for who in ("ppo", "scripted", "random"):
         assert data[who]["episodes"] == 2
         assert {

@@ -1,5 +1,6 @@
 """Real offscreen rendering and real video files, read back."""
 
+import ctypes.util
 import os
 import subprocess
 import sys
@@ -9,8 +10,8 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 import stable_support.envs  # noqa: F401
-from stable_support.envs import ScriptedPlanPolicy
 from stable_support.app.cli import main
+from stable_support.envs import ScriptedPlanPolicy
 from stable_support.envs.video import Overlays, record_video, render_frame
 
 
@@ -158,6 +159,7 @@ def test_cli_figures_writes_four_pngs(tmp_path):
 
 
 def test_cli_demo_in_an_empty_directory(tmp_path):
+    """The suite's one demo run: the README's main job, in a fresh directory."""
     res = subprocess.run(
         [
             sys.executable,
@@ -179,6 +181,9 @@ def test_cli_demo_in_an_empty_directory(tmp_path):
     assert video.exists() and len(imageio.mimread(str(video), memtest=False)) > 60
     assert "success=True" in res.stdout
     assert len(list(tmp_path.glob("stable_support_*.png"))) == 4
+    # It opens with the default polygon's regions table.
+    assert "fig12_body" in res.stdout and "permissible regions" in res.stdout
+    assert "supportable orientations (deg): (   0.00,  360.00)" in res.stdout
 
 
 def test_cli_plan_json(capsys):
@@ -227,13 +232,10 @@ def test_missing_gl_backend_gives_a_clear_message(tmp_path):
     res = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
     )
-    out = res.stdout
-    err = res.stderr
-    # Either this machine has OSMesa, or the error (at import or at render) names both
-    # headless backends.
-    named = (
-        "RenderingUnavailableError" in out + err
-        and "MUJOCO_GL=egl" in out + err
-        and "MUJOCO_GL=osmesa" in out + err
-    )
-    assert "RENDERED" in out or named, out + err
+    text = res.stdout + res.stderr
+    if ctypes.util.find_library("OSMesa"):
+        assert "RENDERED" in text, text
+    else:  # the error, at import or at render, names both headless backends
+        assert "RENDERED" not in text, text
+        assert "RenderingUnavailableError" in text, text
+        assert "MUJOCO_GL=egl" in text and "MUJOCO_GL=osmesa" in text, text

@@ -1,16 +1,106 @@
-"""Shared pieces of the learning scripts: tasks, evaluation on fixed seeds, plots."""
+"""Shared code of the benchmark and learning scripts (scripts never import each other).
+
+Benchmarks: the machine description, a best-of timer, and the common ending (print the table,
+write the JSON, record the section in docs/benchmarks.md). Learning: the tasks, env
+construction with scaled observations, evaluation on fixed seeds, actors, PPO construction, a
+training progress bar and learning curves. gymnasium, stable_support.envs and
+stable-baselines3 are imported where they are used, so planner benchmarks load none of them.
+"""
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import platform
+import shlex
 import sys
+import time
 from collections.abc import Callable
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-import stable_support.envs  # noqa: F401 - registers the ids, chooses the GL backend
-from stable_support.envs import ScriptedPlanPolicy
+
+# -- benchmarks --------------------------------------------------------------------------------
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+
+
+def versions(*names: str) -> str:
+    out = []
+    for n in names:
+        try:
+            out.append(f"{n} {version(n)}")
+        except PackageNotFoundError:
+            out.append(f"{n} (not installed)")
+    return ", ".join(out)
+
+
+def machine() -> str:
+    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def command(script: str, argv: list[str] | None) -> str:
+    args = sys.argv[1:] if argv is None else argv
+    return (
+        "python scripts/" + script + (" " + " ".join(shlex.quote(a) for a in args) if args else "")
+    )
+
+
+def header(title: str, script: str, argv: list[str] | None, *packages: str) -> list[str]:
+    return [
+        f"## {title}",
+        "",
+        f"Command: `{command(script, argv)}`  ",
+        f"Machine: {machine()}; {versions(*packages)}",
+        "",
+    ]
+
+
+def record(section: str, marker: str) -> Path:
+    """Replace the section that starts with ``marker`` in docs/benchmarks.md (or append it)."""
+    DOCS.mkdir(exist_ok=True)
+    path = DOCS / "benchmarks.md"
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    start = text.find(marker)
+    if start >= 0:
+        nxt = text.find("\n## ", start + len(marker))
+        text = (
+            text[:start].rstrip()
+            + "\n\n"
+            + section.strip()
+            + "\n"
+            + ("" if nxt < 0 else text[nxt:])
+        )
+    else:
+        text = text.rstrip() + "\n\n" + section.strip() + "\n"
+    path.write_text(text)
+    return path
+
+
+def best_time(fn, repeats: int) -> float:
+    """The shortest of ``repeats`` wall times of ``fn()`` (s)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def finish(table: str, result: dict, args, marker: str) -> int:
+    """The common ending of a benchmark: print the table, write ``--json``, and with
+    ``--record`` replace its section of docs/benchmarks.md."""
+    print(table)
+    if getattr(args, "json", None):
+        args.json.write_text(json.dumps(result, indent=1))
+    if getattr(args, "record", False):
+        record(table, marker)
+    return 0
+
+
+# -- learning ----------------------------------------------------------------------------------
 
 DEG = math.pi / 180
 
@@ -41,6 +131,8 @@ TASKS = {
 def task_for(env_id: str | None, task: str) -> dict:
     if task not in TASKS:
         raise ValueError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+    import stable_support.envs
+
     spec = dict(TASKS[task])
     if env_id is not None and env_id != spec["env_id"]:
         if env_id not in stable_support.envs.ENV_IDS or env_id == "StableSupport/RotateGoal-v0":
@@ -54,23 +146,27 @@ def task_for(env_id: str | None, task: str) -> dict:
     return spec
 
 
-def observation_scale(env: gym.Env) -> np.ndarray:
+def observation_scale(env) -> np.ndarray:
     """Fixed scales that bring the observation entries to order one for a network: positions
     over 5 cm, velocities over 0.1 m/s or rad/s, forces over the weight, angles over pi."""
     u = env.unwrapped
-    n = u.n_fingers
-    scale = np.ones(env.observation_space.shape[0])
-    scale[0:2] = 1 / 0.05
-    scale[4:7] = 1 / 0.1
-    scale[7 : 7 + 2 * n] = 1 / 0.05
-    scale[7 + 2 * n : 7 + 3 * n] = 1 / (u.polygon.mass * 9.81)
-    scale[9 + 3 * n] = 1 / math.pi
+    lay = u.layout
+    scale = np.ones(lay.size)
+    scale[lay.com] = 1 / 0.05
+    scale[lay.com_velocity] = 1 / 0.1
+    scale[lay.angular_velocity] = 1 / 0.1
+    scale[lay.fingers] = 1 / 0.05
+    scale[lay.forces] = 1 / (u.polygon.mass * 9.81)
+    scale[lay.angle_error] = 1 / math.pi
     return scale
 
 
-def make_env(spec: dict, render_mode: str | None = None, **extra) -> gym.Env:
+def make_env(spec: dict, render_mode: str | None = None, **extra):
     """The task's env for learning: observations scaled to order one, and the episode time
     appended (gymnasium's ``TimeAwareObservation``), since the plan to imitate is timed."""
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401 - registers the ids
+
     env = gym.make(
         spec["env_id"],
         max_episode_steps=spec["max_steps"],
@@ -90,7 +186,7 @@ def make_env(spec: dict, render_mode: str | None = None, **extra) -> gym.Env:
 
 def evaluate(
     spec: dict,
-    act: Callable[[gym.Env, np.ndarray], np.ndarray],
+    act: Callable,
     seeds: list[int],
     progress: bool = True,
 ) -> dict:
@@ -130,6 +226,8 @@ def evaluate(
 
 
 def scripted_actor() -> Callable:
+    from stable_support.envs import ScriptedPlanPolicy
+
     policies: dict[int, ScriptedPlanPolicy] = {}
 
     def act(env, obs):
@@ -152,7 +250,6 @@ def residual_actor(model, scale: float) -> Callable:
 def learn(model, out: Path, steps: int, title: str, name: str) -> None:
     """Train with SB3's CSV log and a progress bar; save the model and its learning curve."""
     from stable_baselines3.common.logger import configure
-    from train_ppo import TqdmCallback
 
     model.set_logger(configure(str(out), ["csv"]))
     model.learn(total_timesteps=steps, callback=TqdmCallback.make(steps))
@@ -226,3 +323,54 @@ def report(result: dict, names: tuple[str, ...], out: Path) -> None:
                 f"final error median {r['median_final_error_deg']:7.2f} deg  length {r['mean_episode_length']:.0f}"
             )
     print(f"wrote {out / 'evaluation.json'}")
+
+
+def build_ppo(
+    venv,
+    seed: int,
+    n_steps: int,
+    batch_size: int,
+    learning_rate: float,
+    log_std_init: float = -1.0,
+):
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=batch_size,
+        learning_rate=learning_rate,
+        gamma=0.99,
+        gae_lambda=0.95,
+        ent_coef=0.0,
+        clip_range=0.2,
+        policy_kwargs={"net_arch": [128, 128], "log_std_init": log_std_init},
+        seed=seed,
+        verbose=0,
+        device="cpu",
+    )
+
+
+class TqdmCallback:
+    """A tqdm bar over training timesteps (SB3's own bar needs the rich package)."""
+
+    @staticmethod
+    def make(total: int):
+        from stable_baselines3.common.callbacks import BaseCallback
+        from tqdm import tqdm
+
+        class _Bar(BaseCallback):
+            def _on_training_start(self) -> None:
+                self.bar = tqdm(
+                    total=total, desc="train", unit="step", file=sys.stderr, mininterval=1.0
+                )
+
+            def _on_step(self) -> bool:
+                self.bar.update(self.training_env.num_envs)
+                return True
+
+            def _on_training_end(self) -> None:
+                self.bar.close()
+
+        return _Bar()
