@@ -84,10 +84,6 @@ class Physics:
         """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
         return self.qpos[0:3].copy()
 
-    def object_velocity(self) -> np.ndarray:
-        """(vx, vz, omega): the COM's world velocity (m/s) and the angular velocity (rad/s)."""
-        return self.qvel[0:3].copy()
-
     def finger_positions(self) -> np.ndarray:
         """(n, 2) finger tip centres in the world plane (x, z) (m)."""
         return self._geom_xpos[self._tips, ::2].copy()
@@ -95,10 +91,6 @@ class Physics:
     def finger_offsets(self, out: np.ndarray) -> np.ndarray:
         """Tip centres minus the object's COM, world axes (m), written into ``out`` (n, 2)."""
         return np.subtract(self._geom_xpos[self._tips, ::2], self.qpos[0:2], out=out)
-
-    def touch_forces(self) -> np.ndarray:
-        """(n,) normal force each finger's touch sensor reads (N)."""
-        return self.touch.copy()
 
     def finger_of_geom(self, geom: int) -> int | None:
         """The finger whose tip is geom ``geom``, or None."""

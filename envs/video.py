@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from stable_support.planner import rotation_matrix
+from stable_support.planner.checks import check_number
 
 __all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "video_writer", "write_video"]
 
@@ -230,8 +231,7 @@ def video_writer(path: str | Path, fps: float):
 def write_video(frames, path: str | Path, fps: float) -> Path:
     """Write RGB frames (an iterable of HxWx3 uint8 arrays) to MP4 (H.264) or GIF."""
     path = Path(path)
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a number > 0, got {fps!r}")
+    fps = check_number("fps", fps, lo=0.0, lo_open=True, unit="frames/s")
     writer = video_writer(path, fps)
     try:
         for f in frames:
@@ -271,8 +271,7 @@ def record_video(
         raise ValueError(
             f"record_video needs an env made with render_mode='rgb_array', got {u.render_mode!r}"
         )
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a number > 0, got {fps!r}")
+    fps = check_number("fps", fps, lo=0.0, lo_open=True, unit="frames/s")
     every = max(1, round(1.0 / (fps * u.dt)))
     real_fps = 1.0 / (every * u.dt)
     obs, info = env.reset(seed=seed)
