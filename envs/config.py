@@ -46,6 +46,7 @@ class RotateConfig:
     include_boundaries: bool = False
     max_force_ratio: float | None = 8.0
     frame_skip: int = 20
+    command_substeps: int = 5
     max_finger_speed: float = 0.1
     angular_speed: float = 0.4
     progress_weight: float = 1.0
@@ -97,6 +98,7 @@ class RotateConfig:
             if raw.max_force_ratio is None
             else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
             frame_skip=check_integer("frame_skip", raw.frame_skip, lo=1),
+            command_substeps=check_integer("command_substeps", raw.command_substeps, 1, 1000),
             max_finger_speed=check_number(
                 "max_finger_speed", raw.max_finger_speed, 0.0, 10.0, lo_open=True, unit="m/s"
             ),

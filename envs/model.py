@@ -48,7 +48,12 @@ from stable_support.planner.checks import check_choice, check_integer, check_num
 
 __all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
 
-FINGER_MODES = ("mocap", "weld")
+FINGER_MODES = ("mocap", "weld", "servo")
+SERVO_STIFFNESS = 3000.0
+"""Position-servo stiffness of a ``"servo"`` finger per axis (N/m): 8 times a 0.1 kg object's
+weight deflects it by 2.6 mm along the contact normal, which moves no line of action."""
+SERVO_TIP_MASS = 0.01  # kg
+SERVO_DAMPING = 2.0 * math.sqrt(SERVO_STIFFNESS * SERVO_TIP_MASS)  # critical (N s/m)
 # Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
 _FLOOR_BIT, _FINGER_BIT = 2, 4
 
@@ -159,7 +164,9 @@ def _add_finger(
     and the ``finger{j}_force`` touch sensor."""
     mocap = spec.worldbody.add_body(name=f"finger{j}", mocap=True, pos=[0, 0, 0.5])
     tip_parent = mocap
-    if finger_mode == "weld":
+    if finger_mode == "servo":
+        tip_parent = _servo_tip(spec, j)
+    elif finger_mode == "weld":
         tip_parent = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
         tip_parent.explicitinertial = True
         tip_parent.mass = 0.01
@@ -196,6 +203,30 @@ def _add_finger(
         objtype=mujoco.mjtObj.mjOBJ_SITE,
         objname=f"finger{j}_touch",
     )
+
+
+def _servo_tip(spec: mujoco.MjSpec, j: int) -> mujoco.MjsBody:
+    """A light tip body on two slide joints, each driven by a position actuator
+    (``finger{j}_x``, ``finger{j}_z``: ctrl is the commanded world x, and z minus 0.5 m, the
+    body's initial height) with critically damped joint damping (integrated implicitly)."""
+    tip = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
+    tip.explicitinertial = True
+    tip.mass = SERVO_TIP_MASS
+    tip.inertia = [1e-6, 1e-6, 1e-6]
+    for axis_name, axis in (("x", [1, 0, 0]), ("z", [0, 0, 1])):
+        tip.add_joint(
+            name=f"tip{j}_{axis_name}",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=axis,
+            damping=SERVO_DAMPING,
+        )
+        act = spec.add_actuator(
+            name=f"finger{j}_{axis_name}",
+            target=f"tip{j}_{axis_name}",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        )
+        act.set_to_position(kp=SERVO_STIFFNESS)
+    return tip
 
 
 def build_model(

@@ -19,7 +19,7 @@ __all__ = ["WORKSPACE", "Physics"]
 WORKSPACE = (np.array([-0.5, -0.19]), np.array([0.5, 0.5]))
 """The fingers' reach in the world plane, (x, z) low and high corners (m): above the floor."""
 
-_WELD_TIP_HEIGHT = 0.5  # the weld-mode tip bodies' frames start this high (m)
+_TIP_HEIGHT = 0.5  # the dynamic tip bodies' frames start this high (m)
 
 
 class Physics:
@@ -60,7 +60,7 @@ class Physics:
         self._tips = slice(int(tips[0]), int(tips[-1]) + 1)
         self.qpos, self.qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
         self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
-        if finger_mode == "weld":
+        if finger_mode != "mocap":
             self._tip_qadr = np.array(
                 [
                     [m.joint(f"tip{j}_x").qposadr[0], m.joint(f"tip{j}_z").qposadr[0]]
@@ -129,24 +129,47 @@ class Physics:
         self.qpos[0:3] = pose
 
     def set_fingers(self, positions: np.ndarray) -> None:
-        """Command the mocap fingers to world-plane positions (n, 2) (m)."""
+        """Command the fingers to world-plane positions (n, 2) (m): the mocap bodies, and in
+        servo mode the position actuators' set points too."""
         n = self.n_fingers
         mocap = self.data.mocap_pos
         mocap[:n, 0] = positions[:, 0]
         mocap[:n, 2] = positions[:, 1]
+        if self.finger_mode == "servo":
+            ctrl = self.data.ctrl.reshape(n, 2)
+            ctrl[:, 0] = positions[:, 0]
+            ctrl[:, 1] = positions[:, 1] - _TIP_HEIGHT
 
     def place_tips(self, positions: np.ndarray) -> None:
-        """Put the welded tip bodies where their mocap fingers are (weld mode; else a no-op):
-        their slide joints count from the bodies' initial height."""
-        if self.finger_mode == "weld":
+        """Put the dynamic tip bodies (weld and servo modes; else a no-op) at world-plane
+        positions: their slide joints count from the bodies' initial height."""
+        if self.finger_mode != "mocap":
             self.qpos[self._tip_qadr[:, 0]] = positions[:, 0]
-            self.qpos[self._tip_qadr[:, 1]] = positions[:, 1] - _WELD_TIP_HEIGHT
+            self.qpos[self._tip_qadr[:, 1]] = positions[:, 1] - _TIP_HEIGHT
 
     def forward(self) -> None:
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    def step_fingers(
+        self, start: np.ndarray, end: np.ndarray, nstep: int, pieces: int
+    ) -> None:
+        """Run ``nstep`` steps while the finger commands move linearly from ``start`` to ``end``
+        (n, 2) in ``pieces`` equal pieces, as a servo tracks a moving set point (one piece: the
+        command jumps to ``end`` at once)."""
+        if pieces <= 1:
+            self.set_fingers(end)
+            mujoco.mj_step(self.model, self.data, nstep=nstep)
+            return
+        done = 0
+        for k in range(1, pieces + 1):
+            upto = (nstep * k) // pieces
+            self.set_fingers(start + (end - start) * (k / pieces))
+            if upto > done:
+                mujoco.mj_step(self.model, self.data, nstep=upto - done)
+            done = upto
 
     # -- state -----------------------------------------------------------------------------------
 

@@ -11,20 +11,58 @@ import numpy as np
 __all__ = ["DomainRandomization"]
 
 
+# Accepted ranges (physical limits, not tuning): (lo, hi, unit).
+RANGES = {
+    "mass_scale": (0.0, 0.9, "fraction"),
+    "com_offset": (0.0, 0.02, "m"),
+    "tip_radius_mismatch": (0.0, 0.005, "m"),
+    "contact_timeconst": (0.0005, 0.05, "s"),
+    "pose_noise": (0.0, 0.2, "rad"),
+    "finger_bias": (0.0, 0.005, "m"),
+    "finger_jitter": (0.0, 0.002, "m"),
+    "jitter_bandwidth": (0.1, 100.0, "Hz"),
+    "obs_noise": ((0.0, 0.01, "m"), (0.0, 0.1, "rad")),
+}
+
+_REMOVED = {
+    "finger_noise": "finger_noise was removed: it teleported every tip by a fresh draw each "
+    "control period, which no servo does. Use finger_jitter (m, band-limited servo error) and "
+    "finger_bias (m, constant calibration offset) instead"
+}
+
+
 @dataclass(frozen=True)
 class DomainRandomization:
-    """What to randomise at each reset, and by how much; every draw uses the env's np_random.
+    """What to randomise or perturb, and by how much; every draw uses the env's np_random.
 
-    Attributes:
-        mass_scale: mass and inertia of the object scaled by ``U(1 - x, 1 + x)``.
-        com_offset: centre of mass shifted from the centroid the planner assumes by
-            ``U(-x, x)`` m along the body's x and y (world x and z at theta = 0).
-        tip_radius_mismatch: the model's tip radius becomes ``finger_radius + U(-x, x)`` m
-            (at least 0.5 mm) while the planner keeps its own.
-        contact_timeconst: contact ``solref`` time constant drawn from ``U(lo, hi)`` s.
-        pose_noise: initial orientation ``+ U(-x, x)`` rad and COM position ``+ U(-x, x) * 1 cm``.
-        finger_noise: each step, every finger lands off its commanded position by a normal
-            draw of standard deviation ``x`` m per axis (execution noise; not accumulated).
+    Model parameters, drawn once per episode:
+
+    * ``mass_scale``: mass and inertia of the object scaled by ``U(1 - x, 1 + x)`` (x < 0.9).
+    * ``com_offset`` (m): the centre of mass shifted from the centroid the planner assumes by
+      ``U(-x, x)`` along the body's x and y (world x and z at theta = 0).
+    * ``tip_radius_mismatch`` (m): the model's tip radius becomes ``finger_radius + U(-x, x)``
+      (at least 0.5 mm) while the planner keeps its own.
+    * ``contact_timeconst`` (s): the contacts' ``solref`` time constant drawn from
+      ``U(lo, hi)`` (a pair), the softness of skin and object.
+
+    Execution, as a real hand has it:
+
+    * ``pose_noise`` (rad): the initial orientation ``+ U(-x, x)`` and COM position
+      ``+ U(-x, x) * 1 cm``.
+    * ``finger_bias`` (m): each tip lands off its command by a constant offset drawn once per
+      episode, ``U(-x, x)`` per axis: a calibration error. The finger's own sensing (the
+      observation's finger entries) does not see it: it reports where the finger believes it is.
+    * ``finger_jitter`` (m): servo tracking error of standard deviation ``x`` per axis,
+      band-limited: a first-order (Ornstein-Uhlenbeck) process with corner frequency
+      ``jitter_bandwidth`` (Hz, default 5), updated each control period. The finger's sensing
+      sees it (an encoder reads the actual position).
+    * ``obs_noise`` (m, rad): white noise of these standard deviations on the observed object
+      pose (COM x and z; theta, and with it sin, cos and the angle error), as a camera's pose
+      estimate has it, drawn afresh for every observation. The finger entries are relative to
+      the observed COM.
+
+    Every value is checked against ``RANGES``; a value outside it, a boolean or NaN raises a
+    ``ValueError`` that names the key and the range.
     """
 
     mass_scale: float = 0.0
@@ -32,34 +70,30 @@ class DomainRandomization:
     tip_radius_mismatch: float = 0.0
     contact_timeconst: tuple[float, float] | None = None
     pose_noise: float = 0.0
-    finger_noise: float = 0.0
+    finger_bias: float = 0.0
+    finger_jitter: float = 0.0
+    jitter_bandwidth: float = 5.0
+    obs_noise: tuple[float, float] | None = None
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name == "contact_timeconst":
+            rng = RANGES[f.name]
+            if f.name in ("contact_timeconst", "obs_noise"):
                 if v is None:
                     continue
-                ok = (
-                    isinstance(v, (tuple, list))
-                    and len(v) == 2
-                    and all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
-                    and 0 < v[0] <= v[1]
-                )
-                if not ok:
-                    raise ValueError(
-                        f"domain_randomization.contact_timeconst must be (lo, hi) with 0 < lo <= hi (s), got {v!r}"
-                    )
-                object.__setattr__(self, f.name, (float(v[0]), float(v[1])))
+                object.__setattr__(self, f.name, _pair(f.name, v, rng))
                 continue
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ValueError(
-                    f"domain_randomization.{f.name} must be a finite number >= 0, got {v!r}"
-                )
-        if self.mass_scale >= 1:
+            object.__setattr__(self, f.name, _number(f.name, v, *rng))
+        if self.mass_scale >= 0.9:
             raise ValueError(
-                f"domain_randomization.mass_scale must be < 1, got {self.mass_scale!r}"
+                f"domain_randomization.mass_scale must be in [0, 0.9) (fraction), got {self.mass_scale!r}"
             )
+
+    @property
+    def perturbs_fingers(self) -> bool:
+        """Whether the fingers land off their commands (bias or jitter)."""
+        return self.finger_bias > 0 or self.finger_jitter > 0
 
     @classmethod
     def parse(cls, value: object) -> DomainRandomization | None:
@@ -67,6 +101,9 @@ class DomainRandomization:
         if value is None or isinstance(value, DomainRandomization):
             return value
         if isinstance(value, dict):
+            for key in value:
+                if key in _REMOVED:
+                    raise ValueError(f"domain_randomization: {_REMOVED[key]}")
             names = {f.name for f in fields(cls)}
             unknown = set(value) - names
             if unknown:
@@ -77,6 +114,39 @@ class DomainRandomization:
         raise ValueError(
             f"domain_randomization must be None, a dict or a DomainRandomization, got {value!r}"
         )
+
+
+def _number(name: str, v: object, lo: float, hi: float, unit: str) -> float:
+    ok = (
+        not isinstance(v, (bool, np.bool_))
+        and isinstance(v, (int, float, np.integer, np.floating))
+        and math.isfinite(v)
+        and lo <= v <= hi
+    )
+    if not ok:
+        raise ValueError(
+            f"domain_randomization.{name} must be a number in [{lo}, {hi}] ({unit}), got {v!r}"
+        )
+    return float(v)
+
+
+def _pair(name: str, v: object, rng) -> tuple[float, float]:
+    if name == "contact_timeconst":
+        lo, hi, unit = rng
+        msg = f"(lo, hi) with {lo} <= lo <= hi <= {hi} ({unit})"
+        ranges = ((lo, hi, unit), (lo, hi, unit))
+    else:
+        msg = f"(position m in [0, {rng[0][1]}], angle rad in [0, {rng[1][1]}])"
+        ranges = rng
+    try:
+        a, b = v  # type: ignore[misc]
+        a = _number(name, a, *ranges[0])
+        b = _number(name, b, *ranges[1])
+    except (TypeError, ValueError):
+        raise ValueError(f"domain_randomization.{name} must be {msg}, got {v!r}") from None
+    if name == "contact_timeconst" and a > b:
+        raise ValueError(f"domain_randomization.{name} must be {msg}, got {v!r}")
+    return a, b
 
 
 class ModelRandomizer:

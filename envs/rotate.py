@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from .config import RENDER_MODES, RotateConfig, signature_of, split_kwargs
 from .observation import ObservationLayout, ObservationWriter
+from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
 from .task import RotationTask, StepEvaluation
 
@@ -105,7 +106,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
     | ``reset_noise_scale`` | 0.0 | initial pose noise (see Starting state) |
-    | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact stiffness, pose and finger noise (off by default) |
+    | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact softness, start-pose noise, finger bias and jitter, camera noise on the observed pose (off by default; units in its docstring) |
     | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, or ``"weld"``: dynamic tips held to them |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
     | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
@@ -135,6 +136,7 @@ class StableSupportRotateEnv(gym.Env):
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()
+        self.task.dt = self.dt
         m = self.physics.model
         camera_id = (
             -1
@@ -155,8 +157,7 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self.observation_space = self.layout.space()
         self._step_length = config.max_finger_speed * self.dt
-        dr = config.domain_randomization
-        self._noisy_fingers = dr is not None and dr.finger_noise > 0
+        self._noise = ExecutionNoise(config.domain_randomization, n, self.dt)
         self.elapsed = 0.0
         self.randomization: dict = {}
         self._set_episode_constants()
@@ -208,7 +209,10 @@ class StableSupportRotateEnv(gym.Env):
         return self._observe()
 
     def _observe(self):
-        return self._writer.observe(self.physics)
+        obs = self._writer.observe(self.physics)
+        if self._noise.active or self._noise.observes:
+            self._noise.observe(obs, self.layout, self.np_random)
+        return obs
 
     def _info(self, ev: StepEvaluation | None = None) -> dict:
         """The info dict of ``reset`` (no evaluation yet) and ``step``."""
@@ -228,20 +232,19 @@ class StableSupportRotateEnv(gym.Env):
         task.make_plan()
         self._set_episode_constants()
         self.randomization = task.initialize_episode(self.physics, self.np_random)
+        self._noise.reset(self.np_random)
         self._command = task.trajectory.at(0.0).fingers.copy()
-        self._command_fingers()
-        self.physics.place_tips(self._command)
+        self._landed = self._landing()
+        self.physics.set_fingers(self._landed)
+        self.physics.place_tips(self._landed)
         self.physics.forward()
         self.elapsed = 0.0
         return self._observe(), self._info()
 
-    def _command_fingers(self) -> None:
-        """Send the finger commands to the physics (with execution noise if randomised)."""
-        positions = self._command
-        if self._noisy_fingers:
-            noise = self.config.domain_randomization.finger_noise
-            positions = positions + self.np_random.normal(0.0, noise, positions.shape)
-        self.physics.set_fingers(positions)
+    def _landing(self) -> np.ndarray:
+        """Where the fingers go for the current command (off by bias and jitter if perturbed)."""
+        noise = self._noise
+        return noise.landing(self._command) if noise.active else self._command.copy()
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
@@ -262,9 +265,12 @@ class StableSupportRotateEnv(gym.Env):
         cmd += a.reshape(-1, 2) * self._step_length
         np.maximum(cmd, WORKSPACE[0], out=cmd)
         np.minimum(cmd, WORKSPACE[1], out=cmd)
-        self._command_fingers()
+        if self._noise.active:
+            self._noise.advance(self.np_random)
+        start, end = self._landed, self._landing()
         t_before = self.physics.data.time
-        self.physics.step(self.config.frame_skip)
+        self.physics.step_fingers(start, end, self.config.frame_skip, self.config.command_substeps)
+        self._landed = end
         self.elapsed += self.dt
         obs = self._observe()
         ev = self.task.evaluate(self.physics, self.dt, self.physics.data.time < t_before, a)

@@ -13,7 +13,7 @@ reward terms. As in dm_control's ``Task``, it reads the simulation only through 
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,9 +41,9 @@ DROP_HEIGHT = -0.1  # m: the COM fell 10 cm
 STRAY_DISTANCE = 0.3  # m: the COM strayed sideways
 NO_CONTACT_TIME = 0.25  # s without any finger touching
 SUCCESS_TOLERANCE = _DEG  # rad
-REST_ANGULAR_SPEED = 0.05  # rad/s
-REST_SPEED = 0.01  # m/s
-SUCCESS_HOLD_TIME = 0.2  # s within tolerance and at rest
+REST_ANGULAR_SPEED = 0.05  # rad/s, mean over the hold window
+REST_SPEED = 0.01  # m/s, mean over the hold window
+SUCCESS_HOLD_TIME = 0.2  # s within tolerance
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,8 @@ class RotationTask:
         self._prev_abs_error = 0.0
         self._success_time = 0.0
         self._no_contact_time = 0.0
+        self._window: deque = deque(maxlen=2)
+        self.dt = config.frame_skip * 0.001  # set by the env from its model
 
     # -- the episode's task --------------------------------------------------------------------
 
@@ -191,6 +193,7 @@ class RotationTask:
         self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
         self._success_time = 0.0
         self._no_contact_time = 0.0
+        self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / self.dt) + 1))
         return drawn
 
     def evaluate(
@@ -213,13 +216,22 @@ class RotationTask:
         )
         err = self.goal - th
         abs_err = abs(err)
-        vx, vz, w = physics.qvel[0:3].tolist()
-        at_rest = abs(w) < REST_ANGULAR_SPEED and math.hypot(vx, vz) < REST_SPEED
-        if abs_err < SUCCESS_TOLERANCE and at_rest and not dropped:
+        # At rest means at rest on average over the hold window: a servo's jitter keeps the
+        # body trembling by a few tenths of a degree about the goal, which still holds it.
+        window = self._window
+        window.append((x, z, th))
+        if abs_err < SUCCESS_TOLERANCE and not dropped:
             self._success_time += dt
         else:
             self._success_time = 0.0
-        success = self._success_time >= SUCCESS_HOLD_TIME - 1e-9
+        success = False
+        if self._success_time >= SUCCESS_HOLD_TIME - 1e-9 and len(window) == window.maxlen:
+            x0, z0, th0 = window[0]
+            span = (len(window) - 1) * dt
+            success = (
+                abs(th - th0) < REST_ANGULAR_SPEED * span
+                and math.hypot(x - x0, z - z0) < REST_SPEED * span
+            )
         terms = self.reward_terms(physics, abs_err, success, dropped, action)
         self._prev_abs_error = abs_err
         return StepEvaluation(success, dropped, warning, err, terms)
