@@ -84,6 +84,10 @@ class Physics:
         """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
         return self.qpos[0:3].copy()
 
+    def tip_radius(self, finger: int) -> float:
+        """The radius (m) of a finger's tip sphere in the model (randomised or not)."""
+        return float(self.model.geom_size[self.tip_geoms[finger], 0])
+
     def finger_positions(self) -> np.ndarray:
         """(n, 2) finger tip centres in the world plane (x, z) (m)."""
         return self._geom_xpos[self._tips, ::2].copy()

@@ -100,7 +100,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |
     | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
-    | ``max_force_ratio`` | 8.0 | the planner prefers plans whose two contact forces stay under this multiple of the weight, and plans without the bound where no such plan exists or the bounded one needs a hand-off through an unstable boundary (None: no bound) |
+    | ``max_force_ratio`` | 16.0 (8.0 in the random variants) | plans whose two contact forces would exceed this multiple of the weight are refused (``NoPlanError``; the variants draw another task); the default task needs 14.8 (None: no bound) |
     | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
@@ -124,6 +124,9 @@ class StableSupportRotateEnv(gym.Env):
 
     def __init__(self, **kwargs: Any):
         base, _ = split_kwargs(type(self).__name__, kwargs, None)
+        # The default task, the paper's Fig. 12 rotation, squeezes with 14.8 times the weight
+        # on its first pair; the random variants keep 8.
+        base.setdefault("max_force_ratio", 16.0)
         self._setup(RotateConfig.create(**base), None)
 
     def _make_task(self, config: RotateConfig, task_config) -> RotationTask:
@@ -235,6 +238,7 @@ class StableSupportRotateEnv(gym.Env):
         self._noise.reset(self.np_random)
         self._command = task.trajectory.at(0.0).fingers.copy()
         self._landed = self._landing()
+        task.seat(self.physics, self._landed)
         self.physics.set_fingers(self._landed)
         self.physics.place_tips(self._landed)
         self.physics.forward()

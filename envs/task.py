@@ -112,7 +112,7 @@ class RotationTask:
             return
         cfg = self.config
         try:
-            plan = self._plan_preferring_force_bound(self.goal)
+            plan = self._plan_within_force_bound(self.goal)
         except NoPlanError:
             if cfg.require_plan or strict:
                 raise
@@ -130,39 +130,34 @@ class RotationTask:
         if len(self._plans) > _PLAN_CACHE_SIZE:
             self._plans.popitem(last=False)
 
-    def _plan_preferring_force_bound(self, goal: float) -> Plan:
-        """Plan with the contact-force bound where that gives a plan whose hand-offs all have
-        overlap (a hand-off through an unstable boundary, bottleneck 0, is worse than a hard
-        squeeze); else without the bound."""
+    def _plan_within_force_bound(self, goal: float) -> Plan:
+        """The plan, with the contact forces kept under ``max_force_ratio`` times the weight
+        (eq. 2) when that is set: a plan that needs a harder squeeze is refused, since a
+        finger servo cannot hold it (a random task is then drawn again)."""
         cfg = self.config
-        kwargs = {
-            "strategy": cfg.strategy,
-            "finger_radius": cfg.plan_finger_radius,
-            "include_boundaries": cfg.include_boundaries,
-        }
-        bounded = None
-        if cfg.max_force_ratio is not None:
-            try:
-                bounded = plan_rotation(
-                    self.polygon, self.start, goal, max_force_ratio=cfg.max_force_ratio, **kwargs
-                )
-            except NoPlanError:
-                bounded = None
-            if bounded is not None and bounded.bottleneck > 0:
-                return bounded
         try:
-            free = plan_rotation(self.polygon, self.start, goal, **kwargs)
-        except NoPlanError:
-            if bounded is not None:
-                return bounded
-            raise
-        return bounded if bounded is not None and free.bottleneck <= bounded.bottleneck else free
+            return plan_rotation(
+                self.polygon,
+                self.start,
+                goal,
+                strategy=cfg.strategy,
+                finger_radius=cfg.plan_finger_radius,
+                include_boundaries=cfg.include_boundaries,
+                max_force_ratio=cfg.max_force_ratio,
+            )
+        except NoPlanError as exc:
+            if cfg.max_force_ratio is None:
+                raise
+            raise NoPlanError(
+                f"{exc} (with the contact forces bounded by max_force_ratio = "
+                f"{cfg.max_force_ratio:g} times the weight; None lifts the bound)"
+            ) from None
 
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
         cfg, poly = self.config, self.polygon
         try:
-            return self._plan_preferring_force_bound(self.start)
+            return self._plan_within_force_bound(self.start)
         except NoPlanError:
             radius, closed = cfg.plan_finger_radius, cfg.include_boundaries
             sup = supportable_orientations(
@@ -180,21 +175,44 @@ class RotationTask:
     # -- the episode -----------------------------------------------------------------------------
 
     def initialize_episode(self, physics: Physics, rng: np.random.Generator) -> dict:
-        """Reset the physics for this episode: domain randomisation, the start pose with its
-        noise, the plan's first pair at its contacts. Returns what the randomisation drew."""
+        """Reset the physics for this episode: domain randomisation and the start orientation
+        with its noise (``seat`` then places the COM). Returns what the randomisation drew."""
         cfg = self.config
         dr = cfg.domain_randomization
         drawn = physics.reset(dr, rng)
         noise = cfg.reset_noise_scale + (dr.pose_noise if dr is not None else 0.0)
-        pose = np.array([0.0, 0.0, self.start])
+        theta = self.start
         if noise > 0:
-            pose += rng.uniform(-noise, noise, 3) * np.array([0.01, 0.01, 1.0])
-        physics.set_object_pose(pose)
+            # Three draws, as when the noise also moved the COM; ``seat`` now places it.
+            theta += float(rng.uniform(-noise, noise, 3)[2])
+        physics.set_object_pose(np.array([0.0, 0.0, theta]))
         self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
         self._success_time = 0.0
         self._no_contact_time = 0.0
         self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / self.dt) + 1))
         return drawn
+
+    def seat(self, physics: Physics, fingers: np.ndarray) -> None:
+        """Move the object's COM (keeping its orientation) so that the first pair's tips, at
+        world-plane ``fingers`` (n, 2) where they actually landed, just touch their edges: the
+        body starts resting on the fingers it has, not pressed into them by a calibration
+        error or a tip radius the plan did not assume.
+
+        Edge e touches a tip of radius r at p when ``n_e(theta) . (p - com) = -(d_e + r)``
+        (eq. 17's bracket along the normal); two edges with independent normals fix the COM.
+        """
+        seg = self.plan.segments[0]
+        th = float(physics.qpos[2])
+        c, s = math.cos(th), math.sin(th)
+        rows, rhs = [], []
+        for slot, f in enumerate(self.trajectory.assignments[0]):
+            e = seg.edges[slot]
+            nx, ny = self.polygon.normals[e]
+            n_w = np.array([c * nx - s * ny, s * nx + c * ny])
+            r = physics.tip_radius(f)
+            rows.append(n_w)
+            rhs.append(float(n_w @ fingers[f]) + self.polygon.distances[e] + r)
+        physics.qpos[0:2] = np.linalg.solve(np.array(rows), np.array(rhs))
 
     def evaluate(
         self, physics: Physics, dt: float, clock_ran_back: bool, action: np.ndarray

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
@@ -332,6 +333,42 @@ class Plan:
                 f"segment {j}: the kept contact moves by {np.linalg.norm(p_prev - p_next):.3g} m"
             )
 
+    # -- measures --------------------------------------------------------------------------------
+
+    def force_ratios(self, samples: int = 32) -> tuple[float, ...]:
+        """Per segment, the largest sum of the two contact forces over the weight along it
+        (eq. 2: it depends on psi alone)."""
+        out = []
+        for seg in self.segments:
+            geom = pair_geometry(self.polygon, seg.edges, self.finger_radius)
+            psi = np.linspace(seg.psi_start, seg.psi_end, samples)
+            out.append(float(geom.force_ratio(psi).max()))
+        return tuple(out)
+
+    @property
+    def max_force_ratio(self) -> float:
+        """The largest contact-force sum over the weight anywhere along the plan."""
+        return max(self.force_ratios())
+
+    def margins(self, samples: int = 16) -> tuple[float, ...]:
+        """Per segment, the smallest distance (m) from its focus path to the boundary of its
+        permissible region (the force bound's cut excluded): how far a contact may slip along
+        its edge before the support is lost."""
+        from .regions import permissible_regions
+
+        regions = permissible_regions(self.polygon, self.finger_radius, self.include_boundaries)
+        out = []
+        for seg in self.segments:
+            path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]
+            mid = shapely.Point(*path[samples // 2])
+            shapes = [r.shape for r in regions if r.edges == seg.edges and r.side == seg.side]
+            if not shapes:
+                out.append(0.0)
+                continue
+            shape = min(shapes, key=lambda sh: sh.distance(mid))
+            out.append(float(min(shape.exterior.distance(shapely.Point(*p)) for p in path)))
+        return tuple(out)
+
     # -- display -------------------------------------------------------------------------------
 
     def table(self) -> str:
@@ -345,8 +382,10 @@ class Plan:
         lines = [
             head,
             f"  {'#':>2}  {'edges':>8}  {'side':>5}  {'psi range (deg)':>19}  "
-            f"{'focus start (mm)':>18}  {'focus end (mm)':>18}  hand-off",
+            f"{'focus start (mm)':>18}  {'focus end (mm)':>18}  {'force/mg':>8}  "
+            f"{'margin mm':>9}  hand-off",
         ]
+        forces, margins = self.force_ratios(), self.margins()
         for j, s in enumerate(self.segments):
             side = "below" if s.side == BELOW else "above"
             fs = f"({s.focus_start[0] * 1e3:+6.1f}, {s.focus_start[1] * 1e3:+6.1f})"
@@ -354,7 +393,7 @@ class Plan:
             kind = s.hand_off + (f" (keeps edge {s.kept_edge})" if s.kept_edge is not None else "")
             lines.append(
                 f"  {j:>2}  {str(s.edges):>8}  {side:>5}  {deg(s.psi_start):8.2f} -> {deg(s.psi_end):7.2f}  "
-                f"{fs:>18}  {fe:>18}  {kind}"
+                f"{fs:>18}  {fe:>18}  {forces[j]:8.2f}  {margins[j] * 1e3:9.2f}  {kind}"
             )
         return "\n".join(lines)
 
