@@ -45,6 +45,7 @@ class RotateConfig:
     n_fingers: int | None = None
     include_boundaries: bool = False
     max_force_ratio: float | None = 8.0
+    min_margin: float = 0.0
     frame_skip: int = 20
     command_substeps: int = 5
     max_finger_speed: float = 0.1
@@ -97,6 +98,7 @@ class RotateConfig:
             max_force_ratio=None
             if raw.max_force_ratio is None
             else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
+            min_margin=check_number("min_margin", raw.min_margin, 0.0, 0.02, unit="m"),
             frame_skip=check_integer("frame_skip", raw.frame_skip, lo=1),
             command_substeps=check_integer("command_substeps", raw.command_substeps, 1, 1000),
             max_finger_speed=check_number(

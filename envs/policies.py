@@ -8,28 +8,43 @@ import numpy as np
 from stable_support.planner import rotation_matrix
 from stable_support.planner.regions import pair_geometry
 
+from .estimation import SupportEstimator
+
 __all__ = ["ScriptedPlanPolicy"]
+
+MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects for
 
 
 class ScriptedPlanPolicy:
-    """Track the env's planned finger trajectory: a callable ``obs -> action``.
+    """Execute the env's plan through its own actions: a callable ``obs -> action``.
 
-    Each call looks up the trajectory one control period ahead (``env.unwrapped.elapsed + dt``)
-    and returns the finger velocities that reach it, as fractions of the speed limit (the same
-    ``Box(-1, 1, (2n,))`` actions a learning agent sends). Current finger positions come from the
-    observation.
+    Each call looks up the planned finger trajectory one control period ahead and returns the
+    finger velocities that reach it, as fractions of the speed limit (the same
+    ``Box(-1, 1, (2n,))`` actions a learning agent sends). Current finger positions come from
+    the observation (what the fingers sense). ``closed_loop=False`` replays the trajectory
+    open loop on the env's clock.
 
-    Closed loop (the default) corrects the targets from the observed pose, slowly: the
-    orientation lag ``psi_plan - theta_observed`` and the COM's offset from the hold point are
-    low-pass filtered (time constant ``filter_time``), since the supported body is a lightly
-    damped oscillator that a fast correction would excite. The contact fingers of a rotating
-    segment are then placed for ``psi_plan + orientation_gain * lag`` (clamped to
-    ``max_correction``), at the eq. 17 contacts of the focus a little further along its straight
-    path (extended past its ends while the focus, and the focus ``margin`` further on, stay
-    strictly permissible). ``settle_time`` after the plan ends, the remaining lag is integrated
-    instead, which removes steady offsets (a COM off the centroid, unequal contact compliance). Every finger is shifted by ``position_gain`` times the COM offset (clamped to
-    3 mm), which undoes the sinking of soft contacts. ``closed_loop=False`` replays the
-    trajectory open loop.
+    Closed loop (the default) corrects the plan from what it observes:
+
+    * **Where the weight acts** (``estimate_support``): a ``SupportEstimator`` learns, from the
+      observed contacts and orientation, the offset ``delta`` that moves the equilibrium: a COM
+      off the centroid the planner assumed, or fingers landing off their commands (calibration
+      bias). Every contact finger is shifted along its edge by ``delta``'s component there,
+      which moves the force focus by ``delta``: the body then rests where the plan says
+      (eq. 12 holds for the true COM) instead of lagging it by degrees.
+    * **The plan's clock** (``time_warp``): the trajectory advances at full speed while the
+      filtered orientation lag stays under ``warp_band[0]`` and stops at ``warp_band[1]``, so a
+      body that falls behind is waited for, and hand-off fingers come in only when it is at
+      the hand-off orientation.
+    * **Residual lag**: the lag ``psi_plan - theta_observed`` and the COM's offset from the hold
+      point are low-pass filtered (time constant ``filter_time``), since the supported body is
+      a lightly damped oscillator that a fast correction would excite. The contact fingers of a
+      rotating segment are placed for ``psi_plan + orientation_gain * lag`` (clamped to
+      ``max_correction``), at the eq. 17 contacts of the focus a little further along its
+      straight path (kept only while that focus, and the focus ``margin`` further on, are
+      strictly permissible). ``settle_time`` after the plan ends the remaining lag is
+      integrated instead. Every finger is shifted by ``position_gain`` times the COM offset
+      (clamped to 3 mm), which undoes the sinking of soft contacts.
     """
 
     def __init__(
@@ -42,6 +57,9 @@ class ScriptedPlanPolicy:
         max_correction: float = math.radians(2.0),
         settle_time: float = 0.5,
         margin: float = math.radians(2.0),
+        estimate_support: bool = True,
+        time_warp: bool = True,
+        warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0)),
     ):
         self.env = env.unwrapped
         self.closed_loop = bool(closed_loop)
@@ -51,18 +69,53 @@ class ScriptedPlanPolicy:
         self.max_correction = float(max_correction)
         self.settle_time = float(settle_time)
         self.margin = float(margin)
+        self.estimate_support = bool(estimate_support) and self.closed_loop
+        self.time_warp = bool(time_warp) and self.closed_loop
+        self.warp_band = (float(warp_band[0]), float(warp_band[1]))
         self.reset()
 
     def reset(self) -> None:
-        """Forget the filtered errors (called automatically when the env's episode restarts)."""
+        """Forget the filtered errors and the estimate (called automatically when the env's
+        episode restarts)."""
         self._lag = 0.0
         self._hold = 0.0
         self._offset = np.zeros(2)
         self._last_time = -1.0
+        self._clock = 0.0
         self._geoms: dict = {}
+        self._estimator = SupportEstimator(self.env.polygon)
+
+    @property
+    def clock(self) -> float:
+        """The plan time being executed (s): the env's clock, less the waits of the time warp."""
+        return self._clock if self.time_warp else self.env.elapsed
+
+    @property
+    def support_offset(self) -> np.ndarray:
+        """The estimated equilibrium offset ``delta`` (body frame, m)."""
+        return self._estimator.offset
+
+    def _observe(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """Observed orientation (rad), COM (world, m) and finger tips minus COM (n, 2)."""
+        lay = self.env.layout
+        theta = self.env.goal - float(obs[lay.angle_error])
+        return theta, np.asarray(obs[lay.com], dtype=float), obs[lay.fingers].reshape(-1, 2)
+
+    def _edges_in_contact(self, pt) -> dict[int, int]:
+        """finger -> the edge it holds at trajectory point ``pt`` (fingers in contact only)."""
+        traj = self.env.trajectory
+        segs = traj.plan.segments
+        out = {}
+        for j in (pt.segment, pt.segment - 1):
+            if j < 0:
+                continue
+            for slot, f in enumerate(traj.assignments[j]):
+                if pt.in_contact[f] and f not in out:
+                    out[f] = segs[j].edges[slot]
+        return out
 
     def targets(self, obs: np.ndarray, t: float) -> np.ndarray:
-        """(n, 2) world finger targets at time t given the observation."""
+        """(n, 2) world finger targets at plan time t given the observation."""
         env = self.env
         traj = env.trajectory
         if traj is None:
@@ -71,13 +124,8 @@ class ScriptedPlanPolicy:
         targets = pt.fingers.copy()
         if not self.closed_loop:
             return targets
-        if env.elapsed < self._last_time:
-            self.reset()
-        self._last_time = env.elapsed
-        layout = env.layout
-        theta_obs = env.goal - float(obs[layout.angle_error])
-        com_obs = np.asarray(obs[layout.com], dtype=float)
-        now, _ = traj.theta_at(env.elapsed)
+        theta_obs, com_obs, rel = self._observe(obs)
+        now, _ = traj.theta_at(self.clock)
         alpha = min(1.0, env.dt / self.filter_time)
         self._lag += alpha * ((now - theta_obs) - self._lag)
         self._offset += alpha * ((traj.com - com_obs) - self._offset)
@@ -87,33 +135,91 @@ class ScriptedPlanPolicy:
         rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
         final_hold = t >= traj.duration + self.settle_time and abs(seg.rotation) > 1e-12
         if final_hold:
-            # Once the body has settled after the plan, what lag is left is a steady offset (a
-            # COM off the centroid, unequal contact compliance): integrate it out.
+            # Once the body has settled after the plan, what lag is left is a steady offset:
+            # integrate it out.
             self._hold += env.dt * self._lag
+        psi_cmd = pt.theta
         if rotating or final_hold:
             corr = self._hold if final_hold else self.orientation_gain * self._lag
             corr = float(np.clip(corr, -self.max_correction, self.max_correction))
-            psi_cmd = pt.theta + corr
-            focus = self._focus_for(seg, psi_cmd, math.copysign(self.margin, corr))
+            focus = self._focus_for(seg, pt.theta + corr, math.copysign(self.margin, corr))
             if focus is not None:
+                psi_cmd = pt.theta + corr
                 body = seg.contacts(plan.polygon, focus, traj.finger_radius)
                 world = traj.com + body @ rotation_matrix(psi_cmd).T
                 for slot, f in enumerate(traj.assignments[pt.segment]):
                     if pt.in_contact[f]:
                         targets[f] = world[slot]
+        holding = self._edges_in_contact(pt)
+        if self.estimate_support:
+            self._learn_support(obs, pt, holding, theta_obs, rel)
+            delta = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
+            rot = rotation_matrix(psi_cmd)
+            tangents = plan.polygon.tangents
+            for f, e in holding.items():
+                targets[f] += rot @ ((delta @ tangents[e]) * tangents[e])
         return targets + shift
 
-    def _focus_for(self, seg, psi: float, margin: float) -> np.ndarray | None:
-        """The focus on the segment's straight path, extended past its ends if need be, whose
-        orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
-        permissible (a correction must not push the body to the edge of its region)."""
+    def _safe_offset(self, seg, pt, focus) -> np.ndarray:
+        """The estimated offset, shortened (halving up to five times) until the focus it moves
+        to stays strictly permissible for the holding pair, ``MAX_OFFSET`` at most."""
+        delta = self._estimator.offset
+        size = float(np.hypot(*delta))
+        if size > MAX_OFFSET:
+            delta = delta * (MAX_OFFSET / size)
+        if focus is None:
+            focus = seg.focus_at_psi(pt.theta)
+        geom = self._pair(seg)
+        for _ in range(5):
+            if bool(geom.stable_mask((focus + delta)[None], side=seg.side)[0]):
+                return delta
+            delta = 0.5 * delta
+        return np.zeros(2)
+
+    def _pair(self, seg):
         key = (seg.edges, seg.side)
         geom = self._geoms.get(key)
         if geom is None:
             radius = self.env.trajectory.finger_radius
             geom = self._geoms[key] = pair_geometry(self.env.polygon, seg.edges, radius)
+        return geom
+
+    def _learn_support(self, obs, pt, holding, theta_obs, rel) -> None:
+        """Feed the estimator with the focus of the two fingers holding the body, while
+        exactly two touch (a four-finger hand-off over-constrains it)."""
+        env = self.env
+        forces = obs[env.layout.forces]
+        touching = [f for f in range(env.n_fingers) if forces[f] > 0]
+        if len(touching) != 2 or any(f not in holding for f in touching):
+            return
+        edges = (holding[touching[0]], holding[touching[1]])
+        if edges[0] == edges[1]:
+            return
+        tips = rel[touching] @ rotation_matrix(theta_obs)  # world -> body: R^T p
+        focus = self._estimator.focus(tips, edges)
+        if focus is None or not np.all(np.isfinite(focus)) or np.hypot(*focus) > 0.2:
+            return
+        omega = float(obs[env.layout.angular_velocity])
+        self._estimator.update(focus, theta_obs, omega, env.dt)
+
+    def _focus_for(self, seg, psi: float, margin: float) -> np.ndarray | None:
+        """The focus on the segment's straight path, extended past its ends if need be, whose
+        orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
+        permissible (a correction must not push the body to the edge of its region)."""
+        geom = self._pair(seg)
         foci = [seg.focus_at_fraction(seg.fraction_at(p, clip=False)) for p in (psi, psi + margin)]
         return foci[0] if bool(geom.stable_mask(np.array(foci), side=seg.side).all()) else None
+
+    def _advance_clock(self) -> None:
+        env = self.env
+        if env.elapsed < self._last_time or env.elapsed == 0.0:
+            self.reset()
+        self._last_time = env.elapsed
+        if env.elapsed == 0.0:
+            return
+        lo, hi = self.warp_band
+        rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
+        self._clock += env.dt * rate
 
     def __call__(self, obs: np.ndarray | None = None) -> np.ndarray:
         """The action for ``obs``; with None, for the env's own observation (useful under
@@ -124,7 +230,13 @@ class ScriptedPlanPolicy:
         if isinstance(obs, dict):  # the goal env's observation
             obs = obs["observation"]
         obs = np.asarray(obs, dtype=float)
+        if self.time_warp:
+            self._advance_clock()
+        elif env.elapsed < self._last_time:
+            self.reset()
+        if not self.time_warp:
+            self._last_time = env.elapsed
         current = obs[layout.fingers].reshape(-1, 2) + obs[layout.com]
-        target = self.targets(obs, env.elapsed + env.dt)
+        target = self.targets(obs, self.clock + env.dt)
         velocity = (target - current) / env.dt
         return np.clip(velocity / env.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()

@@ -136,7 +136,7 @@ class RotationTask:
         finger servo cannot hold it (a random task is then drawn again)."""
         cfg = self.config
         try:
-            return plan_rotation(
+            plan = plan_rotation(
                 self.polygon,
                 self.start,
                 goal,
@@ -152,6 +152,14 @@ class RotationTask:
                 f"{exc} (with the contact forces bounded by max_force_ratio = "
                 f"{cfg.max_force_ratio:g} times the weight; None lifts the bound)"
             ) from None
+        if cfg.min_margin:
+            margin = min(plan.margins())
+            if margin < cfg.min_margin:
+                raise NoPlanError(
+                    f"the plan's focus comes within {margin * 1e3:.2f} mm of its region's "
+                    f"boundary, less than min_margin = {cfg.min_margin * 1e3:g} mm (0 accepts it)"
+                )
+        return plan
 
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""

@@ -15,6 +15,10 @@ from .task import GoalTask, RandomPolygonTask
 
 __all__ = ["StableSupportRotateGoalEnv", "StableSupportRotateRandomEnv"]
 
+MIN_MARGIN = 0.0015
+"""m: random tasks whose plan brings the focus closer than this to its region's boundary are
+drawn again (a 1 mm finger bias moves the focus by about that much)."""
+
 
 class StableSupportRotateRandomEnv(StableSupportRotateEnv):
     r"""``StableSupport/RotateRandom-v0``: a new random polygon and rotation at every reset.
@@ -54,6 +58,7 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
         name = type(self).__name__
         base, task = split_kwargs(name, kwargs, RandomTaskConfig, ("polygon", "start", "goal"))
         task_config = RandomTaskConfig.create(**task)
+        base.setdefault("min_margin", MIN_MARGIN)
         placeholder = RandomPolygonTask.placeholder(task_config)
         config = RotateConfig.create(polygon=placeholder, start=0.0, goal=0.0, **base)
         self._setup(config, task_config, max_vertices=task_config.max_vertices)

@@ -350,13 +350,17 @@ class Plan:
         """The largest contact-force sum over the weight anywhere along the plan."""
         return max(self.force_ratios())
 
-    def margins(self, samples: int = 16) -> tuple[float, ...]:
+    def margins(self, samples: int = 16, regions=None) -> tuple[float, ...]:
         """Per segment, the smallest distance (m) from its focus path to the boundary of its
-        permissible region (the force bound's cut excluded): how far a contact may slip along
-        its edge before the support is lost."""
+        permissible region: how far the focus may move (a contact slipping along its edge, a
+        COM off the centroid) before the support is lost. ``regions``: precomputed
+        ``permissible_regions`` of the plan's settings (without a force bound)."""
         from .regions import permissible_regions
 
-        regions = permissible_regions(self.polygon, self.finger_radius, self.include_boundaries)
+        if regions is None:
+            regions = permissible_regions(
+                self.polygon, self.finger_radius, self.include_boundaries
+            )
         out = []
         for seg in self.segments:
             path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]

@@ -1,0 +1,88 @@
+"""Online estimate of where the supported body's weight acts, from what the hand observes.
+
+At a quasi-static equilibrium on two frictionless contacts the force focus ``c`` lies on the
+line of gravity through the centre of mass (paper eq. 12): with the body-frame gravity
+direction ``g(theta) = -(sin theta, cos theta)`` (eq. 1) and the COM offset ``delta`` from the
+centroid the planner assumes,
+
+    cross(c - delta, g(theta)) = 0,
+
+one linear equation in ``delta`` per observation. While the body turns, drag (joint damping, air)
+needs a torque ``b omega``, which the weight supplies by hanging a little off that line:
+``cross(c - delta, g) = k omega`` with ``k = b / (m g)`` (m s), estimated alongside. The focus comes from the observed contacts:
+each tip centre lies on its edge's normal line through the contact, and the two normal lines
+meet at ``c``. Observations at several orientations fix ``delta``; a single one fixes its
+component across gravity, the only part that moves the equilibrium there.
+
+The estimate lumps every effect that shifts the equilibrium the same way: a real COM offset,
+and the fingers' calibration bias along their edges (the observed tip positions are where the
+fingers believe they are). Since the bias part depends on which fingers hold the body, old
+observations are forgotten with a time constant (``memory``), and a prior of standard deviation
+``prior`` pulls the estimate to zero where the data say nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from stable_support.planner import ConvexPolygon
+
+__all__ = ["SupportEstimator"]
+
+
+_NOISE = 1e-3  # m: the scatter of one focus observation
+
+
+class SupportEstimator:
+    """Recursive least squares for the equilibrium offset ``delta`` (body frame, m) and the
+    drag lever ``k`` (m s)."""
+
+    def __init__(
+        self,
+        polygon: ConvexPolygon,
+        memory: float = 1.5,
+        prior: float = 0.003,
+        drag_prior: float = 0.01,
+    ):
+        self.polygon = polygon
+        self.memory = float(memory)
+        self._prior = np.diag([prior**-2, prior**-2, drag_prior**-2])
+        self.reset()
+
+    def reset(self) -> None:
+        self._info = self._prior.copy()
+        self._vec = np.zeros(3)
+        self.samples = 0
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The current estimate of ``delta`` (body frame, m)."""
+        return np.linalg.solve(self._info, self._vec)[:2]
+
+    @property
+    def drag(self) -> float:
+        """The current estimate of ``k = b / (m g)`` (m s)."""
+        return float(np.linalg.solve(self._info, self._vec)[2])
+
+    def focus(self, tips_body: np.ndarray, edges: tuple[int, int]) -> np.ndarray | None:
+        """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``: the
+        meeting point of the edges' normal lines through the tips (None if nearly parallel)."""
+        n = self.polygon.normals[list(edges)]
+        m = np.column_stack([n[0], -n[1]])
+        if abs(np.linalg.det(m)) < 1e-3:
+            return None
+        a, _ = np.linalg.solve(m, tips_body[1] - tips_body[0])
+        return tips_body[0] + a * n[0]
+
+    def update(self, focus: np.ndarray, theta: float, omega: float, dt: float) -> None:
+        """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),
+        forgetting old ones by ``exp(-dt / memory)`` (the prior is kept)."""
+        g = np.array([-math.sin(theta), -math.cos(theta)])
+        row = np.array([g[1], -g[0], omega])  # cross(delta, g) + k omega
+        rhs = focus[0] * g[1] - focus[1] * g[0]
+        keep = math.exp(-dt / self.memory)
+        w = _NOISE**-2
+        self._info = self._prior + keep * (self._info - self._prior) + w * np.outer(row, row)
+        self._vec = keep * self._vec + w * row * rhs
+        self.samples += 1
