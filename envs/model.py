@@ -49,10 +49,9 @@ from stable_support.planner.checks import check_choice, check_integer, check_num
 __all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
 
 FINGER_MODES = ("mocap", "weld", "servo")
-SERVO_STIFFNESS = 3000.0
-"""Position-servo stiffness of a ``"servo"`` finger per axis (N/m): 8 times a 0.1 kg object's
-weight deflects it by 2.6 mm along the contact normal, which moves no line of action."""
-SERVO_TIP_MASS = 0.01  # kg
+SERVO_STIFFNESS = 2.0e4
+"""Position-servo stiffness of a ``"servo"`` finger per axis (N/m)."""
+SERVO_TIP_MASS = 0.05  # kg
 SERVO_DAMPING = 2.0 * math.sqrt(SERVO_STIFFNESS * SERVO_TIP_MASS)  # critical (N s/m)
 # Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
 _FLOOR_BIT, _FINGER_BIT = 2, 4

@@ -214,7 +214,9 @@ def _exit_distance(q: np.ndarray, direction: np.ndarray, com: np.ndarray, radius
 
 
 class _Builder:
-    def __init__(self, plan, n_fingers, com, radius, keep_out, omega, vmax, approach_speed):
+    def __init__(
+        self, plan, n_fingers, com, radius, keep_out, omega, vmax, approach_speed, guard, v_contact
+    ):
         self.plan = plan
         self.com = com
         self.radius = radius
@@ -222,6 +224,8 @@ class _Builder:
         self.omega = omega
         self.vmax = vmax
         self.v_app = approach_speed
+        self.guard = guard
+        self.v_contact = v_contact
         self.legs: list[list[_Leg]] = [[] for _ in range(n_fingers)]
         self.pos: list[np.ndarray] = []
         self.free_at = [0.0] * n_fingers  # time from which each finger is idle
@@ -294,7 +298,15 @@ class _Builder:
             entry = q - _exit_distance(q, -n_w, self.com, self.keep_out) * n_w
             entry_points[f] = q
             arrive = max(arrive, self.travel_on_circle(f, entry, self.free_at[f]))
-        touched = {f: self.line(f, entry_points[f], arrive, self.v_app) for f in receivers}
+        # A guarded approach: fast to ``guard`` short of the contact, then slowly onto it, so
+        # that a finger landing off its command meets the body gently.
+        touched = {}
+        for f in receivers:
+            slot = assignments[j + 1].index(f)
+            n_w = _world_normal(plan, nxt.edges[slot], psi)
+            q = entry_points[f]
+            near = self.line(f, q - self.guard * n_w, arrive, self.v_app)
+            touched[f] = self.line(f, q, near, self.v_contact)
         # All fingers hold together for a dwell, so that the load passes to the receivers.
         touch = max(touched.values(), default=arrive) + dwell
         # Releasers: only once the receivers touch, out along their normals to the circle.
@@ -385,6 +397,8 @@ def finger_trajectory(
     margin: float = 0.01,
     dwell: float = 0.1,
     finger_radius: float | None = None,
+    guard: float = 0.003,
+    contact_speed: float | None = None,
 ) -> FingerTrajectory:
     """Timed world-plane finger motions that execute ``plan`` (eq. 17).
 
@@ -400,6 +414,9 @@ def finger_trajectory(
         margin: the keep-out circle is the circumscribed circle plus tip radius plus margin (m).
         dwell: time all fingers touch together at a hand-off before the releasers retract (s).
         finger_radius: tip radius for eq. 17 (m); defaults to the plan's.
+        guard: a receiving finger approaches fast to this distance short of its contact (m),
+        contact_speed: then at this speed onto it (m/s, default a tenth of max_finger_speed),
+            so that a finger landing off its command meets the body gently.
     """
     need = 4 if plan.strategy == "four_finger" else 3
     n_fingers = check_integer("n_fingers", need if n_fingers is None else n_fingers, lo=need)
@@ -417,11 +434,29 @@ def finger_trajectory(
         lo_open=True,
         unit="m/s, at most max_finger_speed",
     )
+    guard = check_number("guard", guard, lo=0.0, hi=0.05, unit="m")
+    contact_speed = check_number(
+        "contact_speed",
+        0.1 * max_finger_speed if contact_speed is None else contact_speed,
+        lo=0.0,
+        hi=max_finger_speed,
+        lo_open=True,
+        unit="m/s, at most max_finger_speed",
+    )
     radius = plan.finger_radius if finger_radius is None else float(finger_radius)
     com = np.asarray(com, dtype=float).reshape(2)
     keep_out = plan.polygon.circumradius + radius + margin
     b = _Builder(
-        plan, int(n_fingers), com, radius, keep_out, angular_speed, max_finger_speed, approach_speed
+        plan,
+        int(n_fingers),
+        com,
+        radius,
+        keep_out,
+        angular_speed,
+        max_finger_speed,
+        approach_speed,
+        guard,
+        contact_speed,
     )
     assignments = _assign(plan, int(n_fingers))
     segs = plan.segments
