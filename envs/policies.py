@@ -38,6 +38,9 @@ class ScriptedPlanPolicy:
       filtered orientation lag stays under ``warp_band[0]`` and stops at ``warp_band[1]``, so a
       body that falls behind is waited for, and hand-off fingers come in only when it is at
       the hand-off orientation.
+    * **Guarded hand-offs** (``guarded``): a receiving finger that feels the body before its
+      planned contact stops there; the releasers let go only once every receiver feels it
+      (one that feels nothing reaches further in along its edge normal).
     * **Residual lag**: the lag ``psi_plan - theta_observed`` and the COM's offset from the hold
       point are low-pass filtered (time constant ``filter_time``), since the supported body is
       a lightly damped oscillator that a fast correction would excite. The contact fingers of a
@@ -62,6 +65,7 @@ class ScriptedPlanPolicy:
         estimate_support: bool = True,
         time_warp: bool = True,
         warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0)),
+        guarded: bool = True,
     ):
         self.env = env.unwrapped
         self.closed_loop = bool(closed_loop)
@@ -74,6 +78,7 @@ class ScriptedPlanPolicy:
         self.estimate_support = bool(estimate_support) and self.closed_loop
         self.time_warp = bool(time_warp) and self.closed_loop
         self.warp_band = (float(warp_band[0]), float(warp_band[1]))
+        self.guarded = bool(guarded) and self.closed_loop
         self.reset()
 
     def reset(self) -> None:
@@ -160,7 +165,7 @@ class ScriptedPlanPolicy:
                     if pt.in_contact[f]:
                         targets[f] = world[slot]
         holding = self._edges_in_contact(pt)
-        self._waiting = self._reach_receivers(obs, pt, t, holding, targets)
+        self._waiting = self.guarded and self._reach_receivers(obs, pt, t, holding, targets)
         rot = rotation_matrix(psi_cmd)
         normals = plan.polygon.normals
         for f, e in holding.items():

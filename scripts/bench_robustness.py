@@ -1,0 +1,259 @@
+"""Robustness envelope: scripted-plan success on StableSupport/RotateRandom-v0 against the size
+of each physical perturbation alone, and under a realistic combination.
+
+    python scripts/bench_robustness.py --episodes 200 --record --plots docs/img
+    python scripts/bench_robustness.py --episodes 2 --points nominal realistic --out DIR
+
+Each point runs ``--episodes`` seeded tasks (the same seeds at every point) with the current
+executor and, with ``--baseline`` (the default), with the earlier one on the same seeds: the
+finger command held constant over each control period (``command_substeps=1``), random tasks
+accepted without a focus margin or a force bound (``min_margin=0``, ``max_force_ratio=None``),
+and ``ScriptedPlanPolicy(estimate_support=False, time_warp=False, guarded=False)``. Writes
+``robustness.json`` into ``--out``; ``--record`` writes the table into docs/benchmarks.md and
+``--plots`` the envelope plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import finish, header  # noqa: E402
+
+MARKER = "## Robustness envelope"
+DEG = math.pi / 180
+REALISTIC = {
+    "mass_scale": 0.2,
+    "com_offset": 0.003,
+    "finger_bias": 0.001,
+    "finger_jitter": 1e-4,
+    "tip_radius_mismatch": 5e-4,
+}
+# name: (DomainRandomization key, magnitudes, unit shown, scale to that unit)
+SWEEPS = {
+    "finger_bias": ("finger_bias", [0.0005, 0.001, 0.002, 0.003], "mm", 1e3),
+    "finger_jitter": ("finger_jitter", [5e-5, 1e-4, 2e-4, 5e-4], "mm", 1e3),
+    "com_offset": ("com_offset", [0.0015, 0.003, 0.0045, 0.006], "mm", 1e3),
+    "tip_radius_mismatch": ("tip_radius_mismatch", [0.0005, 0.001, 0.0015, 0.002], "mm", 1e3),
+    "mass_scale": ("mass_scale", [0.1, 0.2, 0.3, 0.4], "%", 100),
+    "obs_position_noise": ("obs_noise", [0.0005, 0.001, 0.002], "mm", 1e3),
+    "obs_angle_noise": ("obs_noise", [0.5 * DEG, 1 * DEG, 2 * DEG], "deg", 1 / DEG),
+}
+BASELINE_ENV = {"command_substeps": 1, "min_margin": 0.0, "max_force_ratio": None}
+BASELINE_POLICY = {"estimate_support": False, "time_warp": False, "guarded": False}
+
+
+def points(names: list[str]) -> list[dict]:
+    """The envelope's points: the nominal task, each sweep's magnitudes, the realistic set."""
+    out = []
+    for name in names:
+        if name == "nominal":
+            out.append({"name": "nominal", "value": 0.0, "shown": "-", "dr": None})
+        elif name == "realistic":
+            out.append({"name": "realistic", "value": 0.0, "shown": "set", "dr": REALISTIC})
+        else:
+            key, values, unit, scale = SWEEPS[name]
+            for v in values:
+                if name == "obs_position_noise":
+                    dr = {key: (v, 0.0)}
+                elif name == "obs_angle_noise":
+                    dr = {key: (0.0, v)}
+                else:
+                    dr = {key: v}
+                shown = f"{v * scale:g} {unit}"
+                out.append({"name": name, "value": v, "shown": shown, "dr": dr})
+    return out
+
+
+def episode(job: tuple) -> dict:
+    """One seeded RotateRandom-v0 episode of the scripted plan."""
+    seed, dr, env_kwargs, policy_kwargs = job
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401 - registers the ids
+    from stable_support.envs import ScriptedPlanPolicy
+
+    env = gym.make("StableSupport/RotateRandom-v0", domain_randomization=dr, **env_kwargs)
+    obs, _ = env.reset(seed=seed)
+    plan = env.unwrapped.plan
+    policy = ScriptedPlanPolicy(env, **policy_kwargs)
+    info: dict = {}
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        if terminated or truncated:
+            break
+    env.close()
+    return {
+        "seed": seed,
+        "success": bool(info["is_success"]),
+        "dropped": bool(info["dropped"]),
+        "final_error_deg": abs(math.degrees(float(info["angle_error"]))),
+        "force_ratio": plan.max_force_ratio,
+        "hand_offs": plan.n_hand_offs,
+    }
+
+
+def summarise(rows: list[dict]) -> dict:
+    err = np.array([r["final_error_deg"] for r in rows])
+    return {
+        "episodes": len(rows),
+        "success_rate": float(np.mean([r["success"] for r in rows])),
+        "drop_rate": float(np.mean([r["dropped"] for r in rows])),
+        "median_final_error_deg": float(np.median(err)),
+        "max_force_ratio": float(max(r["force_ratio"] for r in rows)),
+    }
+
+
+def run(pts: list[dict], episodes: int, seed: int, baseline: bool, workers: int) -> dict:
+    from tqdm import tqdm
+
+    configs = {"current": ({}, {})}
+    if baseline:
+        configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
+    seeds = list(range(seed, seed + episodes))
+    jobs, keys = [], []
+    for k, pt in enumerate(pts):
+        for name, (env_kwargs, policy_kwargs) in configs.items():
+            for s in seeds:
+                jobs.append((s, pt["dr"], env_kwargs, policy_kwargs))
+                keys.append((k, name))
+    results: dict = {}
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        rows = list(
+            tqdm(
+                pool.map(episode, jobs, chunksize=4),
+                total=len(jobs),
+                desc="robustness",
+                unit="episode",
+                file=sys.stderr,
+                mininterval=2.0,
+            )
+        )
+    for (k, name), row in zip(keys, rows, strict=True):
+        results.setdefault(k, {}).setdefault(name, []).append(row)
+    out = []
+    for k, pt in enumerate(pts):
+        entry = {key: pt[key] for key in ("name", "value", "shown")}
+        entry["domain_randomization"] = pt["dr"]
+        for name, rows_k in results[k].items():
+            entry[name] = summarise(rows_k)
+            entry[name]["failed_seeds"] = [r["seed"] for r in rows_k if not r["success"]]
+        out.append(entry)
+    return {
+        "episodes": episodes,
+        "seeds": [seeds[0], seeds[-1]],
+        "points": out,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def markdown(result: dict, argv: list[str] | None) -> str:
+    lines = header(
+        "Robustness envelope", "bench_robustness.py", argv, "mujoco", "numpy", "gymnasium"
+    )
+    lines += [
+        f"{result['episodes']} seeded RotateRandom-v0 tasks per point (seeds {result['seeds'][0]} "
+        f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings. "
+        "`baseline` is the earlier executor on the same seeds (see the script's docstring). "
+        f"The realistic set is `{REALISTIC}`.",
+        "",
+        "| perturbation | size | baseline success | success | dropped | median final error (deg) | largest force / weight |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for p in result["points"]:
+        cur = p["current"]
+        base = p.get("baseline")
+        b = f"{100 * base['success_rate']:.1f} %" if base else "-"
+        lines.append(
+            f"| {p['name']} | {p['shown']} | {b} | **{100 * cur['success_rate']:.1f} %** | "
+            f"{100 * cur['drop_rate']:.1f} % | {cur['median_final_error_deg']:.3f} | "
+            f"{cur['max_force_ratio']:.2f} |"
+        )
+    lines.append("")
+    lines.append(f"Wall time {result['wall_s']:.0f} s.")
+    return "\n".join(lines)
+
+
+def plot(result: dict, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweeps = [n for n in SWEEPS if any(p["name"] == n for p in result["points"])]
+    nominal = next((p for p in result["points"] if p["name"] == "nominal"), None)
+    fig, axes = plt.subplots(
+        1, max(1, len(sweeps)), figsize=(2.6 * max(1, len(sweeps)), 3.0), sharey=True, squeeze=False
+    )
+    for ax, name in zip(axes[0], sweeps, strict=False):
+        _, _, unit, scale = SWEEPS[name]
+        pts = [p for p in result["points"] if p["name"] == name]
+        x = [0.0] + [p["value"] * scale for p in pts]
+        for config, style in (("current", "o-"), ("baseline", "s--")):
+            if config not in pts[0]:
+                continue
+            y0 = [100 * nominal[config]["success_rate"]] if nominal else [np.nan]
+            y = y0 + [100 * p[config]["success_rate"] for p in pts]
+            ax.plot(x, y, style, ms=4, label=config)
+        ax.set_xlabel(f"{name.replace('_', ' ')} ({unit})", fontsize=8)
+        ax.set_ylim(0, 102)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success (%)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Scripted plan on RotateRandom-v0 against each perturbation", fontsize=9)
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "robustness.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=200, help="tasks per point (default 200)")
+    parser.add_argument("--seed", type=int, default=10_000, help="first task seed")
+    parser.add_argument(
+        "--points",
+        nargs="+",
+        default=["nominal", *SWEEPS, "realistic"],
+        help=f"any of: nominal, realistic, {', '.join(SWEEPS)}",
+    )
+    parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
+    parser.add_argument("--json", type=Path, help="write the results as JSON here")
+    parser.add_argument("--plots", type=Path, help="write robustness.png into this directory")
+    parser.add_argument(
+        "--record", action="store_true", help="write the table into docs/benchmarks.md"
+    )
+    args = parser.parse_args(argv)
+    for name in ("episodes", "workers"):
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name}: must be >= 1")
+    unknown = [p for p in args.points if p not in ("nominal", "realistic", *SWEEPS)]
+    if unknown:
+        parser.error(
+            f"argument --points: unknown {', '.join(unknown)}; choose from nominal, realistic, {', '.join(SWEEPS)}"
+        )
+    result = run(points(args.points), args.episodes, args.seed, args.baseline, args.workers)
+    if args.out:
+        import json
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "robustness.json").write_text(json.dumps(result, indent=1))
+    if args.plots:
+        print(f"wrote {plot(result, args.plots)}")
+    return finish(markdown(result, argv), result, args, MARKER)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
