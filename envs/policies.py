@@ -13,6 +13,7 @@ from .estimation import SupportEstimator
 __all__ = ["ScriptedPlanPolicy"]
 
 MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects for
+OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
 PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
 MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
 
@@ -98,6 +99,7 @@ class ScriptedPlanPolicy:
         self._contacts_key = None
         self._contacts = np.zeros((n, 2))
         self._waiting = False
+        self._applied = np.zeros(2)
 
     @property
     def clock(self) -> float:
@@ -236,9 +238,15 @@ class ScriptedPlanPolicy:
         return self._contacts
 
     def _safe_offset(self, seg, pt, focus) -> np.ndarray:
-        """The estimated offset, shortened (halving up to five times) until the focus it moves
-        to stays strictly permissible for the holding pair, ``MAX_OFFSET`` at most."""
-        delta = self._estimator.offset
+        """The offset to correct for: the estimate, followed at ``OFFSET_SPEED`` at most (a
+        fresh estimate after a hand-off is noisy, and a sudden shift of the contacts would
+        throw the body), and shortened (halving up to five times) until the focus it moves to
+        stays strictly permissible for the holding pair; ``MAX_OFFSET`` at most."""
+        step = self._estimator.offset - self._applied
+        size = float(np.hypot(*step))
+        limit = OFFSET_SPEED * self.env.dt
+        self._applied = self._applied + (step if size <= limit else step * (limit / size))
+        delta = self._applied
         size = float(np.hypot(*delta))
         if size > MAX_OFFSET:
             delta = delta * (MAX_OFFSET / size)

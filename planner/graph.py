@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import shapely
 
 from .checks import check_choice, check_number
 from .geometry import TWO_PI
@@ -336,6 +337,37 @@ def _segment(
     )
 
 
+_HAND_OFF_SAMPLES = 15
+
+
+def _margin_at(node: Node, psi: float) -> float:
+    """The largest distance (m) from a chord midpoint of the node's regions at psi to that
+    region's boundary (0 where no region of the node supports psi)."""
+    best = 0.0
+    for r in node.regions:
+        focus = r.focus_at(psi)
+        if focus is not None:
+            best = max(best, float(r.shape.exterior.distance(shapely.Point(*focus))))
+    return best
+
+
+def _hand_off_psi(a: Node, b: Node, lo: float, hi: float) -> float:
+    """The hand-off orientation in the overlap ``[lo, hi]`` of two nodes: where the smaller of
+    the two pairs' focus margins is largest (the releasing pair must still hold with margin and
+    the receiving pair already), ties going to the bisector. Since the distance to the boundary
+    of a convex region is concave, a straight focus path between two foci with margin keeps at
+    least the smaller of them all along."""
+    mid = 0.5 * (lo + hi)
+    if hi - lo <= 1e-9:
+        return mid
+    best, best_score = mid, min(_margin_at(a, mid), _margin_at(b, mid))
+    for psi in np.linspace(lo, hi, _HAND_OFF_SAMPLES + 2)[1:-1]:
+        score = min(_margin_at(a, psi), _margin_at(b, psi))
+        if score > best_score + 1e-6:
+            best, best_score = float(psi), score
+    return best
+
+
 def _four_finger_plan(
     poly, graph: FourFingerGraph, start, goal, finger_radius, closed
 ) -> Plan | None:
@@ -350,13 +382,14 @@ def _four_finger_plan(
     if found is None:
         return None
     width, chain = found
-    # Hand-offs at the bisectors of the (start/goal clipped) overlaps, mapped back.
+    # Hand-offs inside the (start/goal clipped) overlaps where both pairs keep the most margin,
+    # mapped back.
     s0, g0 = (start, goal) if sign > 0 else (-start, -goal)
-    cuts = [s0]
-    for (_, hi_i, _), (lo_j, _, _) in zip(chain, chain[1:], strict=False):
-        cuts.append(0.5 * (max(lo_j, s0) + min(hi_i, g0)))
-    cuts.append(g0)
-    cuts = [sign * c for c in cuts]
+    cuts = [start]
+    for (_, hi_i, i), (lo_j, _, j) in zip(chain, chain[1:], strict=False):
+        lo, hi = sorted((sign * max(lo_j, s0), sign * min(hi_i, g0)))
+        cuts.append(_hand_off_psi(graph.nodes[i], graph.nodes[j], lo, hi))
+    cuts.append(goal)
     segments = []
     for j, (_, _, idx) in enumerate(chain):
         node = graph.nodes[idx]

@@ -84,9 +84,13 @@ def episode(job: tuple) -> dict:
     obs, _ = env.reset(seed=seed)
     plan = env.unwrapped.plan
     policy = ScriptedPlanPolicy(env, **policy_kwargs)
+    traj, u = env.unwrapped.trajectory, env.unwrapped
     info: dict = {}
+    lag = 0.0
     while True:
         obs, _, terminated, truncated, info = env.step(policy(obs))
+        if not info["dropped"]:
+            lag = max(lag, abs(traj.theta_at(policy.clock)[0] - float(u.data.qpos[2])))
         if terminated or truncated:
             break
     env.close()
@@ -95,6 +99,7 @@ def episode(job: tuple) -> dict:
         "success": bool(info["is_success"]),
         "dropped": bool(info["dropped"]),
         "final_error_deg": abs(math.degrees(float(info["angle_error"]))),
+        "max_lag_deg": math.degrees(lag),
         "force_ratio": plan.max_force_ratio,
         "hand_offs": plan.n_hand_offs,
     }
@@ -107,14 +112,17 @@ def summarise(rows: list[dict]) -> dict:
         "success_rate": float(np.mean([r["success"] for r in rows])),
         "drop_rate": float(np.mean([r["dropped"] for r in rows])),
         "median_final_error_deg": float(np.median(err)),
+        "median_max_lag_deg": float(np.median([r["max_lag_deg"] for r in rows])),
         "max_force_ratio": float(max(r["force_ratio"] for r in rows)),
     }
 
 
-def run(pts: list[dict], episodes: int, seed: int, baseline: bool, workers: int) -> dict:
+def run(
+    pts: list[dict], episodes: int, seed: int, baseline: bool, workers: int, finger_mode: str
+) -> dict:
     from tqdm import tqdm
 
-    configs = {"current": ({}, {})}
+    configs = {"current": ({"finger_mode": finger_mode}, {})}
     if baseline:
         configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
     seeds = list(range(seed, seed + episodes))
@@ -150,6 +158,7 @@ def run(pts: list[dict], episodes: int, seed: int, baseline: bool, workers: int)
     return {
         "episodes": episodes,
         "seeds": [seeds[0], seeds[-1]],
+        "finger_mode": finger_mode,
         "points": out,
         "wall_s": time.perf_counter() - t0,
     }
@@ -161,12 +170,14 @@ def markdown(result: dict, argv: list[str] | None) -> str:
     )
     lines += [
         f"{result['episodes']} seeded RotateRandom-v0 tasks per point (seeds {result['seeds'][0]} "
-        f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings. "
+        f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings, "
+        f"finger_mode `{result['finger_mode']}`. Max lag: the largest orientation error against "
+        "the plan during an episode (median over the episodes). "
         "`baseline` is the earlier executor on the same seeds (see the script's docstring). "
         f"The realistic set is `{REALISTIC}`.",
         "",
-        "| perturbation | size | baseline success | success | dropped | median final error (deg) | largest force / weight |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| perturbation | size | baseline success | success | dropped | median final error (deg) | median max lag (deg) | largest force / weight |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for p in result["points"]:
         cur = p["current"]
@@ -175,7 +186,7 @@ def markdown(result: dict, argv: list[str] | None) -> str:
         lines.append(
             f"| {p['name']} | {p['shown']} | {b} | **{100 * cur['success_rate']:.1f} %** | "
             f"{100 * cur['drop_rate']:.1f} % | {cur['median_final_error_deg']:.3f} | "
-            f"{cur['max_force_ratio']:.2f} |"
+            f"{cur['median_max_lag_deg']:.2f} | {cur['max_force_ratio']:.2f} |"
         )
     lines.append("")
     lines.append(f"Wall time {result['wall_s']:.0f} s.")
@@ -228,6 +239,9 @@ def main(argv: list[str] | None = None) -> int:
         help=f"any of: nominal, realistic, {', '.join(SWEEPS)}",
     )
     parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument(
+        "--finger-mode", default="mocap", choices=["mocap", "servo", "weld"], help="finger model"
+    )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
@@ -244,7 +258,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(
             f"argument --points: unknown {', '.join(unknown)}; choose from nominal, realistic, {', '.join(SWEEPS)}"
         )
-    result = run(points(args.points), args.episodes, args.seed, args.baseline, args.workers)
+    result = run(
+        points(args.points), args.episodes, args.seed, args.baseline, args.workers, args.finger_mode
+    )
     if args.out:
         import json
 

@@ -103,7 +103,9 @@ def test_same_seed_identical_rollouts_and_clean_resets(env_id):
             "mass_scale": 0.2,
             "com_offset": 0.002,
             "pose_noise": 0.01,
-            "finger_noise": 1e-4,
+            "finger_bias": 1e-3,
+            "finger_jitter": 1e-4,
+            "obs_noise": (5e-4, 0.01),
         }
     }
     a = _rollout(gym.make(env_id, **kwargs), seed=11)
@@ -162,7 +164,33 @@ def test_wrong_action_shapes_are_refused(env_id):
         (
             "StableSupport/Rotate-v0",
             {"domain_randomization": {"mass_scale": 1.5}},
-            "mass_scale must be < 1",
+            r"mass_scale must be a number in \[0.0, 0.9\] \(fraction\), got 1.5",
+        ),
+        # The old per-step teleporting noise is refused, naming its replacements.
+        (
+            "StableSupport/Rotate-v0",
+            {"domain_randomization": {"finger_noise": 1e-4}},
+            "finger_noise was removed.*finger_jitter.*finger_bias",
+        ),
+        (
+            "StableSupport/Rotate-v0",
+            {"domain_randomization": {"finger_bias": 0.01}},
+            r"finger_bias must be a number in \[0.0, 0.005\] \(m\)",
+        ),
+        (
+            "StableSupport/Rotate-v0",
+            {"domain_randomization": {"finger_jitter": True}},
+            "finger_jitter must be a number",
+        ),
+        (
+            "StableSupport/Rotate-v0",
+            {"domain_randomization": {"obs_noise": 0.001}},
+            r"obs_noise must be \(position m",
+        ),
+        (
+            "StableSupport/Rotate-v0",
+            {"domain_randomization": {"com_offset": -0.001}},
+            r"com_offset must be a number in \[0.0, 0.02\]",
         ),
         (
             "StableSupport/Rotate-v0",

@@ -1,0 +1,173 @@
+"""Physical perturbations, compliant fingers, plans with margins and the correcting executor."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import stable_support.envs  # noqa: F401
+from stable_support.envs import ScriptedPlanPolicy
+from stable_support.envs.estimation import SupportEstimator
+from stable_support.envs.model import SERVO_STIFFNESS
+from stable_support.envs.perturbation import ExecutionNoise
+from stable_support.envs.randomization import DomainRandomization
+from stable_support.planner import ConvexPolygon, NoPlanError
+
+DEG = math.pi / 180
+
+
+def _episode(env_id="StableSupport/Rotate-v0", seed=0, policy_kwargs=None, **kwargs):
+    env = gym.make(env_id, **kwargs)
+    obs, _ = env.reset(seed=seed)
+    policy = ScriptedPlanPolicy(env, **(policy_kwargs or {}))
+    info = {}
+    for _ in range(4000):
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        if terminated or truncated:
+            break
+    return env.unwrapped, policy, info
+
+
+# -- perturbation models ------------------------------------------------------------------------
+
+
+def test_finger_bias_is_a_constant_offset_the_fingers_do_not_sense():
+    env = gym.make("StableSupport/Rotate-v0", domain_randomization={"finger_bias": 0.002})
+    obs, _ = env.reset(seed=3)
+    u = env.unwrapped
+    policy = ScriptedPlanPolicy(env)
+    offsets = []
+    for _ in range(30):
+        true = u.physics.finger_positions()
+        sensed = obs[u.layout.fingers].reshape(-1, 2) + obs[u.layout.com]
+        offsets.append(true - sensed)
+        obs, *_ = env.step(policy(obs))
+    offsets = np.array(offsets)
+    np.testing.assert_allclose(offsets, offsets[:1].repeat(len(offsets), axis=0), atol=1e-12)
+    assert np.abs(offsets[0]).max() <= 0.002 and np.abs(offsets[0]).max() > 2e-4
+
+
+def test_jitter_is_band_limited_with_its_standard_deviation():
+    dr = DomainRandomization(finger_jitter=1e-4, jitter_bandwidth=5.0)
+    noise = ExecutionNoise(dr, n_fingers=4, dt=0.02)
+    rng = np.random.default_rng(0)
+    noise.reset(rng)
+    samples = []
+    for _ in range(20000):
+        noise.advance(rng)
+        samples.append(noise.jitter.copy())
+    x = np.array(samples)[:, :, 0].ravel("F")  # one long series per finger, x axis
+    assert x.std() == pytest.approx(1e-4, rel=0.05)
+    series = np.array(samples)[:, 0, 0]
+    lag1 = np.corrcoef(series[:-1], series[1:])[0, 1]
+    # A first-order process with corner frequency f decays by exp(-2 pi f dt) per period.
+    assert lag1 == pytest.approx(math.exp(-2 * math.pi * 5.0 * 0.02), abs=0.03)
+
+
+def test_camera_noise_has_its_standard_deviation_and_keeps_fingers_consistent():
+    env = gym.make("StableSupport/Rotate-v0", domain_randomization={"obs_noise": (1e-3, 0.01)})
+    env.reset(seed=0)
+    u = env.unwrapped
+    true_com = u.object_pose()[:2]
+    true_error = u.angle_error()
+    sensed_world = u.physics.finger_positions()
+    draws = [u.observation() for _ in range(3000)]
+    com = np.array([o[u.layout.com] for o in draws])
+    err = np.array([o[u.layout.angle_error] for o in draws])
+    assert (com - true_com).std(axis=0) == pytest.approx([1e-3, 1e-3], rel=0.06)
+    assert (err - true_error).std() == pytest.approx(0.01, rel=0.06)
+    for o in draws[:20]:  # fingers are relative to the observed COM: their world sum is exact
+        world = o[u.layout.fingers].reshape(-1, 2) + o[u.layout.com]
+        np.testing.assert_allclose(world, sensed_world, atol=1e-12)
+
+
+# -- compliant fingers -------------------------------------------------------------------------
+
+
+def test_servo_fingers_deflect_by_force_over_stiffness():
+    env = gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=0.3, goal=0.3 + 1e-3)
+    env.reset(seed=0)
+    u = env.unwrapped
+    for _ in range(50):  # hold still for a second
+        env.step(np.zeros(env.action_space.shape))
+    forces = u.physics.touch
+    held = np.flatnonzero(forces > 0.05)
+    assert len(held) == 2
+    command = u.data.mocap_pos[: u.n_fingers][:, [0, 2]]
+    deflection = np.linalg.norm(u.physics.finger_positions() - command, axis=1)
+    # Hooke's law for the position servo: |tip - command| = F / k.
+    np.testing.assert_allclose(deflection[held], forces[held] / SERVO_STIFFNESS, rtol=0.1)
+    assert abs(u.object_pose()[1]) < 0.005  # still held near the hold point
+
+
+# -- plans with margins ------------------------------------------------------------------------
+
+
+def test_random_tasks_keep_the_force_bound_and_the_focus_margin():
+    env = gym.make("StableSupport/RotateRandom-v0")
+    ratios, margins = [], []
+    for seed in range(25):
+        env.reset(seed=seed)
+        plan = env.unwrapped.plan
+        ratios.append(plan.max_force_ratio)
+        margins.append(min(plan.margins()))
+    assert max(ratios) <= 8.0 + 1e-6
+    assert min(margins) >= 0.0015
+    assert max(ratios) > 3.0  # the bound is not met by drawing only easy tasks
+
+
+def test_a_fixed_task_beyond_the_force_bound_is_refused_with_the_bound_named():
+    with pytest.raises(NoPlanError, match="max_force_ratio = 8"):
+        gym.make("StableSupport/Rotate-v0", max_force_ratio=8.0).reset(seed=0)
+    env = gym.make("StableSupport/Rotate-v0")  # the default task needs 14.8 times the weight
+    env.reset(seed=0)
+    assert env.unwrapped.plan.max_force_ratio == pytest.approx(14.77, abs=0.05)
+
+
+# -- the executor ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("delta", [(0.002, -0.001), (-0.003, 0.0015)])
+def test_support_estimator_recovers_a_known_offset(delta):
+    """Foci on the line of gravity through a known COM offset, seen at several orientations."""
+    est = SupportEstimator(ConvexPolygon.from_name("square"), memory=10.0)
+    delta = np.array(delta)
+    rng = np.random.default_rng(1)
+    for theta in np.linspace(0.0, 1.0, 40):
+        up = np.array([math.sin(theta), math.cos(theta)])
+        est.update(delta + rng.uniform(-0.02, 0.02) * up, theta, 0.0, 0.02)
+    np.testing.assert_allclose(est.offset, delta, atol=5e-5)
+
+
+def test_support_estimator_separates_drag_from_the_offset():
+    est = SupportEstimator(ConvexPolygon.from_name("square"), memory=10.0)
+    delta, k, omega = np.array([0.001, 0.002]), 0.0008, 0.4
+    for theta in np.linspace(0.0, 3.0, 60):  # over a narrow sweep k and delta blend
+        g = -np.array([math.sin(theta), math.cos(theta)])
+        perp = np.array([g[1], -g[0]])  # cross(perp, g) = 1
+        est.update(delta + k * omega * perp + 0.01 * g, theta, omega, 0.02)
+    np.testing.assert_allclose(est.offset, delta, atol=1e-4)
+    assert est.drag == pytest.approx(k, abs=1e-4)
+
+
+def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
+    dr = {"com_offset": 0.003}
+    u, policy, info = _episode(domain_randomization=dr, seed=2)
+    assert info["is_success"] and abs(info["angle_error"]) < DEG
+    drawn = np.array(u.randomization["com_offset"])
+    assert np.hypot(*drawn) > 1e-3
+    # Without the estimate the body lags the plan by the equilibrium shift instead.
+    _, _, plain = _episode(domain_randomization=dr, seed=2, policy_kwargs={"estimate_support": False})
+    assert abs(plain["angle_error"]) > abs(info["angle_error"])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_guarded_hand_offs_survive_biased_fingers(seed):
+    _, policy, info = _episode(domain_randomization={"finger_bias": 0.001}, seed=seed)
+    assert info["is_success"], info
+    assert len(policy.env.plan.segments) == 3  # two hand-offs, both done
+
+
+def test_success_holds_while_a_servo_jitter_keeps_the_body_trembling():
+    _, _, info = _episode(domain_randomization={"finger_jitter": 1e-4}, seed=0)
+    assert info["is_success"] and abs(info["angle_error"]) < DEG
