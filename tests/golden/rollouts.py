@@ -21,6 +21,9 @@ DOMAIN_RANDOMIZATION = {
     "tip_radius_mismatch": 5e-4,
     "contact_timeconst": (0.002, 0.003),
     "pose_noise": 0.005,
+    "finger_bias": 5e-4,
+    "finger_jitter": 5e-5,
+    "obs_noise": (2e-4, 0.002),
 }
 INFO_KEYS = ("is_success", "dropped", "physics_warning", "angle_error", "time")
 CASES = [
