@@ -51,7 +51,9 @@ class ExecutionNoise:
         if dr is not None and dr.finger_jitter > 0:
             a = self._decay
             self.jitter *= a
-            self.jitter += rng.normal(0.0, dr.finger_jitter * math.sqrt(1 - a * a), self.jitter.shape)
+            self.jitter += rng.normal(
+                0.0, dr.finger_jitter * math.sqrt(1 - a * a), self.jitter.shape
+            )
 
     def landing(self, command: np.ndarray) -> np.ndarray:
         """Where the tips go for ``command`` (n, 2): ``command + bias + jitter`` (m)."""

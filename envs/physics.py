@@ -157,9 +157,7 @@ class Physics:
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
 
-    def step_fingers(
-        self, start: np.ndarray, end: np.ndarray, nstep: int, pieces: int
-    ) -> None:
+    def step_fingers(self, start: np.ndarray, end: np.ndarray, nstep: int, pieces: int) -> None:
         """Run ``nstep`` steps while the finger commands move linearly from ``start`` to ``end``
         (n, 2) in ``pieces`` equal pieces, as a servo tracks a moving set point (one piece: the
         command jumps to ``end`` at once)."""

@@ -358,9 +358,7 @@ class Plan:
         from .regions import permissible_regions
 
         if regions is None:
-            regions = permissible_regions(
-                self.polygon, self.finger_radius, self.include_boundaries
-            )
+            regions = permissible_regions(self.polygon, self.finger_radius, self.include_boundaries)
         out = []
         for seg in self.segments:
             path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]

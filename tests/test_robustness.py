@@ -157,7 +157,9 @@ def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
     drawn = np.array(u.randomization["com_offset"])
     assert np.hypot(*drawn) > 1e-3
     # Without the estimate the body lags the plan by the equilibrium shift instead.
-    _, _, plain = _episode(domain_randomization=dr, seed=2, policy_kwargs={"estimate_support": False})
+    _, _, plain = _episode(
+        domain_randomization=dr, seed=2, policy_kwargs={"estimate_support": False}
+    )
     assert abs(plain["angle_error"]) > abs(info["angle_error"])
 
 
@@ -171,3 +173,61 @@ def test_guarded_hand_offs_survive_biased_fingers(seed):
 def test_success_holds_while_a_servo_jitter_keeps_the_body_trembling():
     _, _, info = _episode(domain_randomization={"finger_jitter": 1e-4}, seed=0)
     assert info["is_success"] and abs(info["angle_error"]) < DEG
+
+
+# -- the hand-off drop class -------------------------------------------------------------------
+
+# A hexagon with a 19.5 mm edge (edges 19.5-51.6 mm, 3 mm tips). Its pairs (5, 1) and (4, 0)
+# overlap by 20.7 deg of orientation, a wide bottleneck, yet both regions are only a few mm
+# thick there: at the first hand-off of the -129.9 -> 111.5 deg rotation the releasing pair's
+# focus sits 0.7 mm from its region's boundary, less than the drag of a turning body moves it
+# (about 1 mm at 0.4 rad/s), and the body dropped there. The hand-off now goes where both pairs
+# keep the most margin, plans report their margins, and tasks under a margin are refused.
+THIN_HEXAGON = [
+    [0.0204, -0.01586],
+    [0.01792, 0.03567],
+    [-0.01243, 0.02981],
+    [-0.02329, 0.01357],
+    [-0.01481, -0.03253],
+    [0.00606, -0.03759],
+]
+
+
+def test_a_rotation_through_a_thin_hand_off_is_refused_by_its_margin():
+    kwargs = {"polygon": THIN_HEXAGON, "start": -2.2675, "goal": 1.9468, "max_force_ratio": 8.0}
+    env = gym.make("StableSupport/Rotate-v0", **kwargs)
+    env.reset(seed=0)
+    margins = env.unwrapped.plan.margins()
+    assert min(margins) < 1e-3  # the thin pair, reported
+    with pytest.raises(NoPlanError, match=r"within 0\.\d+ mm of its region's boundary.*min_margin"):
+        gym.make("StableSupport/Rotate-v0", min_margin=0.0015, **kwargs).reset(seed=0)
+
+
+def test_a_rotation_with_margin_on_the_thin_hexagon_hands_off_three_times():
+    u, policy, info = _episode(
+        polygon=THIN_HEXAGON,
+        start=math.radians(-72.1),
+        goal=math.radians(184.0),
+        max_force_ratio=8.0,
+        min_margin=0.0015,
+    )
+    assert u.plan.n_hand_offs == 3
+    assert min(u.plan.margins()) >= 0.0015
+    assert info["is_success"] and abs(info["angle_error"]) < DEG
+
+
+def test_focus_paths_keep_the_margin_of_their_ends():
+    """The distance to the boundary of a convex region is concave, so a straight focus path
+    keeps at least the smaller margin of its two ends (checked with shapely directly)."""
+    import shapely
+    from stable_support.planner import permissible_regions, plan_rotation
+
+    poly = ConvexPolygon(THIN_HEXAGON)
+    plan = plan_rotation(poly, math.radians(-72.1), math.radians(184.0), finger_radius=0.003)
+    regions = permissible_regions(poly, 0.003)
+    for seg, margin in zip(plan.segments, plan.margins(samples=41), strict=True):
+        shape = next(r.shape for r in regions if r.edges == seg.edges and r.side == seg.side)
+        ends = [
+            shape.exterior.distance(shapely.Point(*f)) for f in (seg.focus_start, seg.focus_end)
+        ]
+        assert margin >= min(ends) - 1e-9

@@ -208,3 +208,32 @@ def test_train_bc_residual_tiny_run(tmp_path):
     data = json.loads((out / "evaluation.json").read_text())
     assert data["residual_timesteps"] == 256 and data["residual"]["episodes"] == 1
     assert (out / "residual_model.zip").exists() and (out / "learning_curve.png").exists()
+
+
+def test_bench_robustness_tiny(tmp_path):
+    _run(
+        [
+            str(SCRIPTS / "bench_robustness.py"),
+            "--episodes",
+            "2",
+            "--points",
+            "nominal",
+            "finger_bias",
+            "--workers",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--plots",
+            str(tmp_path),
+        ],
+        tmp_path,
+    )
+    data = json.loads((tmp_path / "robustness.json").read_text())
+    names = [p["name"] for p in data["points"]]
+    assert names == ["nominal"] + ["finger_bias"] * 4
+    nominal = data["points"][0]
+    # Both seeded tasks succeed without perturbation; the baseline ran on the same seeds.
+    assert nominal["current"]["success_rate"] == 1.0 and nominal["current"]["failed_seeds"] == []
+    assert nominal["baseline"]["episodes"] == 2
+    assert nominal["current"]["max_force_ratio"] <= 8.0
+    assert (tmp_path / "robustness.png").stat().st_size > 10_000
