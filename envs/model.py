@@ -9,14 +9,23 @@ plane y = 0.
   counter-clockwise as the default camera sees it): their qpos are the COM's world x, z and the
   orientation theta. The polygon is extruded into a prism mesh of ``thickness`` along y; mass and
   inertia about the hinge are set from ``ConvexPolygon`` (the mesh carries none).
-* Fingers ``finger0`` ... are mocap bodies. Two ways to make their tips touch the object:
+* Fingers ``finger0`` ... are mocap bodies (the commands). Three ways to make their tips touch
+  the object:
 
   - ``finger_mode="mocap"``: the sphere tip geom sits on the mocap body itself.
   - ``finger_mode="weld"``: the tip is a light dynamic body (``tip0`` ...) on slide joints in the
     plane, held to its mocap body by a stiff ``connect`` equality, as MuJoCo's documentation
     recommends, since contacts with a mocap body lack its velocity in the contact damping.
 
-  Both were measured on the default polygon's -45 to 180 deg rotation at 0.4 rad/s with the
+  - ``finger_mode="servo"``: the tip is a body on slide joints driven by position actuators
+    (``finger{j}_x``, ``finger{j}_z``) of stiffness ``SERVO_STIFFNESS`` (2e4 N/m per axis) with
+    critically damped joint damping: a finger servo of finite stiffness, so that a servo error
+    or a calibration offset presses the object with a force of k times it rather than with the
+    contact's own, far stiffer response. 3000 N/m was tried first: under the default task's
+    squeeze (14.8 times the weight) the tips gave way by 2 mm and the wedged object slipped
+    through them.
+
+  ``"mocap"`` and ``"weld"`` were measured on the default polygon's -45 to 180 deg rotation at 0.4 rad/s with the
   open-loop trajectory (1 ms steps, the contact softness below): plain mocap tips kept the
   orientation within 0.85 deg of the plan, welded tips within 2.4 deg, since the connect
   equality adds its own compliance and lag between command and tip; plain tips also move

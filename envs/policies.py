@@ -18,6 +18,77 @@ PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reache
 MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
 
 
+class _HandOffGuard:
+    """The touch-sensor checks of the hand-offs (see ``ScriptedPlanPolicy``), and the normal
+    offset ``push`` (m along each finger's inward edge normal) they find."""
+
+    def __init__(self, env):
+        self.env = env
+        n = env.n_fingers
+        self.push = np.zeros(n)
+        self.edge = [-1] * n
+        self.touched = [False] * n
+        self._key = None
+        self._contacts_at = np.zeros((n, 2))
+
+    def step(self, obs, pt, t: float, holding: dict[int, int], targets) -> bool:
+        """Guard the hand-off's contacts with the touch sensors, as a hand does.
+
+        A receiving finger that feels the body before its planned contact stops where it is
+        (it lands short of its command: a calibration bias); one that reaches its planned
+        contact but feels nothing when the releasers are about to let go is pushed further in
+        along its edge normal while the releasers stay, and the hand-off waits for it. The
+        normal offset found is kept while the finger holds that edge. Returns whether the
+        hand-off waits."""
+        env = self.env
+        traj = env.trajectory
+        forces = obs[env.layout.forces]
+        current = obs[env.layout.fingers].reshape(-1, 2) + obs[env.layout.com]
+        j = pt.segment
+        hold = next((h for h in traj.holds if h[0] <= t <= h[1]), None)
+        receivers: dict[int, int] = {}
+        if hold is not None and j > 0:
+            segs = traj.plan.segments
+            receivers = {
+                f: segs[j].edges[slot]
+                for slot, f in enumerate(traj.assignments[j])
+                if f not in traj.assignments[j - 1]
+            }
+        for f in range(len(self.push)):
+            edge = holding.get(f, receivers.get(f, -1))
+            if edge != self.edge[f]:
+                self.push[f], self.edge[f], self.touched[f] = 0.0, edge, False
+        if not receivers:
+            return False
+        rot = rotation_matrix(pt.theta)
+        contact = self._hold_contacts(hold)
+        for f, e in receivers.items():
+            if not pt.in_contact[f] and (self.touched[f] or forces[f] > 0.0):
+                n_w = rot @ traj.plan.polygon.normals[e]
+                if not self.touched[f]:
+                    self.push[f] = float(n_w @ (current[f] - contact[f]))
+                    self.touched[f] = True
+                targets[f] = contact[f] + self.push[f] * n_w
+        releasers = [f for f in traj.assignments[j - 1] if f not in traj.assignments[j]]
+        letting_go = any(not pt.in_contact[f] for f in releasers)
+        missing = [f for f in receivers if forces[f] <= 0.0]
+        if not (letting_go and missing and any(forces[f] > 0.0 for f in releasers)):
+            return False
+        for f in releasers:
+            targets[f] = current[f]  # stay on the body
+        for f in missing:
+            self.push[f] = min(self.push[f] + PUSH_SPEED * env.dt, MAX_PUSH)
+        return True
+
+    def _hold_contacts(self, hold) -> np.ndarray:
+        """The planned world contacts of every finger at the end of a hand-off hold."""
+        key = hold[0]
+        if self._key != key:
+            self._key = key
+            self._contacts_at = self.env.trajectory.at(hold[1]).fingers
+        return self._contacts_at
+
+
 class ScriptedPlanPolicy:
     """Execute the env's plan through its own actions: a callable ``obs -> action``.
 
@@ -92,12 +163,7 @@ class ScriptedPlanPolicy:
         self._clock = 0.0
         self._geoms: dict = {}
         self._estimator = SupportEstimator(self.env.polygon)
-        n = self.env.n_fingers
-        self._push = np.zeros(n)  # m along the inward edge normal, per finger
-        self._push_edge = [-1] * n
-        self._touched = [False] * n
-        self._contacts_key = None
-        self._contacts = np.zeros((n, 2))
+        self._guard = _HandOffGuard(self.env)
         self._waiting = False
         self._applied = np.zeros(2)
 
@@ -167,11 +233,11 @@ class ScriptedPlanPolicy:
                     if pt.in_contact[f]:
                         targets[f] = world[slot]
         holding = self._edges_in_contact(pt)
-        self._waiting = self.guarded and self._reach_receivers(obs, pt, t, holding, targets)
+        self._waiting = self.guarded and self._guard.step(obs, pt, t, holding, targets)
         rot = rotation_matrix(psi_cmd)
         normals = plan.polygon.normals
         for f, e in holding.items():
-            targets[f] += rot @ (self._push[f] * normals[e])
+            targets[f] += rot @ (self._guard.push[f] * normals[e])
         if self.estimate_support:
             self._learn_support(obs, pt, holding, theta_obs, rel)
             delta = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
@@ -179,63 +245,6 @@ class ScriptedPlanPolicy:
             for f, e in holding.items():
                 targets[f] += rot @ ((delta @ tangents[e]) * tangents[e])
         return targets + shift
-
-    def _reach_receivers(self, obs, pt, t: float, holding: dict[int, int], targets) -> bool:
-        """Guard the hand-off's contacts with the touch sensors, as a hand does.
-
-        A receiving finger that feels the body before its planned contact stops where it is
-        (it lands short of its command: a calibration bias); one that reaches its planned
-        contact but feels nothing when the releasers are about to let go is pushed further in
-        along its edge normal while the releasers stay, and the hand-off waits for it. The
-        normal offset found is kept while the finger holds that edge. Returns whether the
-        hand-off waits."""
-        env = self.env
-        traj = env.trajectory
-        forces = obs[env.layout.forces]
-        current = obs[env.layout.fingers].reshape(-1, 2) + obs[env.layout.com]
-        j = pt.segment
-        hold = next((h for h in traj.holds if h[0] <= t <= h[1]), None)
-        receivers: dict[int, int] = {}
-        if hold is not None and j > 0:
-            segs = traj.plan.segments
-            receivers = {
-                f: segs[j].edges[slot]
-                for slot, f in enumerate(traj.assignments[j])
-                if f not in traj.assignments[j - 1]
-            }
-        for f in range(len(self._push)):
-            edge = holding.get(f, receivers.get(f, -1))
-            if edge != self._push_edge[f]:
-                self._push[f], self._push_edge[f], self._touched[f] = 0.0, edge, False
-        if not receivers:
-            return False
-        rot = rotation_matrix(pt.theta)
-        contact = self._hold_contacts(hold)
-        for f, e in receivers.items():
-            if not pt.in_contact[f] and (self._touched[f] or forces[f] > 0.0):
-                n_w = rot @ traj.plan.polygon.normals[e]
-                if not self._touched[f]:
-                    self._push[f] = float(n_w @ (current[f] - contact[f]))
-                    self._touched[f] = True
-                targets[f] = contact[f] + self._push[f] * n_w
-        releasers = [f for f in traj.assignments[j - 1] if f not in traj.assignments[j]]
-        letting_go = any(not pt.in_contact[f] for f in releasers)
-        missing = [f for f in receivers if forces[f] <= 0.0]
-        if not (letting_go and missing and any(forces[f] > 0.0 for f in releasers)):
-            return False
-        for f in releasers:
-            targets[f] = current[f]  # stay on the body
-        for f in missing:
-            self._push[f] = min(self._push[f] + PUSH_SPEED * env.dt, MAX_PUSH)
-        return True
-
-    def _hold_contacts(self, hold) -> np.ndarray:
-        """The planned world contacts of every finger at the end of a hand-off hold."""
-        key = hold[0]
-        if self._contacts_key != key:
-            self._contacts_key = key
-            self._contacts = self.env.trajectory.at(hold[1]).fingers
-        return self._contacts
 
     def _safe_offset(self, seg, pt, focus) -> np.ndarray:
         """The offset to correct for: the estimate, followed at ``OFFSET_SPEED`` at most (a

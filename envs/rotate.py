@@ -77,16 +77,18 @@ class StableSupportRotateEnv(gym.Env):
 
     ## Starting state
 
-    The object's COM at the origin, orientation ``start`` plus uniform noise of
-    ``reset_noise_scale`` (rad, and that times 1 cm on x and z), at rest; the plan's first two
-    fingers at their contacts, the other fingers parked outside the object's keep-out circle.
+    The plan's first two fingers at their contacts (where they land: off by a finger bias if
+    randomised), the other fingers parked outside the object's keep-out circle; the object at
+    rest at orientation ``start`` plus uniform noise of ``reset_noise_scale`` (rad), its COM
+    placed so that it just rests on the two fingers (at the origin without perturbations).
 
     ## Episode end
 
     Terminates when the object is dropped (its COM falls 10 cm, strays 30 cm sideways, touches
     no finger for 0.25 s, or the physics reports a warning or NaN), or on success: ``|angle
-    error| < 1 deg`` with the object nearly at rest (``|omega| < 0.05 rad/s``, speed < 1 cm/s)
-    for 0.2 s. Truncation is left to ``TimeLimit`` (``max_episode_steps=4000`` at registration,
+    error| < 1 deg`` for 0.2 s with the object at rest on average over that window (it turned
+    by less than 0.05 rad/s and moved by less than 1 cm/s times 0.2 s: a servo's jitter may keep
+    it trembling by a few tenths of a degree). Truncation is left to ``TimeLimit`` (``max_episode_steps=4000`` at registration,
     80 s at the default dt: enough for two full turns with their hand-offs).
 
     ## Arguments
@@ -102,12 +104,14 @@ class StableSupportRotateEnv(gym.Env):
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
     | ``max_force_ratio`` | 16.0 (8.0 in the random variants) | plans whose two contact forces would exceed this multiple of the weight are refused (``NoPlanError``; the variants draw another task); the default task needs 14.8 (None: no bound) |
     | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
+    | ``command_substeps`` | 5 | the finger command moves to its new value in this many equal pieces within each control period, as a servo tracks a moving set point (1: it jumps at once) |
+    | ``min_margin`` | 0.0 (1.5 mm in RotateRandom-v0) | plans whose force focus comes closer than this to its region's boundary (m) are refused (``NoPlanError``; the random variant draws another task) |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
     | ``reset_noise_scale`` | 0.0 | initial pose noise (see Starting state) |
     | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact softness, start-pose noise, finger bias and jitter, camera noise on the observed pose (off by default; units in its docstring) |
-    | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, or ``"weld"``: dynamic tips held to them |
+    | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, ``"weld"`` (dynamic tips held to them by an equality) or ``"servo"`` (tips on slide joints driven by position servos of finite stiffness; see ``stable_support.envs.model``) |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
     | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
     | ``shadows`` | True | render shadows (about half the frame rate of ``False`` with software GL) |
@@ -250,21 +254,8 @@ class StableSupportRotateEnv(gym.Env):
         noise = self._noise
         return noise.landing(self._command) if noise.active else self._command.copy()
 
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(
-                f"Action dimension mismatch. Expected shape {self.action_space.shape}, found {a.shape}"
-            )
-        sq = float(a @ a)
-        if not math.isfinite(sq):
-            raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
-        if sq > 1.0 and np.abs(a).max() > 1.0:  # some |a_i| > 1 needs a @ a > 1
-            a = np.clip(a, -1.0, 1.0)
-        return a
-
     def step(self, action):
-        a = self._check_action(action)
+        a = _checked_action(action, self.action_space.shape)
         cmd = self._command
         cmd += a.reshape(-1, 2) * self._step_length
         np.maximum(cmd, WORKSPACE[0], out=cmd)
@@ -327,6 +318,20 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self._set_episode_constants()
         self.physics.set_state(physics_state)
+
+
+def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """The action as float64, clipped to [-1, 1]; a wrong shape or a non-finite entry is
+    refused with a message naming what was expected."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
+    sq = float(a @ a)
+    if not math.isfinite(sq):
+        raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
+    if sq > 1.0 and np.abs(a).max() > 1.0:  # some |a_i| > 1 needs a @ a > 1
+        a = np.clip(a, -1.0, 1.0)
+    return a
 
 
 def _finite(obs):

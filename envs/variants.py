@@ -30,7 +30,10 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
       diameter uniform in ``size`` (default 6 to 12 cm), areal density ``density``;
     * a start orientation uniform in ``[-pi, pi)`` and a rotation of magnitude uniform in
       ``rotation`` (default 45 to 360 deg) and random sign, redrawn until the planner finds a
-      stably supported plan for it (``env.unwrapped.plan``).
+      stably supported plan for it (``env.unwrapped.plan``) whose two contact forces stay under
+      ``max_force_ratio`` (default 8) times the weight and whose force focus keeps
+      ``min_margin`` (default 1.5 mm) from its region's boundary: tasks a finger servo can
+      hold, with room for a calibration error.
 
     The MuJoCo model is rebuilt for every polygon (the old model and data are released; the
     renderer, if any, is rebuilt on the next ``render()``). ``env.unwrapped.polygon`` is the
@@ -47,7 +50,8 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
 
     Those of Rotate-v0 except ``polygon``, ``start`` and ``goal``, plus ``n_vertices``,
     ``size`` (m), ``rotation`` (rad), ``density`` (kg/m^2) and ``max_vertices`` (default 8, at
-    least the largest vertex count).
+    least the largest vertex count); ``max_force_ratio`` defaults to 8 and ``min_margin`` to
+    1.5 mm here.
 
     ## Version history
 
@@ -75,7 +79,8 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
     r"""``StableSupport/RotateGoal-v0``: goal-conditioned rotation in Gymnasium-Robotics style.
 
     The polygon is fixed (default ``"fig12_body"``); each reset draws a goal orientation
-    ``start + U(rotation) * (+-1)`` (redrawn until the planner finds a plan) and, with
+    ``start + U(rotation) * (+-1)`` (redrawn until the planner finds a plan whose contact
+    forces stay under ``max_force_ratio``, default 8, times the weight) and, with
     ``random_start=True``, a start uniform in ``[-pi, pi)``. Goals are orientations modulo
     2 pi, so the reward depends on achieved and desired goal alone, as hindsight experience
     replay needs.

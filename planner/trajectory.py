@@ -387,6 +387,18 @@ def _assign(plan: Plan, n_fingers: int) -> tuple[tuple[int, int], ...]:
     return tuple(out)
 
 
+def _fraction_of_speed(name: str, value: float | None, default: float, vmax: float) -> float:
+    """A speed in (0, vmax] m/s; None gives ``default`` times vmax."""
+    return check_number(
+        name,
+        default * vmax if value is None else value,
+        lo=0.0,
+        hi=vmax,
+        lo_open=True,
+        unit="m/s, at most max_finger_speed",
+    )
+
+
 def finger_trajectory(
     plan: Plan,
     n_fingers: int | None = None,
@@ -426,23 +438,9 @@ def finger_trajectory(
     )
     margin = check_number("margin", margin, lo=0.0, lo_open=True, unit="m")
     dwell = check_number("dwell", dwell, lo=0.0, unit="s")
-    approach_speed = check_number(
-        "approach_speed",
-        0.5 * max_finger_speed if approach_speed is None else approach_speed,
-        lo=0.0,
-        hi=max_finger_speed,
-        lo_open=True,
-        unit="m/s, at most max_finger_speed",
-    )
+    approach_speed = _fraction_of_speed("approach_speed", approach_speed, 0.5, max_finger_speed)
     guard = check_number("guard", guard, lo=0.0, hi=0.05, unit="m")
-    contact_speed = check_number(
-        "contact_speed",
-        0.1 * max_finger_speed if contact_speed is None else contact_speed,
-        lo=0.0,
-        hi=max_finger_speed,
-        lo_open=True,
-        unit="m/s, at most max_finger_speed",
-    )
+    contact_speed = _fraction_of_speed("contact_speed", contact_speed, 0.1, max_finger_speed)
     radius = plan.finger_radius if finger_radius is None else float(finger_radius)
     com = np.asarray(com, dtype=float).reshape(2)
     keep_out = plan.polygon.circumradius + radius + margin
