@@ -43,11 +43,16 @@ VARIANTS = {
     "no_tip_compensation": {"env": {"plan_finger_radius": 0.0}},
     "include_boundaries": {"env": {"include_boundaries": True}},
     "weld_tips": {"env": {"finger_mode": "weld"}},
+    "servo_tips": {"env": {"finger_mode": "servo"}},
+    # The realistic set of bench_robustness.py, with contact softness and start-pose noise.
     "domain_randomization": {
         "env": {
             "domain_randomization": {
                 "mass_scale": 0.2,
-                "com_offset": 0.002,
+                "com_offset": 0.003,
+                "finger_bias": 0.001,
+                "finger_jitter": 1e-4,
+                "tip_radius_mismatch": 5e-4,
                 "pose_noise": 0.01,
                 "contact_timeconst": (0.002, 0.004),
             }
