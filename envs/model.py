@@ -25,6 +25,14 @@ plane y = 0.
     squeeze (14.8 times the weight) the tips gave way by 2 mm and the wedged object slipped
     through them.
 
+  ``"mocap"`` stays the default by measurement on 200 seeded RotateRandom-v0 tasks with the
+  closed-loop executor (``scripts/bench_robustness.py --finger-mode servo``, see
+  docs/benchmarks.md): without perturbation mocap tips succeeded on 100 % with a median
+  largest lag behind the plan of 0.72 deg, servo tips on 97.5 % with 0.78 deg; under the
+  realistic perturbation set mocap 83.0 %, servo 79.0 %. The finger commands move smoothly
+  within each control period (``command_substeps``), which takes the blows out of stiff mocap
+  tips that a servo's compliance would otherwise have to absorb.
+
   ``"mocap"`` and ``"weld"`` were measured on the default polygon's -45 to 180 deg rotation at 0.4 rad/s with the
   open-loop trajectory (1 ms steps, the contact softness below): plain mocap tips kept the
   orientation within 0.85 deg of the plan, welded tips within 2.4 deg, since the connect

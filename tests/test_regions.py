@@ -269,8 +269,10 @@ def test_rotating_or_translating_input_changes_only_the_frame(poly, phi, dx, dy)
         np.testing.assert_allclose(np.array(shifted), b, atol=1e-7)
     areas_a = sorted(r.shape.area for r in permissible_regions(poly))
     areas_b = sorted(r.shape.area for r in permissible_regions(moved))
-    # Equal up to the inscribed-polygon error of the stability circle.
-    np.testing.assert_allclose(areas_a, areas_b, rtol=5e-5, atol=2e-5 * poly.circumradius**2)
+    # Equal up to the inscribed-polygon error of the stability circle (drawn with 1024 segments
+    # a turn): rotating the input moves where those vertices fall, and a region cut by a short
+    # arc of a large circle (nearly parallel edges) changes by up to a few 1e-4 of its area.
+    np.testing.assert_allclose(areas_a, areas_b, rtol=1e-3, atol=2e-5 * poly.circumradius**2)
 
 
 @given(convex_polygons())
