@@ -195,17 +195,21 @@ def split_kwargs(
     return base, task
 
 
-def signature_of(*configs: type, drop: tuple[str, ...] = ()) -> inspect.Signature:
-    """A keyword-only signature listing the configurations' fields with their defaults, so that
-    ``help()`` and ``inspect`` show an env's real arguments."""
+def signature_of(
+    *configs: type, drop: tuple[str, ...] = (), defaults: dict | None = None
+) -> inspect.Signature:
+    """A keyword-only signature listing the configurations' fields with their defaults (an env's
+    own ``defaults`` first), so that ``help()`` and ``inspect`` show its real arguments."""
+    defaults = defaults or {}
     params, seen = [], set()
     for config in configs:
         for f in fields(config):
             if f.name in drop or f.name in seen:
                 continue
             seen.add(f.name)
+            default = defaults.get(f.name, f.default)
             params.append(
-                inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default)
+                inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=default)
             )
     return inspect.Signature(
         [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD), *params]

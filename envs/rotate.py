@@ -21,7 +21,11 @@ from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
 from .task import RotationTask, StepEvaluation
 
-__all__ = ["WORKSPACE", "StableSupportRotateEnv"]
+__all__ = ["ROTATE_MAX_FORCE_RATIO", "WORKSPACE", "StableSupportRotateEnv"]
+
+ROTATE_MAX_FORCE_RATIO = 16.0
+"""Rotate-v0's contact-force bound (times the weight): its default task, the paper's Fig. 12
+rotation, squeezes with 14.8 on its first pair. The random variants keep 8."""
 
 
 def _reader(layer: str, name: str, doc: str) -> property:
@@ -128,9 +132,7 @@ class StableSupportRotateEnv(gym.Env):
 
     def __init__(self, **kwargs: Any):
         base, _ = split_kwargs(type(self).__name__, kwargs, None)
-        # The default task, the paper's Fig. 12 rotation, squeezes with 14.8 times the weight
-        # on its first pair; the random variants keep 8.
-        base.setdefault("max_force_ratio", 16.0)
+        base.setdefault("max_force_ratio", ROTATE_MAX_FORCE_RATIO)
         self._setup(RotateConfig.create(**base), None)
 
     def _make_task(self, config: RotateConfig, task_config) -> RotationTask:
@@ -143,7 +145,6 @@ class StableSupportRotateEnv(gym.Env):
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()
-        self.task.dt = self.dt
         m = self.physics.model
         camera_id = (
             -1
@@ -341,4 +342,6 @@ def _finite(obs):
     return np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
 
 
-StableSupportRotateEnv.__init__.__signature__ = signature_of(RotateConfig)  # type: ignore[attr-defined]
+StableSupportRotateEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
+    RotateConfig, defaults={"max_force_ratio": ROTATE_MAX_FORCE_RATIO}
+)

@@ -78,7 +78,6 @@ class RotationTask:
         self._success_time = 0.0
         self._no_contact_time = 0.0
         self._window: deque = deque(maxlen=2)
-        self.dt = config.frame_skip * 0.001  # set by the env from its model
 
     # -- the episode's task --------------------------------------------------------------------
 
@@ -197,7 +196,8 @@ class RotationTask:
         self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
         self._success_time = 0.0
         self._no_contact_time = 0.0
-        self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / self.dt) + 1))
+        dt = physics.timestep * cfg.frame_skip
+        self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / dt) + 1))
         return drawn
 
     def seat(self, physics: Physics, fingers: np.ndarray) -> None:

@@ -146,7 +146,10 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
 
 
 StableSupportRotateRandomEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
-    RotateConfig, RandomTaskConfig, drop=("polygon", "start", "goal")
+    RotateConfig,
+    RandomTaskConfig,
+    drop=("polygon", "start", "goal"),
+    defaults={"min_margin": MIN_MARGIN},
 )
 StableSupportRotateGoalEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
     RotateConfig, GoalTaskConfig, drop=("goal",)

@@ -211,3 +211,14 @@ def test_polygon_kwarg_forms_agree():
     b = StableSupportRotateEnv(polygon="heptagon")
     c = StableSupportRotateEnv(polygon=(poly.vertices + poly.offset).tolist())
     assert a.polygon == b.polygon == c.polygon
+
+
+@pytest.mark.parametrize("env_id", list(stable_support.envs.ENV_IDS))
+def test_signature_shows_the_defaults_the_env_applies(env_id):
+    import inspect
+
+    env = gym.make(env_id).unwrapped
+    params = inspect.signature(type(env).__init__).parameters
+    for name in ("max_force_ratio", "min_margin", "frame_skip", "command_substeps", "finger_mode"):
+        assert params[name].default == getattr(env.config, name), name
+    assert "polygon" not in params if env_id.endswith("Random-v0") else "polygon" in params
