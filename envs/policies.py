@@ -131,7 +131,7 @@ class ScriptedPlanPolicy:
         orientation_gain: float = 0.5,
         position_gain: float = 0.5,
         filter_time: float = 0.3,
-        max_correction: float = math.radians(2.0),
+        max_correction: float = math.radians(4.0),
         settle_time: float = 0.5,
         margin: float = math.radians(2.0),
         estimate_support: bool = True,
