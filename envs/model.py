@@ -29,7 +29,7 @@ plane y = 0.
   closed-loop executor (``scripts/bench_robustness.py --finger-mode servo``, see
   docs/benchmarks.md): without perturbation mocap tips succeeded on 100 % with a median
   largest lag behind the plan of 0.72 deg, servo tips on 97.5 % with 0.78 deg; under the
-  realistic perturbation set mocap 83.0 %, servo 79.0 %. The finger commands move smoothly
+  realistic perturbation set mocap 84.5 %, servo 81.0 %. The finger commands move smoothly
   within each control period (``command_substeps``), which takes the blows out of stiff mocap
   tips that a servo's compliance would otherwise have to absorb.
 

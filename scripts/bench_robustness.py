@@ -8,7 +8,9 @@ Each point runs ``--episodes`` seeded tasks (the same seeds at every point) with
 executor and, with ``--baseline`` (the default), with the earlier one on the same seeds: the
 finger command held constant over each control period (``command_substeps=1``), random tasks
 accepted without a focus margin or a force bound (``min_margin=0``, ``max_force_ratio=None``),
-and ``ScriptedPlanPolicy(estimate_support=False, time_warp=False, guarded=False)``. Writes
+and ``ScriptedPlanPolicy(estimate_support=False, time_warp=False, guarded=False)`` (the
+earlier executor, except that its final hold corrects up to 4 deg as the current one does,
+where it had 2 deg). Writes
 ``robustness.json`` into ``--out``; ``--record`` writes the table into docs/benchmarks.md and
 ``--plots`` the envelope plot.
 """
