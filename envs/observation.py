@@ -1,12 +1,13 @@
 """The observation layout: the one place that knows where each quantity sits in the vector.
 
-``ObservationLayout(n_fingers, max_vertices)`` names every part as a slice, builds the
-observation space and fills a buffer from the physics readers. The env, the variants, the
+``ObservationLayout(n_fingers, max_vertices)`` names every part as a slice (one-entry parts as
+an index) and builds the observation space; ``ObservationWriter`` fills a buffer from the
+physics readers. The env, the variants, the
 scripted policy and the learning scripts all read observations through it::
 
     layout = env.unwrapped.layout
     obs[layout.fingers].reshape(-1, 2)      # finger tips minus the COM (m)
-    layout.part(obs, "angle_error")         # goal minus theta (rad)
+    obs[layout.angle_error]                 # goal minus theta (rad)
 """
 
 from __future__ import annotations
@@ -65,10 +66,6 @@ class ObservationLayout:
         s = getattr(self, name)
         return s if isinstance(s, slice) else slice(s, s + 1)
 
-    def part(self, obs: np.ndarray, name: str) -> np.ndarray | float:
-        """Part ``name`` of an observation (a float for one-entry parts)."""
-        return obs[getattr(self, name)]
-
     def space(self) -> spaces.Box:
         """The ``Box`` observation space with each part's bounds."""
         lo, hi = np.empty(self.size), np.empty(self.size)
@@ -76,17 +73,6 @@ class ObservationLayout:
             s = self.slice_of(name)
             lo[s], hi[s] = low, high
         return spaces.Box(lo, hi, dtype=np.float64)
-
-    def table(self) -> str:
-        """A markdown table of the layout (index, part, unit, meaning)."""
-        rows = ["| index | part | unit | meaning |", "|---|---|---|---|"]
-        for name, _, _, _, unit, meaning in PARTS:
-            if name.startswith("vert") and not self.max_vertices:
-                continue
-            s = self.slice_of(name)
-            idx = f"{s.start}" if s.stop - s.start == 1 else f"{s.start} .. {s.stop - 1}"
-            rows.append(f"| {idx} | {name} | {unit} | {meaning} |")
-        return "\n".join(rows)
 
 
 class ObservationWriter:

@@ -303,17 +303,17 @@ class ScriptedPlanPolicy:
         return foci[0] if bool(geom.stable_mask(np.array(foci), side=seg.side).all()) else None
 
     def _advance_clock(self) -> None:
+        """Start afresh when the env's episode restarts; advance the plan's clock (the time
+        warp slows it while the body lags and stops it while a hand-off waits)."""
         env = self.env
         if env.elapsed < self._last_time or env.elapsed == 0.0:
             self.reset()
         self._last_time = env.elapsed
-        if env.elapsed == 0.0:
+        if not self.time_warp or env.elapsed == 0.0:
             return
         lo, hi = self.warp_band
         rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
-        if self._waiting:
-            rate = 0.0
-        self._clock += env.dt * rate
+        self._clock += 0.0 if self._waiting else env.dt * rate
 
     def __call__(self, obs: np.ndarray | None = None) -> np.ndarray:
         """The action for ``obs``; with None, for the env's own observation (useful under
@@ -324,12 +324,7 @@ class ScriptedPlanPolicy:
         if isinstance(obs, dict):  # the goal env's observation
             obs = obs["observation"]
         obs = np.asarray(obs, dtype=float)
-        if self.time_warp:
-            self._advance_clock()
-        elif env.elapsed < self._last_time:
-            self.reset()
-        if not self.time_warp:
-            self._last_time = env.elapsed
+        self._advance_clock()
         current = obs[layout.fingers].reshape(-1, 2) + obs[layout.com]
         target = self.targets(obs, self.clock + env.dt)
         velocity = (target - current) / env.dt

@@ -156,6 +156,8 @@ def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
     assert info["is_success"] and abs(info["angle_error"]) < DEG
     drawn = np.array(u.randomization["com_offset"])
     assert np.hypot(*drawn) > 1e-3
+    # The estimate, from observed contacts alone, finds the COM offset the plan did not know.
+    np.testing.assert_allclose(policy.support_offset, drawn, atol=3e-4)
     # Without the estimate the body lags the plan by the equilibrium shift instead.
     _, _, plain = _episode(
         domain_randomization=dr, seed=2, policy_kwargs={"estimate_support": False}
