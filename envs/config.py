@@ -16,6 +16,7 @@ from typing import Any
 from stable_support.assets import DEFAULT_POLYGON
 from stable_support.planner import ConvexPolygon
 from stable_support.planner.checks import (
+    check_bool,
     check_choice,
     check_integer,
     check_number,
@@ -54,6 +55,7 @@ class RotateConfig:
     success_bonus: float = 10.0
     drop_penalty: float = 10.0
     effort_weight: float = 0.01
+    terminate_on_success: bool = True
     reset_noise_scale: float = 0.0
     domain_randomization: Any = None
     finger_mode: str = "mocap"
@@ -94,7 +96,7 @@ class RotateConfig:
             if raw.plan_finger_radius is None
             else check_number("plan_finger_radius", raw.plan_finger_radius, 0.0, 0.05, unit="m"),
             n_fingers=n_fingers,
-            include_boundaries=bool(raw.include_boundaries),
+            include_boundaries=check_bool("include_boundaries", raw.include_boundaries),
             max_force_ratio=None
             if raw.max_force_ratio is None
             else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
@@ -111,18 +113,19 @@ class RotateConfig:
             success_bonus=check_number("success_bonus", raw.success_bonus, 0.0),
             drop_penalty=check_number("drop_penalty", raw.drop_penalty, 0.0),
             effort_weight=check_number("effort_weight", raw.effort_weight, 0.0),
+            terminate_on_success=check_bool("terminate_on_success", raw.terminate_on_success),
             reset_noise_scale=check_number(
                 "reset_noise_scale", raw.reset_noise_scale, 0.0, 0.2, unit="rad"
             ),
             domain_randomization=DomainRandomization.parse(raw.domain_randomization),
             finger_mode=check_choice("finger_mode", raw.finger_mode, FINGER_MODES),
-            require_plan=bool(raw.require_plan),
+            require_plan=check_bool("require_plan", raw.require_plan),
             render_mode=raw.render_mode,
             width=check_integer("width", raw.width, 16, 4096),
             height=check_integer("height", raw.height, 16, 4096),
             camera_name=raw.camera_name,
             camera_id=raw.camera_id,
-            shadows=bool(raw.shadows),
+            shadows=check_bool("shadows", raw.shadows),
         )
 
 
@@ -169,7 +172,7 @@ class GoalTaskConfig:
         raw = cls(**kwargs)
         return cls(
             rotation=check_pair("rotation", raw.rotation, 0.0, 8 * math.pi, unit="rad"),
-            random_start=bool(raw.random_start),
+            random_start=check_bool("random_start", raw.random_start),
             reward_type=check_choice("reward_type", raw.reward_type, ("sparse", "dense")),
             distance_threshold=check_number(
                 "distance_threshold", raw.distance_threshold, 0.0, math.pi, lo_open=True, unit="rad"

@@ -21,6 +21,21 @@ WORKSPACE = (np.array([-0.5, -0.19]), np.array([0.5, 0.5]))
 
 _TIP_HEIGHT = 0.5  # the dynamic tip bodies' frames start this high (m)
 
+_FAULTS = tuple(
+    (int(w), w.name.removeprefix("mjWARN_"))
+    for w in (
+        mujoco.mjtWarning.mjWARN_CONTACTFULL,
+        mujoco.mjtWarning.mjWARN_CNSTRFULL,
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+        mujoco.mjtWarning.mjWARN_BADCTRL,
+    )
+)
+"""MuJoCo's warnings that mean the step did not simulate the scene: a full contact or
+constraint buffer, or a bad position, velocity, acceleration or control (after which MuJoCo
+resets the data)."""
+
 
 class Physics:
     """A stable-support model (``build_model``) and its ``MjData``.
@@ -120,6 +135,17 @@ class Physics:
             if g1 == self.object_geom:
                 normal = -normal
             yield finger, con.pos.copy(), normal, float(force[0])
+
+    def take_faults(self) -> tuple[str, ...]:
+        """The MuJoCo warnings (``_FAULTS``, e.g. ``"BADQVEL"``) raised since the last call,
+        read from the data's warning counters (so that every step is covered, whatever the
+        clock does), which are then cleared."""
+        counts = self.data.warning.number
+        if not counts.any():
+            return ()
+        names = tuple(name for index, name in _FAULTS if counts[index] > 0)
+        self.data.warning.number[:] = 0
+        return names
 
     # -- writers ---------------------------------------------------------------------------------
 

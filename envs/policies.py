@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 from stable_support.planner import rotation_matrix
+from stable_support.planner.checks import check_bool, check_number, check_pair
 from stable_support.planner.regions import pair_geometry
 
 from .estimation import SupportEstimator
@@ -140,17 +141,24 @@ class ScriptedPlanPolicy:
         guarded: bool = True,
     ):
         self.env = env.unwrapped
-        self.closed_loop = bool(closed_loop)
-        self.orientation_gain = float(orientation_gain)
-        self.position_gain = float(position_gain)
-        self.filter_time = float(filter_time)
-        self.max_correction = float(max_correction)
-        self.settle_time = float(settle_time)
-        self.margin = float(margin)
-        self.estimate_support = bool(estimate_support) and self.closed_loop
-        self.time_warp = bool(time_warp) and self.closed_loop
-        self.warp_band = (float(warp_band[0]), float(warp_band[1]))
-        self.guarded = bool(guarded) and self.closed_loop
+        self.closed_loop = check_bool("closed_loop", closed_loop)
+        self.orientation_gain = check_number("orientation_gain", orientation_gain, 0.0, 10.0)
+        self.position_gain = check_number("position_gain", position_gain, 0.0, 10.0)
+        self.filter_time = check_number("filter_time", filter_time, 0.0, 100.0, unit="s")
+        self.max_correction = check_number(
+            "max_correction", max_correction, 0.0, math.pi / 2, unit="rad"
+        )
+        self.settle_time = check_number("settle_time", settle_time, 0.0, 100.0, unit="s")
+        self.margin = check_number("margin", margin, 0.0, math.pi / 2, unit="rad")
+        self.estimate_support = (
+            check_bool("estimate_support", estimate_support) and self.closed_loop
+        )
+        self.time_warp = check_bool("time_warp", time_warp) and self.closed_loop
+        lo, hi = check_pair("warp_band", warp_band, 0.0, math.pi, unit="rad")
+        if lo >= hi:
+            raise ValueError(f"warp_band must be (lo, hi) with lo < hi (rad), got {warp_band!r}")
+        self.warp_band = (lo, hi)
+        self.guarded = check_bool("guarded", guarded) and self.closed_loop
         self.reset()
 
     def reset(self) -> None:

@@ -168,6 +168,7 @@ class StableSupportRotateEnv(gym.Env):
         self._noise = ExecutionNoise(config.domain_randomization, n, self.dt)
         self.elapsed = 0.0
         self.randomization: dict = {}
+        self._needs_reset = "call reset() before step()"
         self._set_episode_constants()
 
     def _set_episode_constants(self) -> None:
@@ -228,6 +229,7 @@ class StableSupportRotateEnv(gym.Env):
         info = dict(zip(("is_success", "dropped", "physics_warning"), flags, strict=True))
         info["angle_error"] = ev.angle_error if ev else self.angle_error()
         info["time"] = self.elapsed
+        info["termination"] = ev.termination if ev else ""
         return {**info, **ev.terms} if ev else info
 
     # -- gymnasium API -------------------------------------------------------------------------
@@ -247,7 +249,9 @@ class StableSupportRotateEnv(gym.Env):
         self.physics.set_fingers(self._landed)
         self.physics.place_tips(self._landed)
         self.physics.forward()
+        self.physics.take_faults()
         self.elapsed = 0.0
+        self._needs_reset = ""
         return self._observe(), self._info()
 
     def _landing(self) -> np.ndarray:
@@ -256,6 +260,8 @@ class StableSupportRotateEnv(gym.Env):
         return noise.landing(self._command) if noise.active else self._command.copy()
 
     def step(self, action):
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(self._needs_reset)
         a = _checked_action(action, self.action_space.shape)
         cmd = self._command
         cmd += a.reshape(-1, 2) * self._step_length
@@ -264,15 +270,19 @@ class StableSupportRotateEnv(gym.Env):
         if self._noise.active:
             self._noise.advance(self.np_random)
         start, end = self._landed, self._landing()
-        t_before = self.physics.data.time
         self.physics.step_fingers(start, end, self.config.frame_skip, self.config.command_substeps)
         self._landed = end
         self.elapsed += self.dt
         obs = self._observe()
-        ev = self.task.evaluate(self.physics, self.dt, self.physics.data.time < t_before, a)
+        ev = self.task.evaluate(self.physics, self.dt, self.physics.take_faults(), a)
         if ev.physics_warning:
             obs = _finite(obs)
-        return obs, ev.reward, bool(ev.dropped or ev.success), False, self._info(ev)
+        if ev.termination:
+            self._needs_reset = (
+                f"the episode has terminated (termination={ev.termination!r}); "
+                "call reset() before stepping again"
+            )
+        return obs, ev.reward, bool(ev.termination), False, self._info(ev)
 
     # -- rendering -----------------------------------------------------------------------------
 
@@ -329,7 +339,11 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
         raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
     sq = float(a @ a)
     if not math.isfinite(sq):
-        raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ValueError(
+                f"action must be finite (no NaN or inf); entry {int(bad[0])} is {a[bad[0]]}"
+            )
     if sq > 1.0 and np.abs(a).max() > 1.0:  # some |a_i| > 1 needs a @ a > 1
         a = np.clip(a, -1.0, 1.0)
     return a

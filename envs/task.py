@@ -31,7 +31,7 @@ from stable_support.planner.trajectory import FingerTrajectory, finger_trajector
 from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig
 from .physics import Physics
 
-__all__ = ["GoalTask", "RandomPolygonTask", "RotationTask", "StepEvaluation"]
+__all__ = ["TERMINATIONS", "GoalTask", "RandomPolygonTask", "RotationTask", "StepEvaluation"]
 
 _DEG = math.pi / 180
 _PLAN_CACHE_SIZE = 32
@@ -46,15 +46,23 @@ REST_SPEED = 0.01  # m/s, mean over the hold window
 SUCCESS_HOLD_TIME = 0.2  # s within tolerance
 
 
+TERMINATIONS = ("success", "dropped", "strayed", "contact_lost", "physics")
+"""Why an episode terminated (``info["termination"]``; ``""`` while it runs): it succeeded,
+the COM fell ``DROP_HEIGHT``, strayed ``STRAY_DISTANCE`` sideways, no finger touched for
+``NO_CONTACT_TIME``, or MuJoCo reported a fault (or the pose became non-finite)."""
+
+
 @dataclass(frozen=True)
 class StepEvaluation:
-    """How one step ended: the episode flags, the angle error and the reward terms."""
+    """How one step ended: the episode flags, why it terminated (one of ``TERMINATIONS``, or
+    ``""``), the angle error and the reward terms."""
 
     success: bool
     dropped: bool
     physics_warning: bool
     angle_error: float
     terms: dict[str, float]
+    termination: str = ""
 
     @property
     def reward(self) -> float:
@@ -76,6 +84,7 @@ class RotationTask:
         self._plans: OrderedDict = OrderedDict()
         self._prev_abs_error = 0.0
         self._success_time = 0.0
+        self._succeeded = False
         self._no_contact_time = 0.0
         self._window: deque = deque(maxlen=2)
 
@@ -195,6 +204,7 @@ class RotationTask:
         physics.set_object_pose(np.array([0.0, 0.0, theta]))
         self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
         self._success_time = 0.0
+        self._succeeded = False
         self._no_contact_time = 0.0
         dt = physics.timestep * cfg.frame_skip
         self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / dt) + 1))
@@ -223,23 +233,29 @@ class RotationTask:
         physics.qpos[0:2] = np.linalg.solve(np.array(rows), np.array(rhs))
 
     def evaluate(
-        self, physics: Physics, dt: float, clock_ran_back: bool, action: np.ndarray
+        self, physics: Physics, dt: float, faults: tuple[str, ...], action: np.ndarray
     ) -> StepEvaluation:
         """Judge the step that just ran: dropped (the COM fell or strayed, no finger touched
-        for a while, or the physics warned), success (within tolerance and at rest for a
-        while), and the reward terms for the (clipped) ``action``."""
+        for a while, or the physics reported ``faults``), success (within tolerance and at
+        rest for a while), why the episode ended, and the reward terms for the (clipped)
+        ``action``."""
         x, z, th = physics.qpos[0:3].tolist()
-        # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the clock
-        # then runs back. Non-finite poses are caught too.
-        warning = clock_ran_back or not math.isfinite(x + z + th)
+        # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the
+        # physics reads its warning counters. Non-finite poses are caught too.
+        warning = bool(faults) or not math.isfinite(x + z + th)
         touching = physics.touch.max() > 0.0
         self._no_contact_time = 0.0 if touching else self._no_contact_time + dt
-        dropped = (
-            warning
-            or z < DROP_HEIGHT
-            or abs(x) > STRAY_DISTANCE
-            or self._no_contact_time > NO_CONTACT_TIME
-        )
+        if warning:
+            reason = "physics"
+        elif z < DROP_HEIGHT:
+            reason = "dropped"
+        elif abs(x) > STRAY_DISTANCE:
+            reason = "strayed"
+        elif self._no_contact_time > NO_CONTACT_TIME:
+            reason = "contact_lost"
+        else:
+            reason = ""
+        dropped = bool(reason)
         err = self.goal - th
         abs_err = abs(err)
         # At rest means at rest on average over the hold window: a servo's jitter keeps the
@@ -258,9 +274,13 @@ class RotationTask:
                 abs(th - th0) < REST_ANGULAR_SPEED * span
                 and math.hypot(x - x0, z - z0) < REST_SPEED * span
             )
-        terms = self.reward_terms(physics, abs_err, success, dropped, action)
+        first = success and not self._succeeded  # the success bonus is paid once
+        self._succeeded = self._succeeded or success
+        terms = self.reward_terms(physics, abs_err, first, dropped, action)
         self._prev_abs_error = abs_err
-        return StepEvaluation(success, dropped, warning, err, terms)
+        if success and self.config.terminate_on_success:
+            reason = "success"
+        return StepEvaluation(success, dropped, warning, err, terms, reason)
 
     def reward_terms(
         self, physics: Physics, abs_err: float, success: bool, dropped: bool, action: np.ndarray
@@ -327,9 +347,11 @@ class GoalTask(RotationTask):
 
     @staticmethod
     def goal_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
-        """Angle (rad) between orientations given as (cos, sin), over leading axes."""
-        a = np.asarray(achieved_goal, dtype=float)
-        b = np.asarray(desired_goal, dtype=float)
+        """Angle (rad) between orientations given as (cos, sin), over leading axes. Goals that
+        are not (..., 2) arrays of finite numbers are refused (a NaN must not read as a goal
+        reached)."""
+        a = _goal_array("achieved_goal", achieved_goal)
+        b = _goal_array("desired_goal", desired_goal)
         cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
         dot = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
         return np.abs(np.arctan2(cross, dot))
@@ -353,3 +375,18 @@ class GoalTask(RotationTask):
         """``reward_goal`` (``compute_reward``) and ``reward_drop``."""
         goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), {}))
         return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
+
+
+def _goal_array(name: str, value: object) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be an array of shape (..., 2) (cos, sin), got {value!r}"
+        ) from None
+    if a.shape[-1:] != (2,):
+        raise ValueError(f"{name} must have shape (..., 2) (cos, sin), got shape {a.shape}")
+    if not np.isfinite(a).all():
+        bad = np.argwhere(~np.isfinite(a))[0]
+        raise ValueError(f"{name} must be finite; entry {tuple(bad.tolist())} is {a[tuple(bad)]}")
+    return a

@@ -16,7 +16,14 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["check_choice", "check_integer", "check_number", "check_pair", "check_unknown"]
+__all__ = [
+    "check_bool",
+    "check_choice",
+    "check_integer",
+    "check_number",
+    "check_pair",
+    "check_unknown",
+]
 
 
 def _is_real(value: object) -> bool:
@@ -71,6 +78,15 @@ def check_integer(name: str, value: object, lo: int | None = None, hi: int | Non
             rng = ""
         raise ValueError(f"{name} must be an integer {rng}, got {value!r}".replace("  ", " "))
     return int(value)  # type: ignore[arg-type]
+
+
+def check_bool(name: str, value: object) -> bool:
+    """A boolean: ``True``/``False`` (numpy's too) or the integers 0 and 1."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
 def check_choice(name: str, value: object, choices: Iterable[object]) -> object:

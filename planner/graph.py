@@ -21,7 +21,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from .checks import check_choice, check_number
+from .checks import check_bool, check_choice, check_number
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
 from .plan import NoPlanError, Plan, Segment
@@ -33,12 +33,17 @@ __all__ = [
     "Node",
     "ThreeFingerGraph",
     "Transition",
+    "check_rotation_length",
     "four_finger_graph",
     "plan_rotation",
     "three_finger_graph",
 ]
 
 STRATEGIES = ("four_finger", "three_finger")
+MAX_TURNS = 4.0
+"""The longest rotation ``plan_rotation`` plans by default (turns of 2 pi)."""
+MAX_ANGLE = 1e6
+"""rad: the largest |start| or |goal| accepted (beyond it angles lose their precision)."""
 DIRECTIONS = (None, "ccw", "cw", "either")
 
 
@@ -527,6 +532,23 @@ def _explain(poly, regions, start, goal, strategy, closed, direction_note="") ->
     )
 
 
+def check_rotation_length(rotation: float, max_turns: float, name: str = "goal - start") -> None:
+    """Refuse a rotation of more than ``max_turns`` turns, naming the likely mistake."""
+    turns = abs(rotation) / TWO_PI
+    if turns > max_turns + 1e-12:
+        hint = (
+            f"; angles are in radians (if {rotation:.6g} was meant in degrees, it is "
+            f"{math.radians(rotation):.6g} rad)"
+            if abs(rotation) > 20
+            else ""
+        )
+        raise ValueError(
+            f"{name} = {rotation:.6g} rad ({turns:.3g} turns) exceeds max_turns = "
+            f"{max_turns:g} turns ({max_turns * TWO_PI:.4g} rad){hint}; raise max_turns to plan "
+            "a longer rotation"
+        )
+
+
 def plan_rotation(
     poly: ConvexPolygon,
     start: float,
@@ -537,6 +559,7 @@ def plan_rotation(
     direction: str | None = None,
     max_force_ratio: float | None = None,
     regions: list[Region] | None = None,
+    max_turns: float = MAX_TURNS,
 ) -> Plan:
     """Plan a stably supported rotation of ``poly`` from ``start`` to ``goal`` (radians).
 
@@ -556,19 +579,26 @@ def plan_rotation(
         max_force_ratio: bound on the sum of the contact forces over the weight (eq. 2), see
             ``permissible_regions``; None (the paper) puts none.
         regions: precomputed ``permissible_regions`` for the same settings.
+        max_turns: the longest rotation planned, in turns of 2 pi (default 4): a longer one
+            (the search and the plan grow with it) is refused at once, since it is most often
+            an angle given in degrees.
 
     Raises:
         NoPlanError: naming the unsupportable orientations in the way, or saying that no chain
             of hand-offs connects start and goal.
-        ValueError: for NaN or non-numeric angles, an unknown strategy or direction.
+        ValueError: for NaN, non-numeric or out-of-range angles (``|angle| <= 1e6`` rad), a
+            rotation longer than ``max_turns``, an unknown strategy or direction.
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    start = check_number("start", start, unit="rad")
-    goal = check_number("goal", goal, unit="rad")
+    start = check_number("start", start, -MAX_ANGLE, MAX_ANGLE, unit="rad")
+    goal = check_number("goal", goal, -MAX_ANGLE, MAX_ANGLE, unit="rad")
+    max_turns = check_number("max_turns", max_turns, 0.0, 1000.0, unit="turns")
     check_choice("strategy", strategy, STRATEGIES)
     check_choice("direction", direction, DIRECTIONS)
-    closed = bool(include_boundaries)
+    if direction is None:  # the other directions turn by less than one turn
+        check_rotation_length(goal - start, max_turns)
+    closed = check_bool("include_boundaries", include_boundaries)
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
     if strategy == "four_finger":

@@ -22,6 +22,11 @@ _DUPLICATE_TOL = 1e-9
 _COLLINEAR_TOL = 1e-9
 _AREA_TOL = 1e-9
 _PARALLEL_TOL = 1e-12
+MIN_SIZE, MAX_SIZE = 1e-6, 1e6
+"""m: the accepted range of a polygon's size (largest coordinate span)."""
+MAX_RANDOM_VERTICES = 64
+"""The largest vertex count ``random_convex_polygon`` draws."""
+_PRECISION = 1e-9  # the smallest size relative to the distance from the origin
 
 
 class InvalidPolygonError(ValueError):
@@ -37,7 +42,18 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
             "to load a named polygon use ConvexPolygon.from_name()"
         )
     try:
-        arr = np.asarray(vertices, dtype=float)
+        raw = np.asarray(vertices)
+        if raw.dtype.kind not in "iuf" and raw.dtype != object:
+            what = {"c": "complex", "b": "boolean", "U": "text", "S": "bytes"}.get(
+                raw.dtype.kind, str(raw.dtype)
+            )
+            raise InvalidPolygonError(
+                f"vertices must be an (n, 2) array of real numbers (m); the input is not numeric: "
+                f"{what} values of dtype {raw.dtype}"
+            )
+        arr = np.asarray(raw, dtype=float)
+    except InvalidPolygonError:
+        raise
     except (TypeError, ValueError) as exc:
         ragged = "inhomogeneous" in str(exc) or "sequence" in str(exc)
         what = "ragged (rows of different lengths)" if ragged else "not numeric"
@@ -59,22 +75,40 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
     return arr
 
 
-def _validate(arr: np.ndarray) -> np.ndarray:
-    """Check a finite (n, 2) vertex array and return it in CCW order."""
+def _validate(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Check a finite (n, 2) vertex array; return it in CCW order about a local origin (the
+    lower-left corner of its bounding box), and that origin."""
+    arr = raw
     n = len(arr)
     scale = float(np.ptp(arr, axis=0).max())
-    if scale == 0.0:
-        raise InvalidPolygonError("all vertices coincide: the polygon has negligible area")
-    if scale > 1e100 or np.abs(arr).max() > 1e100:
+    reach = float(np.abs(arr).max())
+    if reach > 1e100:
         raise InvalidPolygonError(
-            f"the coordinates are too large to compute with (size {scale:.3g}); give them in metres"
+            f"the coordinates are too large to compute with (up to {reach:.3g}); give them in metres"
         )
+    if 0 < scale < MIN_SIZE or scale > MAX_SIZE:
+        raise InvalidPolygonError(
+            f"the polygon's size (its largest coordinate span, {scale:.3g} m) must be in "
+            f"[{MIN_SIZE:g}, {MAX_SIZE:g}] m; give the vertices in metres"
+        )
+    if scale <= _PRECISION * reach:
+        raise InvalidPolygonError(
+            f"the vertices are too close together for their distance from the origin (size "
+            f"{scale:.3g} m at {reach:.3g} m: coordinates keep too few digits to tell them "
+            "apart); give them about a nearby origin"
+            if scale > 0
+            else "all vertices coincide: the polygon has negligible area"
+        )
+    # About a local origin: raw coordinates far from the origin would
+    # cancel in the cross products of the area and centroid.
+    origin = raw.min(axis=0)  # the same for any vertex order
+    arr = raw - origin
     dist = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=2)
     dup_i, dup_j = np.nonzero(np.triu(dist <= _DUPLICATE_TOL * scale, k=1))
     if dup_i.size:
         i, j = int(dup_i[0]), int(dup_j[0])
         raise InvalidPolygonError(
-            f"vertices {i} and {j} are duplicates ({arr[i].tolist()}); remove one of them"
+            f"vertices {i} and {j} are duplicates ({raw[i].tolist()}); remove one of them"
         )
     ring = shapely.LinearRing(arr)
     if not ring.is_simple:
@@ -111,7 +145,7 @@ def _validate(arr: np.ndarray) -> np.ndarray:
             "exceeds 180 degrees; use its convex hull, e.g. "
             "ConvexPolygon(shapely.MultiPoint(vertices).convex_hull.exterior.coords[:-1])"
         )
-    return arr
+    return arr, origin
 
 
 class ConvexPolygon:
@@ -145,7 +179,7 @@ class ConvexPolygon:
             ) from None
         if not np.isfinite(density) or density <= 0:
             raise ValueError(f"density must be a positive number in kg/m^2, got {density!r}")
-        ccw = _validate(_as_vertex_array(vertices))
+        ccw, origin = _validate(_as_vertex_array(vertices))
         nxt = np.roll(ccw, -1, axis=0)
         c = cross2(ccw, nxt)
         area = float(c.sum()) / 2.0
@@ -153,7 +187,7 @@ class ConvexPolygon:
         verts = ccw - centroid
         verts.flags.writeable = False
         self._vertices = verts
-        self._offset = centroid
+        self._offset = centroid + origin
         self._offset.flags.writeable = False
         self._area = area
         self._density = density
@@ -367,11 +401,26 @@ class ConvexPolygon:
     __hash__ = None  # type: ignore[assignment]
 
     def __reduce__(self):
-        return (_rebuild, (self._vertices + self._offset, self._density, self.name))
+        return (
+            _rebuild,
+            (self._vertices + self._offset, self._density, self.name, self._vertices, self._offset),
+        )
 
 
-def _rebuild(vertices: np.ndarray, density: float, name: str | None) -> ConvexPolygon:
+def _rebuild(
+    vertices: np.ndarray,
+    density: float,
+    name: str | None,
+    body: np.ndarray | None = None,
+    offset: np.ndarray | None = None,
+) -> ConvexPolygon:
+    """Unpickle: validate the input vertices again, then keep the pickled body frame bit for
+    bit (recomputing the centroid could round differently)."""
     poly = ConvexPolygon(vertices, density=density)
+    if body is not None and np.allclose(body, poly._vertices, rtol=0, atol=1e-12):
+        for value in (body, offset):
+            value.flags.writeable = False
+        poly._vertices, poly._offset = body, offset
     poly.name = name
     return poly
 
@@ -382,28 +431,34 @@ def random_convex_polygon(
     size: tuple[float, float] = (0.06, 0.12),
     density: float = 10.0,
 ) -> ConvexPolygon:
-    """A random convex polygon: vertex count uniform in ``n_vertices`` (inclusive), diameter
-    (largest vertex distance) uniform in ``size`` (m).
+    """A random convex polygon: vertex count uniform in ``n_vertices`` (inclusive, 3 to
+    ``MAX_RANDOM_VERTICES``), diameter (largest vertex distance) uniform in ``size`` (m).
 
-    Vertices are placed at well-separated random angles on a randomly stretched, jittered
-    circle; their convex hull is rescaled to the drawn diameter. All randomness comes from
-    ``rng``.
+    Vertices are placed at well-separated random angles on a randomly stretched circle with
+    jittered radii; their convex hull is rescaled to the drawn diameter. Where the jitter
+    would make a vertex concave (more likely the more vertices there are), it is halved, for
+    every vertex at once, until all are corners: points on the stretched circle itself (no
+    jitter) are always in convex position, so one draw always gives a polygon with the drawn
+    count. All randomness comes from ``rng``: five draws per polygon.
     """
-    lo, hi = int(n_vertices[0]), int(n_vertices[1])
-    if not 3 <= lo <= hi:
-        raise ValueError(f"n_vertices must be (lo, hi) with 3 <= lo <= hi, got {n_vertices!r}")
-    if not 0 < size[0] <= size[1]:
+    from .checks import check_pair
+
+    lo, hi = check_pair("n_vertices", n_vertices, 3, MAX_RANDOM_VERTICES, integer=True)
+    size = check_pair("size", size, 0.0, 1e3, unit="m")
+    if size[0] <= 0:
         raise ValueError(f"size must be (lo, hi) diameters with 0 < lo <= hi (m), got {size!r}")
     n = int(rng.integers(lo, hi + 1))
     diameter = float(rng.uniform(size[0], size[1]))
-    for _ in range(100):
-        gaps = rng.uniform(0.35, 1.0, n)
-        angles = np.cumsum(gaps) / gaps.sum() * 2 * np.pi + rng.uniform(0, 2 * np.pi)
-        radii = rng.uniform(0.75, 1.0, n)
-        pts = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
-        pts[:, 0] *= rng.uniform(0.6, 1.0)
-        hull = shapely.MultiPoint(pts).convex_hull
-        verts = np.asarray(hull.exterior.coords[:-1])
+    gaps = rng.uniform(0.35, 1.0, n)
+    angles = np.cumsum(gaps) / gaps.sum() * 2 * np.pi + rng.uniform(0, 2 * np.pi)
+    jitter = 1.0 - rng.uniform(0.75, 1.0, n)
+    stretch = rng.uniform(0.6, 1.0)
+    unit = np.column_stack([np.cos(angles) * stretch, np.sin(angles)])
+    for halvings in range(60):
+        pts = unit * (1.0 - jitter * 0.5**halvings)[:, None]
+        if halvings == 59:
+            pts = unit
+        verts = np.asarray(shapely.MultiPoint(pts).convex_hull.exterior.coords[:-1])
         if len(verts) != n:
             continue
         span = np.linalg.norm(verts[:, None] - verts[None, :], axis=2).max()
@@ -411,4 +466,4 @@ def random_convex_polygon(
             return ConvexPolygon(verts * (diameter / span), density=density)
         except InvalidPolygonError:
             continue
-    raise RuntimeError("could not draw a valid polygon in 100 tries")  # pragma: no cover
+    raise AssertionError("points on an ellipse are in convex position")  # pragma: no cover

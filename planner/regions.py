@@ -26,13 +26,14 @@ of its exact region; use them for drawing and planar intersections.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
 import shapely
 
-from .checks import check_number
+from .checks import check_bool, check_number
 from .geometry import TWO_PI, gravity_direction, wrap_pi
 from .intervals import ANGLE_TOL, merge_intervals
 from .polygon import ConvexPolygon
@@ -566,6 +567,29 @@ def permissible_regions(
             raise ValueError(
                 f"max_force_ratio must be None or a number >= 1 (forces sum to at least the weight), got {max_force_ratio!r}"
             )
+    include_boundaries = check_bool("include_boundaries", include_boundaries)
+    key = (poly.vertices.tobytes(), finger_radius, include_boundaries, max_force_ratio)
+    cached = _REGION_CACHE.get(key)
+    if cached is None:
+        cached = tuple(_compute_regions(poly, finger_radius, include_boundaries, max_force_ratio))
+        _REGION_CACHE[key] = cached
+        if len(_REGION_CACHE) > _REGION_CACHE_SIZE:
+            _REGION_CACHE.popitem(last=False)
+    else:
+        _REGION_CACHE.move_to_end(key)
+    return list(cached)
+
+
+_REGION_CACHE: OrderedDict = OrderedDict()
+_REGION_CACHE_SIZE = 64
+"""Regions are cached by value (the body-frame vertices and the settings): a random task
+plans several rotations of one polygon, and a plan's margins need its regions again. Regions
+are immutable, so every caller may share them."""
+
+
+def _compute_regions(
+    poly: ConvexPolygon, finger_radius: float, include_boundaries: bool, max_force_ratio
+) -> list[Region]:
     scale = 2.0 * poly.circumradius
     regions = []
     for edges in poly.independent_pairs():
@@ -573,7 +597,7 @@ def permissible_regions(
         for window in force_windows(full, max_force_ratio):
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             for side in (ABOVE, BELOW):
-                reg = _region(geom, side, bool(include_boundaries), scale)
+                reg = _region(geom, side, include_boundaries, scale)
                 if reg is not None:
                     regions.append(reg)
     return regions

@@ -59,7 +59,9 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
 
     obs_list, act_list = [], []
     for k in tqdm(range(episodes), desc="expert episodes", file=sys.stderr):
-        env = common.make_env({**spec, "kwargs": {**spec["kwargs"], "reset_noise_scale": noise}})
+        # Success does not end these episodes, so that the clone also learns to hold still.
+        kwargs = {**spec["kwargs"], "reset_noise_scale": noise, "terminate_on_success": False}
+        env = common.make_env({**spec, "kwargs": kwargs})
         obs, _ = env.reset(seed=seed + k)
         expert = ScriptedPlanPolicy(env)
         after_success = 0
@@ -68,9 +70,9 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
             obs_list.append(obs)
             act_list.append(action)
             obs, _, terminated, truncated, info = env.step(action)
-            # Keep recording a while after success, so that the clone also learns to hold still.
+            # Keep recording a while after success.
             after_success += bool(info["is_success"] or after_success)
-            if truncated or info["dropped"] or after_success > 50:
+            if terminated or truncated or after_success > 50:
                 break
         env.close()
     return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)

@@ -96,8 +96,10 @@ def test_same_seed_same_rollout():
         rng = np.random.default_rng(0)
         out = [obs]
         for _ in range(50):
-            obs, r, *_ = env.step(rng.uniform(-1, 1, 8))
+            obs, r, terminated, *_ = env.step(rng.uniform(-1, 1, 8))
             out.append(obs)
+            if terminated:
+                break
         return np.array(out), env.unwrapped.data.mocap_pos.copy()
 
     a, ma = run()

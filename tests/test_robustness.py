@@ -85,7 +85,7 @@ def test_camera_noise_has_its_standard_deviation_and_keeps_fingers_consistent():
 
 
 def test_servo_fingers_deflect_by_force_over_stiffness():
-    env = gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=0.3, goal=0.3 + 1e-3)
+    env = gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=0.3, goal=0.4)
     env.reset(seed=0)
     u = env.unwrapped
     for _ in range(50):  # hold still for a second
