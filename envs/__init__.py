@@ -11,7 +11,12 @@ import_mujoco()
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
-from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig  # noqa: E402
+from .config import (  # noqa: E402
+    MAX_EPISODE_STEPS,
+    GoalTaskConfig,
+    RandomTaskConfig,
+    RotateConfig,
+)
 from .model import build_model, build_spec, model_xml, write_model_xml  # noqa: E402
 from .observation import ObservationLayout  # noqa: E402
 from .physics import Physics  # noqa: E402
@@ -23,6 +28,7 @@ from .variants import StableSupportRotateGoalEnv, StableSupportRotateRandomEnv  
 
 __all__ = [
     "ENV_IDS",
+    "MAX_EPISODE_STEPS",
     "DomainRandomization",
     "GoalTask",
     "GoalTaskConfig",
@@ -41,8 +47,6 @@ __all__ = [
     "model_xml",
     "write_model_xml",
 ]
-
-MAX_EPISODE_STEPS = 4000  # 80 s at the default dt of 20 ms
 
 ENV_IDS = {
     "StableSupport/Rotate-v0": "stable_support.envs.rotate:StableSupportRotateEnv",

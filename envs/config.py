@@ -23,7 +23,7 @@ from stable_support.planner.checks import (
     check_pair,
     check_unknown,
 )
-from stable_support.planner.graph import STRATEGIES
+from stable_support.planner.graph import MAX_ANGLE, STRATEGIES, check_rotation_length
 
 from .model import FINGER_MODES
 from .randomization import DomainRandomization
@@ -31,6 +31,27 @@ from .randomization import DomainRandomization
 __all__ = ["RENDER_MODES", "GoalTaskConfig", "RandomTaskConfig", "RotateConfig", "split_kwargs"]
 
 RENDER_MODES = ("rgb_array", "depth_array")
+
+MAX_EPISODE_STEPS = 4000
+"""The ids' ``TimeLimit`` at registration: 80 s at the default dt of 20 ms."""
+
+MAX_CIRCUMRADIUS = 0.15
+"""m: the largest polygon the fingers can handle: its circumscribed circle about the COM plus
+the fingers' keep-out clearance stays inside the workspace above the floor."""
+MIN_CIRCUMRADIUS = 0.01
+"""m: the smallest polygon (a tip of a few mm must find room on its edges)."""
+
+
+def check_fits(polygon: ConvexPolygon) -> ConvexPolygon:
+    """Refuse a polygon too large for the finger workspace or too small for the tips."""
+    r = polygon.circumradius
+    if not MIN_CIRCUMRADIUS <= r <= MAX_CIRCUMRADIUS:
+        raise ValueError(
+            f"polygon must fit the finger workspace: its circumradius about the centre of mass "
+            f"must be in [{MIN_CIRCUMRADIUS}, {MAX_CIRCUMRADIUS}] m, got {r:.4g} m (vertices "
+            "are in metres)"
+        )
+    return polygon
 
 
 @dataclass(frozen=True)
@@ -45,6 +66,8 @@ class RotateConfig:
     plan_finger_radius: float | None = None
     n_fingers: int | None = None
     include_boundaries: bool = False
+    max_turns: float = 2.0
+    time_limit: float | None = None
     max_force_ratio: float | None = 8.0
     min_margin: float = 0.0
     frame_skip: int = 20
@@ -86,10 +109,15 @@ class RotateConfig:
             ) from None
         if raw.render_mode is not None:
             check_choice("render_mode", raw.render_mode, (None, *RENDER_MODES))
+        polygon = check_fits(ConvexPolygon.coerce(raw.polygon, default=DEFAULT_POLYGON))
+        max_turns = check_number("max_turns", raw.max_turns, 0.0, 100.0, unit="turns")
+        start = check_number("start", raw.start, -MAX_ANGLE, MAX_ANGLE, unit="rad")
+        goal = check_number("goal", raw.goal, -MAX_ANGLE, MAX_ANGLE, unit="rad")
+        check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
         return cls(
-            polygon=ConvexPolygon.coerce(raw.polygon, default=DEFAULT_POLYGON),
-            start=check_number("start", raw.start, unit="rad"),
-            goal=check_number("goal", raw.goal, unit="rad"),
+            polygon=polygon,
+            start=start,
+            goal=goal,
             strategy=strategy,
             finger_radius=finger_radius,
             plan_finger_radius=finger_radius
@@ -97,6 +125,10 @@ class RotateConfig:
             else check_number("plan_finger_radius", raw.plan_finger_radius, 0.0, 0.05, unit="m"),
             n_fingers=n_fingers,
             include_boundaries=check_bool("include_boundaries", raw.include_boundaries),
+            max_turns=max_turns,
+            time_limit=None
+            if raw.time_limit is None
+            else check_number("time_limit", raw.time_limit, 0.0, 1e6, lo_open=True, unit="s"),
             max_force_ratio=None
             if raw.max_force_ratio is None
             else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
@@ -151,7 +183,7 @@ class RandomTaskConfig:
             ) from None
         return cls(
             n_vertices=n_vertices,
-            size=check_pair("size", raw.size, 0.01, 0.3, unit="m"),
+            size=check_pair("size", raw.size, 0.03, 0.2, unit="m"),
             rotation=check_pair("rotation", raw.rotation, 0.0, 8 * math.pi, unit="rad"),
             density=check_number("density", raw.density, 0.0, lo_open=True, unit="kg/m^2"),
             max_vertices=max_vertices,

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from .config import RENDER_MODES, RotateConfig, signature_of, split_kwargs
+from .config import MAX_EPISODE_STEPS, RENDER_MODES, RotateConfig, signature_of, split_kwargs
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
@@ -145,6 +145,9 @@ class StableSupportRotateEnv(gym.Env):
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()
+        self.task.time_limit = (
+            config.time_limit if config.time_limit is not None else MAX_EPISODE_STEPS * self.dt
+        )
         m = self.physics.model
         camera_id = (
             -1

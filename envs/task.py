@@ -81,6 +81,7 @@ class RotationTask:
         self.start, self.goal = config.start, config.goal
         self.plan: Plan | None = None
         self.trajectory: FingerTrajectory | None = None
+        self.time_limit: float | None = None  # s, set by the env
         self._plans: OrderedDict = OrderedDict()
         self._prev_abs_error = 0.0
         self._success_time = 0.0
@@ -115,6 +116,7 @@ class RotationTask:
         key = (p.vertices.tobytes(), p.density, self.start, self.goal)
         cached = self._plans.get(key)
         if cached is not None:
+            self._check_duration(cached[1])
             self._plans.move_to_end(key)
             self.plan, self.trajectory = cached
             return
@@ -133,10 +135,26 @@ class RotationTask:
             max_finger_speed=cfg.max_finger_speed,
             finger_radius=cfg.finger_radius,
         )
+        self._check_duration(traj)
         self.plan, self.trajectory = plan, traj
         self._plans[key] = (plan, traj)
         if len(self._plans) > _PLAN_CACHE_SIZE:
             self._plans.popitem(last=False)
+
+    def _check_duration(self, traj: FingerTrajectory) -> None:
+        """Refuse a plan that cannot finish, and hold its goal for ``SUCCESS_HOLD_TIME``, within
+        the episode's ``time_limit`` (s; None: unchecked)."""
+        limit = self.time_limit
+        if limit is not None and traj.duration + SUCCESS_HOLD_TIME > limit:
+            turns = abs(self.goal - self.start) / (2 * math.pi)
+            raise NoPlanError(
+                f"the plan takes {traj.duration:.1f} s (a rotation of {turns:.2f} turns at "
+                f"angular_speed = {self.config.angular_speed:g} rad/s, with its hand-offs), "
+                f"more than the episode's time limit of {limit:.1f} s less the "
+                f"{SUCCESS_HOLD_TIME:g} s hold: shorten the rotation (angles are in radians), "
+                "raise angular_speed, or raise the limit (max_episode_steps in gym.make with "
+                "time_limit = max_episode_steps * dt)"
+            )
 
     def _plan_within_force_bound(self, goal: float) -> Plan:
         """The plan, with the contact forces kept under ``max_force_ratio`` times the weight

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from stable_support.planner.graph import check_rotation_length
 
 from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig, signature_of, split_kwargs
 from .rotate import StableSupportRotateEnv
@@ -65,6 +66,7 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
         base.setdefault("min_margin", MIN_MARGIN)
         placeholder = RandomPolygonTask.placeholder(task_config)
         config = RotateConfig.create(polygon=placeholder, start=0.0, goal=0.0, **base)
+        check_rotation_length(task_config.rotation[1], config.max_turns, "rotation[1]")
         self._setup(config, task_config, max_vertices=task_config.max_vertices)
 
     def _make_task(self, config, task_config) -> RandomPolygonTask:
@@ -115,7 +117,9 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
         name = type(self).__name__
         base, task = split_kwargs(name, kwargs, GoalTaskConfig, ("goal",))
         task_config = GoalTaskConfig.create(**task)
-        self._setup(RotateConfig.create(**base), task_config)
+        config = RotateConfig.create(**base)
+        check_rotation_length(task_config.rotation[1], config.max_turns, "rotation[1]")
+        self._setup(config, task_config)
         goal_box = spaces.Box(-1.0, 1.0, (2,), dtype=np.float64)
         self.observation_space = spaces.Dict(
             {

@@ -24,7 +24,7 @@ import shapely
 from .checks import check_bool, check_choice, check_number
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
-from .plan import NoPlanError, Plan, Segment
+from .plan import STRATEGIES, NoPlanError, Plan, Segment
 from .polygon import ConvexPolygon
 from .regions import Region, permissible_regions, unsupportable_orientations
 
@@ -39,7 +39,6 @@ __all__ = [
     "three_finger_graph",
 ]
 
-STRATEGIES = ("four_finger", "three_finger")
 MAX_TURNS = 4.0
 """The longest rotation ``plan_rotation`` plans by default (turns of 2 pi)."""
 MAX_ANGLE = 1e6
@@ -532,21 +531,25 @@ def _explain(poly, regions, start, goal, strategy, closed, direction_note="") ->
     )
 
 
-def check_rotation_length(rotation: float, max_turns: float, name: str = "goal - start") -> None:
-    """Refuse a rotation of more than ``max_turns`` turns, naming the likely mistake."""
+def check_rotation_length(
+    rotation: float, max_turns: float, name: str = "goal - start", angles: dict | None = None
+) -> None:
+    """Refuse a rotation of more than ``max_turns`` turns, naming the likely mistake: an angle
+    of ``angles`` (name to value, rad) given in degrees."""
     turns = abs(rotation) / TWO_PI
-    if turns > max_turns + 1e-12:
-        hint = (
-            f"; angles are in radians (if {rotation:.6g} was meant in degrees, it is "
-            f"{math.radians(rotation):.6g} rad)"
-            if abs(rotation) > 20
-            else ""
-        )
-        raise ValueError(
-            f"{name} = {rotation:.6g} rad ({turns:.3g} turns) exceeds max_turns = "
-            f"{max_turns:g} turns ({max_turns * TWO_PI:.4g} rad){hint}; raise max_turns to plan "
-            "a longer rotation"
-        )
+    if turns <= max_turns + 1e-12:
+        return
+    hints = [
+        f"{k} = {v:.6g} was meant in degrees, it is {math.radians(v):.6g} rad"
+        for k, v in (angles or {name: rotation}).items()
+        if abs(v) > 20
+    ]
+    hint = f"; angles are in radians (if {' and '.join(hints)})" if hints else ""
+    raise ValueError(
+        f"{name} = {rotation:.6g} rad ({turns:.3g} turns) exceeds max_turns = "
+        f"{max_turns:g} turns ({max_turns * TWO_PI:.4g} rad){hint}; raise max_turns to plan a "
+        "longer rotation"
+    )
 
 
 def plan_rotation(
@@ -597,7 +600,7 @@ def plan_rotation(
     check_choice("strategy", strategy, STRATEGIES)
     check_choice("direction", direction, DIRECTIONS)
     if direction is None:  # the other directions turn by less than one turn
-        check_rotation_length(goal - start, max_turns)
+        check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
     closed = check_bool("include_boundaries", include_boundaries)
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)

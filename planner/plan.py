@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
+from .checks import check_bool
 from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
-from .regions import BELOW, PairGeometry, pair_geometry
+from .regions import ABOVE, BELOW, PairGeometry, pair_geometry
 
 __all__ = [
     "HAND_OFF_KINDS",
@@ -35,6 +36,8 @@ HAND_OFF_KINDS = ("start", "four_finger", "three_finger")
 """How a segment is entered: the plan's first support, or one of the two hand-off kinds."""
 
 _PSI_TOL = 1e-9
+STRATEGIES = ("four_finger", "three_finger")
+"""The planners: four-finger hand-offs (sec. 4.1) and three-finger ones keeping a contact (4.2)."""
 
 
 def contact_points(
@@ -144,16 +147,53 @@ class Segment:
 
     @classmethod
     def from_dict(cls, d: dict) -> Segment:
+        kept = d.get("kept_edge")
         return cls(
-            edges=(int(d["edges"][0]), int(d["edges"][1])),
-            side=int(d["side"]),
-            focus_start=(float(d["focus_start"][0]), float(d["focus_start"][1])),
-            focus_end=(float(d["focus_end"][0]), float(d["focus_end"][1])),
-            psi_start=float(d["psi_start"]),
-            psi_end=float(d["psi_end"]),
-            hand_off=str(d["hand_off"]),
-            kept_edge=None if d.get("kept_edge") is None else int(d["kept_edge"]),
+            edges=_field(d, "edges", int, 2),
+            side=_field(d, "side", int),
+            focus_start=_field(d, "focus_start", float, 2),
+            focus_end=_field(d, "focus_end", float, 2),
+            psi_start=_field(d, "psi_start", float),
+            psi_end=_field(d, "psi_end", float),
+            hand_off=_field(d, "hand_off", str),
+            kept_edge=None if kept is None else _field(d, "kept_edge", int),
         )
+
+
+def _field(d: dict, name: str, kind: type, length: int | None = None):
+    """Field ``name`` of a plan's JSON as ``kind`` (a tuple of ``length`` of them), or a
+    ValueError that names the field and what it holds."""
+    if not isinstance(d, dict) or name not in d:
+        raise ValueError(f"not a plan: field {name!r} is missing")
+    value = d[name]
+    what = (
+        f"{length} numbers"
+        if length
+        else ("text" if kind is str else f"a number ({kind.__name__})")
+    )
+
+    def one(v):
+        if kind is str:
+            if not isinstance(v, str):
+                raise TypeError
+            return v
+        if isinstance(v, (bool, str)) or not isinstance(v, (int, float)):
+            raise TypeError
+        if kind is int and v != int(v):
+            raise TypeError
+        out = kind(v)
+        if not math.isfinite(out):
+            raise TypeError
+        return out
+
+    try:
+        if length is None:
+            return one(value)
+        if isinstance(value, str) or len(value) != length:
+            raise TypeError
+        return tuple(one(v) for v in value)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"not a plan: field {name!r} must be {what}, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -222,27 +262,40 @@ class Plan:
 
     @classmethod
     def from_dict(cls, d: dict) -> Plan:
-        p = d["polygon"]
-        poly = ConvexPolygon(p["vertices"], density=p.get("density", 10.0))
+        """The plan of ``to_dict``; a missing or malformed field raises a ValueError naming
+        it. The result is not re-checked: call ``validate()`` for that."""
+        p = d.get("polygon") if isinstance(d, dict) else None
+        if not isinstance(p, dict):
+            raise ValueError("not a plan: field 'polygon' must be an object with 'vertices'")
+        poly = ConvexPolygon(p.get("vertices"), density=p.get("density", 10.0))
         poly.name = p.get("name")
+        segments = d.get("segments")
+        if not isinstance(segments, list) or not segments:
+            raise ValueError(
+                f"not a plan: field 'segments' must be a non-empty list, got {segments!r}"
+            )
         b = d.get("bottleneck")
         return cls(
             polygon=poly,
-            segments=tuple(Segment.from_dict(s) for s in d["segments"]),
-            start=float(d["start"]),
-            goal=float(d["goal"]),
-            strategy=str(d["strategy"]),
-            finger_radius=float(d.get("finger_radius", 0.0)),
-            include_boundaries=bool(d.get("include_boundaries", False)),
-            bottleneck=math.inf if b is None else float(b),
+            segments=tuple(Segment.from_dict(s) for s in segments),
+            start=_field(d, "start", float),
+            goal=_field(d, "goal", float),
+            strategy=_field(d, "strategy", str),
+            finger_radius=_field({"finger_radius": 0.0, **d}, "finger_radius", float),
+            include_boundaries=check_bool("include_boundaries", d.get("include_boundaries", False)),
+            bottleneck=math.inf if b is None else _field(d, "bottleneck", float),
         )
 
     @classmethod
     def from_json(cls, text: str) -> Plan:
+        """The plan of ``to_json``; malformed text raises a ValueError naming the field."""
         try:
-            return cls.from_dict(json.loads(text))
-        except (KeyError, TypeError, IndexError) as exc:
-            raise ValueError(f"not a plan: missing or malformed field ({exc!r})") from None
+            data = json.loads(text)
+        except (TypeError, json.JSONDecodeError) as exc:
+            raise ValueError(f"not a plan: the text is not JSON ({exc})") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"not a plan: expected a JSON object, got {type(data).__name__}")
+        return cls.from_dict(data)
 
     # -- invariants ----------------------------------------------------------------------------
 
@@ -260,6 +313,7 @@ class Plan:
         segs = self.segments
         if not segs:
             raise PlanValidationError("a plan has at least one segment")
+        self._check_fields()
         if abs(segs[0].psi_start - self.start) > _PSI_TOL:
             raise PlanValidationError(
                 f"first segment starts at {segs[0].psi_start}, not at start {self.start}"
@@ -291,6 +345,48 @@ class Plan:
             self._check_segment_foci(j, seg, geom, samples)
             if seg.hand_off == "three_finger":
                 self._check_three_finger(j, segs[j - 1], seg)
+
+    def _check_fields(self) -> None:
+        """Every field well formed: known strategy, sides and hand-offs, finite numbers, edge
+        indices of the polygon."""
+        if self.strategy not in STRATEGIES:
+            raise PlanValidationError(
+                f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {self.strategy!r}"
+            )
+        numbers = {"start": self.start, "goal": self.goal, "finger_radius": self.finger_radius}
+        for name, v in numbers.items():
+            if not (isinstance(v, (int, float, np.number)) and math.isfinite(v)):
+                raise PlanValidationError(f"{name} must be a finite number, got {v!r}")
+        if self.finger_radius < 0:
+            raise PlanValidationError(f"finger_radius must be >= 0, got {self.finger_radius!r}")
+        n = self.polygon.n
+        for j, seg in enumerate(self.segments):
+            if seg.side not in (BELOW, ABOVE):
+                raise PlanValidationError(
+                    f"segment {j}: side must be BELOW (1) or ABOVE (-1), got {seg.side!r}"
+                )
+            if seg.hand_off not in HAND_OFF_KINDS:
+                raise PlanValidationError(
+                    f"segment {j}: hand_off must be one of {', '.join(map(repr, HAND_OFF_KINDS))}, "
+                    f"got {seg.hand_off!r}"
+                )
+            values = np.array([*seg.focus_start, *seg.focus_end, seg.psi_start, seg.psi_end], float)
+            if not np.isfinite(values).all():
+                raise PlanValidationError(
+                    f"segment {j}: foci and psi must be finite, got focus_start "
+                    f"{seg.focus_start}, focus_end {seg.focus_end}, psi {seg.psi_start}, {seg.psi_end}"
+                )
+            edges = tuple(seg.edges)
+            if len(edges) != 2 or not all(
+                isinstance(e, (int, np.integer)) and 0 <= e < n for e in edges
+            ):
+                raise PlanValidationError(
+                    f"segment {j}: edges must be two indices in [0, {n}), got {seg.edges!r}"
+                )
+            if seg.kept_edge is not None and seg.kept_edge not in edges:
+                raise PlanValidationError(
+                    f"segment {j}: kept_edge {seg.kept_edge!r} is not one of its edges {edges}"
+                )
 
     def _check_segment_foci(self, j: int, seg: Segment, geom: PairGeometry, samples: int) -> None:
         s = np.linspace(0.0, 1.0, samples)

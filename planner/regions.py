@@ -197,7 +197,7 @@ def pair_geometry(
     poly: ConvexPolygon, edges: tuple[int, int], finger_radius: float = 0.0
 ) -> PairGeometry:
     """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
-    i, k = poly.edge_pair(*edges)
+    i, k = poly.edge_pair(*_two_edges(edges))
     finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
     idx = [i, k]
     tangents = poly.tangents[idx]
@@ -603,6 +603,15 @@ def _compute_regions(
     return regions
 
 
+def _two_edges(edges: object) -> tuple:
+    """``edges`` as a pair, or a ValueError naming what a pair is."""
+    try:
+        i, k = edges  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(f"edges must be a pair of edge indices (i, k), got {edges!r}") from None
+    return i, k
+
+
 def _as_focus(focus: object) -> np.ndarray:
     try:
         c = np.asarray(focus, dtype=float)
@@ -633,7 +642,7 @@ def is_stable_support(
     """
     c = _as_focus(focus)
     try:
-        i, k = poly.edge_pair(*edges)
+        i, k = poly.edge_pair(*_two_edges(edges))
     except ValueError as exc:
         if "parallel" not in str(exc):
             raise
