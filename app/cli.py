@@ -31,6 +31,10 @@ from stable_support.planner import (
 from stable_support.planner.regions import BELOW
 
 DEMO_START, DEMO_GOAL = -45.0, 180.0  # the paper's Fig. 12 rotation, degrees
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+MAX_FINGER_RADIUS_MM = 50.0  # the env's bound (0.05 m)
+FPS_RANGE = (1.0, 240.0)
+DEFAULT_MAX_TURNS = 2.0  # as the env's max_turns
 
 
 def _polygon_arg(text: str) -> ConvexPolygon:
@@ -104,6 +108,7 @@ def _plan(args: argparse.Namespace):
         strategy=args.strategy,
         finger_radius=args.finger_radius / 1000.0,
         include_boundaries=args.include_boundaries,
+        max_turns=args.max_turns,
     )
 
 
@@ -148,6 +153,7 @@ def _video(args: argparse.Namespace, out: Path, progress: bool = True):
         strategy=args.strategy,
         finger_radius=radius,
         include_boundaries=args.include_boundaries,
+        max_turns=args.max_turns,
         render_mode="rgb_array",
         width=args.size[0],
         height=args.size[1],
@@ -216,7 +222,7 @@ def _polygon_args(p: argparse.ArgumentParser, radius: float) -> None:
         "--finger-radius",
         type=float,
         default=radius,
-        help=f"tip radius in mm (default {radius:g})",
+        help=f"tip radius in mm, 0 to {MAX_FINGER_RADIUS_MM:g} (default {radius:g})",
     )
     p.add_argument(
         "--include-boundaries",
@@ -239,6 +245,12 @@ def _task_args(p: argparse.ArgumentParser) -> None:
         help=f"goal orientation in degrees, unwrapped (default {DEMO_GOAL:g})",
     )
     p.add_argument(
+        "--max-turns",
+        type=float,
+        default=DEFAULT_MAX_TURNS,
+        help=f"the longest rotation accepted, in turns of 360 deg (default {DEFAULT_MAX_TURNS:g})",
+    )
+    p.add_argument(
         "--strategy",
         choices=["four_finger", "three_finger"],
         default="four_finger",
@@ -247,7 +259,9 @@ def _task_args(p: argparse.ArgumentParser) -> None:
 
 
 def _render_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
+    p.add_argument(
+        "--fps", type=float, default=25.0, help="video frame rate, 1 to 240 (default 25)"
+    )
     p.add_argument(
         "--size", type=_size_arg, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)"
     )
@@ -307,39 +321,85 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument(
         "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
     )
-    export.add_argument("--n-fingers", type=int, default=4, help="number of fingers (default 4)")
+    export.add_argument(
+        "--n-fingers", type=int, default=4, help="number of fingers, 2 to 8 (default 4)"
+    )
     export.set_defaults(func=_cmd_export_xml)
+    parser.subcommands = sub.choices  # type: ignore[attr-defined]
     return parser
 
 
 def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
-    if not math.isfinite(args.finger_radius) or args.finger_radius < 0:
-        parser.error(
-            f"argument --finger-radius: must be a number >= 0 (mm), got {args.finger_radius}"
+    """Post-parse checks; each error prints the subcommand's usage and exits with code 2."""
+    sub = parser.subcommands[args.command]  # type: ignore[attr-defined]
+    r = args.finger_radius
+    if not (math.isfinite(r) and 0 <= r <= MAX_FINGER_RADIUS_MM):
+        sub.error(
+            f"argument --finger-radius: must be a number in [0, {MAX_FINGER_RADIUS_MM:g}] (mm), got {r}"
         )
-    for name in ("start", "goal", "fps"):
+    for name in ("start", "goal"):
         v = getattr(args, name, None)
         if v is not None and not math.isfinite(v):
-            parser.error(f"argument --{name}: must be a finite number, got {v}")
-    if getattr(args, "fps", 1.0) <= 0:
-        parser.error(f"argument --fps: must be > 0, got {args.fps}")
-    if args.command in ("video", "demo", "export-xml") and args.finger_radius <= 0:
-        parser.error("argument --finger-radius: the simulated tips need a radius > 0 (mm)")
-    if args.command == "export-xml" and args.n_fingers < 2:
-        parser.error(f"argument --n-fingers: must be >= 2, got {args.n_fingers}")
-    if args.command == "video" and Path(args.out).suffix.lower() not in (".mp4", ".gif"):
-        parser.error(f"argument --out: a video path must end in .mp4 or .gif, got {args.out!r}")
+            sub.error(f"argument --{name}: must be a finite number of degrees, got {v}")
+    if getattr(args, "goal", None) is not None:
+        turns = abs(args.goal - args.start) / 360.0
+        if not (math.isfinite(args.max_turns) and 0 < args.max_turns <= 100):
+            sub.error(f"argument --max-turns: must be in (0, 100], got {args.max_turns}")
+        if turns > args.max_turns:
+            sub.error(
+                f"argument --goal: --goal - --start = {args.goal - args.start:g} deg "
+                f"({turns:.3g} turns) exceeds --max-turns {args.max_turns:g} (angles are in degrees)"
+            )
+    fps = getattr(args, "fps", None)
+    if fps is not None and not (FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        sub.error(
+            f"argument --fps: must be in [{FPS_RANGE[0]:g}, {FPS_RANGE[1]:g}] frames/s, got {fps}"
+        )
+    if args.command in ("video", "demo", "export-xml") and r <= 0:
+        sub.error("argument --finger-radius: the simulated tips need a radius > 0 (mm)")
+    if args.command == "export-xml" and not 2 <= args.n_fingers <= 8:
+        sub.error(f"argument --n-fingers: must be an integer in [2, 8], got {args.n_fingers}")
+    suffixes = {"video": (".mp4", ".gif"), "regions": FIGURE_SUFFIXES, "export-xml": (".xml",)}
+    if args.command in ("demo", "figures"):
+        _check_out_dir(sub, Path(args.out))
+    elif args.command in suffixes and args.out is not None:
+        _check_out_file(sub, Path(args.out), suffixes[args.command])
+
+
+def _check_out_dir(sub: argparse.ArgumentParser, out: Path) -> None:
+    """An output directory: created if missing, but not an existing file."""
+    if out.exists() and not out.is_dir():
+        sub.error(f"argument --out: {str(out)!r} is a file, not a directory")
+
+
+def _check_out_file(sub: argparse.ArgumentParser, out: Path, suffixes: tuple[str, ...]) -> None:
+    """An output file: a known type, in an existing directory, not a directory itself."""
+    if out.suffix.lower() not in suffixes:
+        sub.error(f"argument --out: the file must end in {', '.join(suffixes)}, got {str(out)!r}")
+    if out.is_dir():
+        sub.error(f"argument --out: {str(out)!r} is a directory; give a file name")
+    parent = out.parent
+    if not parent.is_dir():
+        sub.error(f"argument --out: the directory {str(parent)!r} does not exist")
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (1 when no plan exists or the execution
+    fails, 2 for bad arguments, which print the subcommand's usage)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     _validate(parser, args)
+    sub = parser.subcommands[args.command]  # type: ignore[attr-defined]
     try:
         return args.func(args)
     except NoPlanError as exc:
         print(f"stable-support {args.command}: no plan: {exc}", file=sys.stderr)
         return 1
+    except ValueError as exc:  # an argument the checks of the library refused
+        sub.error(str(exc))
+    except OSError as exc:
+        sub.error(f"cannot write the output: {exc}")
+    return 2  # pragma: no cover - sub.error exits
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from stable_support.planner.checks import (
     check_unknown,
 )
 from stable_support.planner.graph import MAX_ANGLE, STRATEGIES, check_rotation_length
+from stable_support.planner.polygon import MAX_RANDOM_VERTICES
 
 from .model import FINGER_MODES
 from .randomization import DomainRandomization
@@ -38,18 +39,29 @@ MAX_EPISODE_STEPS = 4000
 MAX_CIRCUMRADIUS = 0.15
 """m: the largest polygon the fingers can handle: its circumscribed circle about the COM plus
 the fingers' keep-out clearance stays inside the workspace above the floor."""
+MASS_RANGE = (0.004, 0.3)
+"""kg: the object masses the scripted execution is measured to handle (4 g to 300 g;
+docs/benchmarks.md): lighter ones press too softly for the touch sensing, heavier ones sink
+too deep into the soft contacts."""
 MIN_CIRCUMRADIUS = 0.01
 """m: the smallest polygon (a tip of a few mm must find room on its edges)."""
 
 
 def check_fits(polygon: ConvexPolygon) -> ConvexPolygon:
-    """Refuse a polygon too large for the finger workspace or too small for the tips."""
+    """Refuse a polygon too large for the finger workspace, too small for the tips, or too
+    light or heavy for the fingers."""
     r = polygon.circumradius
     if not MIN_CIRCUMRADIUS <= r <= MAX_CIRCUMRADIUS:
         raise ValueError(
             f"polygon must fit the finger workspace: its circumradius about the centre of mass "
             f"must be in [{MIN_CIRCUMRADIUS}, {MAX_CIRCUMRADIUS}] m, got {r:.4g} m (vertices "
             "are in metres)"
+        )
+    if not MASS_RANGE[0] <= polygon.mass <= MASS_RANGE[1]:
+        raise ValueError(
+            f"polygon's mass must be in [{MASS_RANGE[0]}, {MASS_RANGE[1]}] kg, got "
+            f"{polygon.mass:.4g} kg (density {polygon.density:g} kg/m^2 times area "
+            f"{polygon.area:.4g} m^2)"
         )
     return polygon
 
@@ -109,6 +121,10 @@ class RotateConfig:
             ) from None
         if raw.render_mode is not None:
             check_choice("render_mode", raw.render_mode, (None, *RENDER_MODES))
+        if raw.camera_name is not None and not isinstance(raw.camera_name, str):
+            raise ValueError(
+                f"camera_name must be None or a camera's name, got {raw.camera_name!r}"
+            )
         polygon = check_fits(ConvexPolygon.coerce(raw.polygon, default=DEFAULT_POLYGON))
         max_turns = check_number("max_turns", raw.max_turns, 0.0, 100.0, unit="turns")
         start = check_number("start", raw.start, -MAX_ANGLE, MAX_ANGLE, unit="rad")
@@ -131,9 +147,9 @@ class RotateConfig:
             else check_number("time_limit", raw.time_limit, 0.0, 1e6, lo_open=True, unit="s"),
             max_force_ratio=None
             if raw.max_force_ratio is None
-            else check_number("max_force_ratio", raw.max_force_ratio, 1.0),
+            else check_number("max_force_ratio", raw.max_force_ratio, 1.0, 1e6),
             min_margin=check_number("min_margin", raw.min_margin, 0.0, 0.02, unit="m"),
-            frame_skip=check_integer("frame_skip", raw.frame_skip, lo=1),
+            frame_skip=check_integer("frame_skip", raw.frame_skip, 1, 1000),
             command_substeps=check_integer("command_substeps", raw.command_substeps, 1, 1000),
             max_finger_speed=check_number(
                 "max_finger_speed", raw.max_finger_speed, 0.0, 10.0, lo_open=True, unit="m/s"
@@ -141,10 +157,10 @@ class RotateConfig:
             angular_speed=check_number(
                 "angular_speed", raw.angular_speed, 0.0, 10.0, lo_open=True, unit="rad/s"
             ),
-            progress_weight=check_number("progress_weight", raw.progress_weight, 0.0),
-            success_bonus=check_number("success_bonus", raw.success_bonus, 0.0),
-            drop_penalty=check_number("drop_penalty", raw.drop_penalty, 0.0),
-            effort_weight=check_number("effort_weight", raw.effort_weight, 0.0),
+            progress_weight=check_number("progress_weight", raw.progress_weight, 0.0, 1e6),
+            success_bonus=check_number("success_bonus", raw.success_bonus, 0.0, 1e6),
+            drop_penalty=check_number("drop_penalty", raw.drop_penalty, 0.0, 1e6),
+            effort_weight=check_number("effort_weight", raw.effort_weight, 0.0, 1e6),
             terminate_on_success=check_bool("terminate_on_success", raw.terminate_on_success),
             reset_noise_scale=check_number(
                 "reset_noise_scale", raw.reset_noise_scale, 0.0, 0.2, unit="rad"
@@ -174,18 +190,32 @@ class RandomTaskConfig:
     @classmethod
     def create(cls, **kwargs: Any) -> RandomTaskConfig:
         raw = cls(**kwargs)
-        n_vertices = check_pair("n_vertices", raw.n_vertices, 3, 64, integer=True)
+        n_vertices = check_pair("n_vertices", raw.n_vertices, 3, MAX_RANDOM_VERTICES, integer=True)
         try:
-            max_vertices = check_integer("max_vertices", raw.max_vertices, lo=n_vertices[1])
+            max_vertices = check_integer(
+                "max_vertices", raw.max_vertices, n_vertices[1], MAX_RANDOM_VERTICES
+            )
         except ValueError:
             raise ValueError(
-                f"max_vertices must be an integer >= the largest vertex count {n_vertices[1]}, got {raw.max_vertices!r}"
+                f"max_vertices must be an integer in [{n_vertices[1]}, {MAX_RANDOM_VERTICES}] (at "
+                f"least the largest vertex count), got {raw.max_vertices!r}"
             ) from None
+        size = check_pair("size", raw.size, 0.03, 0.2, unit="m")
+        density = check_number("density", raw.density, 1.0, 100.0, unit="kg/m^2")
+        # The drawn polygons' areas lie between about 0.2 and 0.785 (a disc) times the
+        # diameter squared; some must have a mass the fingers handle.
+        lightest, heaviest = 0.2 * density * size[0] ** 2, 0.785 * density * size[1] ** 2
+        if heaviest < MASS_RANGE[0] or lightest > MASS_RANGE[1]:
+            raise ValueError(
+                f"density = {density:g} kg/m^2 with size = {size} m gives polygons of "
+                f"{lightest * 1e3:.3g} to {heaviest * 1e3:.3g} g, none in the masses the fingers "
+                f"handle, [{MASS_RANGE[0] * 1e3:g}, {MASS_RANGE[1] * 1e3:g}] g"
+            )
         return cls(
             n_vertices=n_vertices,
-            size=check_pair("size", raw.size, 0.03, 0.2, unit="m"),
+            size=size,
             rotation=check_pair("rotation", raw.rotation, 0.0, 8 * math.pi, unit="rad"),
-            density=check_number("density", raw.density, 0.0, lo_open=True, unit="kg/m^2"),
+            density=density,
             max_vertices=max_vertices,
         )
 

@@ -28,7 +28,7 @@ from stable_support.planner import (
 )
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
-from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig
+from .config import MASS_RANGE, GoalTaskConfig, RandomTaskConfig, RotateConfig
 from .physics import Physics
 
 __all__ = ["TERMINATIONS", "GoalTask", "RandomPolygonTask", "RotationTask", "StepEvaluation"]
@@ -324,22 +324,28 @@ class RandomPolygonTask(RotationTask):
 
     @staticmethod
     def placeholder(task: RandomTaskConfig) -> ConvexPolygon:
-        """The polygon the env holds until its first reset draws one."""
-        return random_convex_polygon(
-            np.random.default_rng(0), task.n_vertices, task.size, task.density
-        )
+        """The polygon the env holds until its first reset draws one (of a mass the fingers
+        handle, as every drawn one)."""
+        rng = np.random.default_rng(0)
+        for _ in range(1000):
+            poly = random_convex_polygon(rng, task.n_vertices, task.size, task.density)
+            if MASS_RANGE[0] <= poly.mass <= MASS_RANGE[1]:
+                break
+        return poly
 
     def sample(self, rng: np.random.Generator) -> bool:
         tc = self.task_config
         for _ in range(200):
             poly = random_convex_polygon(rng, tc.n_vertices, tc.size, tc.density)
+            if not MASS_RANGE[0] <= poly.mass <= MASS_RANGE[1]:
+                continue
             for _ in range(10):
                 start = float(rng.uniform(-math.pi, math.pi))
                 turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
                 if self.try_task(poly, start, start + turn):
                     return True
         raise RuntimeError(
-            "no plannable random task found in 2000 draws; widen n_vertices or rotation"
+            "no plannable random task found in 2000 draws; widen n_vertices, size or rotation"
         )
 
 

@@ -41,8 +41,11 @@ def check_number(
     hi_open: bool = False,
     unit: str = "",
 ) -> float:
-    """A finite real in ``[lo, hi]`` (either end open or absent), as a float."""
+    """A finite real in ``[lo, hi]`` (either end open or absent), as a float: a Python or
+    numpy number, not a string or a boolean."""
     try:
+        if isinstance(value, (str, bytes, bool, np.bool_)):
+            raise TypeError
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number{_unit(unit)}, got {value!r}") from None
