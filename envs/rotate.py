@@ -88,19 +88,29 @@ class StableSupportRotateEnv(gym.Env):
 
     ## Episode end
 
-    Terminates when the object is dropped (its COM falls 10 cm, strays 30 cm sideways, touches
-    no finger for 0.25 s, or the physics reports a warning or NaN), or on success: ``|angle
+    Terminates when the object is dropped, and ``info["termination"]`` says why:
+    ``"dropped"`` (its COM falls 10 cm), ``"strayed"`` (30 cm sideways), ``"contact_lost"`` (no
+    finger touches it for 0.25 s) or ``"physics"`` (MuJoCo reported a fault, read from its
+    warning counters after every step, or the pose is not finite); or on ``"success"``: ``|angle
     error| < 1 deg`` for 0.2 s with the object at rest on average over that window (it turned
     by less than 0.05 rad/s and moved by less than 1 cm/s times 0.2 s: a servo's jitter may keep
-    it trembling by a few tenths of a degree). Truncation is left to ``TimeLimit`` (``max_episode_steps=4000`` at registration,
-    80 s at the default dt: enough for two full turns with their hand-offs).
+    it trembling by a few tenths of a degree). ``info["termination"]`` is ``""`` while the
+    episode runs; stepping after termination (or before the first reset) raises
+    ``gymnasium.error.ResetNeeded``. With ``terminate_on_success=False`` success is reported
+    (``info["is_success"]``) but the episode goes on. Truncation is left to ``TimeLimit``
+    (``max_episode_steps=4000`` at registration, 80 s at the default dt: enough for two full
+    turns with their hand-offs); a plan that cannot finish within ``time_limit`` is refused at
+    reset (``NoPlanError``).
 
     ## Arguments
 
     | argument | default | meaning |
     |---|---|---|
-    | ``polygon`` | ``"fig12_body"`` | library name, ``ConvexPolygon`` or (n, 2) vertices (m) |
+    | ``polygon`` | ``"fig12_body"`` | library name, ``ConvexPolygon`` or (n, 2) vertices (m); circumradius 1 to 15 cm, mass 4 to 300 g |
     | ``start``, ``goal`` | ``-pi/4``, ``pi`` | orientations (rad, unwrapped: goal - start may span turns) |
+    | ``max_turns`` | 2 | rotations longer than this many turns are refused (a goal of 180 is most often degrees) |
+    | ``time_limit`` | None | s: the plan must finish within it (None: the registered 4000 steps times dt; set it when you change ``max_episode_steps``) |
+    | ``terminate_on_success`` | True | end the episode on success (False: keep holding, the bonus paid once) |
     | ``strategy`` | ``"four_finger"`` | planner strategy, or ``"three_finger"`` |
     | ``finger_radius`` | 0.003 | tip radius of the model (m) |
     | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |

@@ -49,10 +49,11 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
 
     ## Arguments
 
-    Those of Rotate-v0 except ``polygon``, ``start`` and ``goal``, plus ``n_vertices``,
-    ``size`` (m), ``rotation`` (rad), ``density`` (kg/m^2) and ``max_vertices`` (default 8, at
-    least the largest vertex count); ``max_force_ratio`` defaults to 8 and ``min_margin`` to
-    1.5 mm here.
+    Those of Rotate-v0 except ``polygon``, ``start`` and ``goal``, plus ``n_vertices`` (3 to
+    64), ``size`` (m, 0.03 to 0.2), ``rotation`` (rad, up to ``max_turns`` turns), ``density``
+    (kg/m^2, 1 to 100; polygons outside the 4 to 300 g the fingers handle are drawn again) and
+    ``max_vertices`` (default 8, from the largest vertex count to 64); ``max_force_ratio``
+    defaults to 8 and ``min_margin`` to 1.5 mm here.
 
     ## Version history
 

@@ -552,7 +552,7 @@ BAD_INPUTS = {
     "numpy scalars (accepted)": len(NUMPY_SCALARS) + 1,
     "domain randomisation": len(DOMAIN),
     "actions and call order": len(ACTIONS) + 4,
-    "faults (termination reasons)": 5,
+    "faults (termination reasons)": 6,
     "API calls (plans, JSON, edges, goals, policy)": 6 + 6 + 2 + 3 + 3 + 3,
     "command line": len(CLI),
 }
