@@ -28,6 +28,7 @@ from stable_support.planner import (
     supportable_orientations,
     unsupportable_orientations,
 )
+from stable_support.planner.checks import check_output_file
 from stable_support.planner.regions import BELOW
 
 DEMO_START, DEMO_GOAL = -45.0, 180.0  # the paper's Fig. 12 rotation, degrees
@@ -374,13 +375,10 @@ def _check_out_dir(sub: argparse.ArgumentParser, out: Path) -> None:
 
 def _check_out_file(sub: argparse.ArgumentParser, out: Path, suffixes: tuple[str, ...]) -> None:
     """An output file: a known type, in an existing directory, not a directory itself."""
-    if out.suffix.lower() not in suffixes:
-        sub.error(f"argument --out: the file must end in {', '.join(suffixes)}, got {str(out)!r}")
-    if out.is_dir():
-        sub.error(f"argument --out: {str(out)!r} is a directory; give a file name")
-    parent = out.parent
-    if not parent.is_dir():
-        sub.error(f"argument --out: the directory {str(parent)!r} does not exist")
+    try:
+        check_output_file("argument --out", out, suffixes)
+    except ValueError as exc:
+        sub.error(str(exc))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -61,7 +61,12 @@ import mujoco
 import numpy as np
 from stable_support.assets import scene_path
 from stable_support.planner import ConvexPolygon
-from stable_support.planner.checks import check_choice, check_integer, check_number
+from stable_support.planner.checks import (
+    check_choice,
+    check_integer,
+    check_number,
+    check_output_file,
+)
 
 __all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
 
@@ -261,6 +266,6 @@ def model_xml(poly: ConvexPolygon, **kwargs) -> str:
 
 def write_model_xml(poly: ConvexPolygon, path: str | Path, **kwargs) -> Path:
     """Write the generated MJCF to ``path`` so it can be opened in MuJoCo's viewer."""
-    path = Path(path)
+    path = check_output_file("path", path)
     path.write_text(model_xml(poly, **kwargs))
     return path

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from stable_support.planner import rotation_matrix
-from stable_support.planner.checks import check_number
+from stable_support.planner.checks import check_number, check_output_file
 
 __all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "video_writer", "write_video"]
 
@@ -263,15 +263,13 @@ def record_video(
     """
     from tqdm import tqdm
 
-    path = Path(path)
-    if path.suffix.lower() not in (".mp4", ".gif"):
-        raise ValueError(f"video path must end in .mp4 or .gif, got {path.name!r}")
+    path = check_output_file("video path", path, (".mp4", ".gif"))
     u = env.unwrapped
     if u.render_mode != "rgb_array":
         raise ValueError(
             f"record_video needs an env made with render_mode='rgb_array', got {u.render_mode!r}"
         )
-    fps = check_number("fps", fps, lo=0.0, lo_open=True, unit="frames/s")
+    fps = check_number("fps", fps, lo=0.0, hi=1000.0, lo_open=True, unit="frames/s")
     every = max(1, round(1.0 / (fps * u.dt)))
     real_fps = 1.0 / (every * u.dt)
     obs, info = env.reset(seed=seed)

@@ -21,6 +21,7 @@ __all__ = [
     "check_choice",
     "check_integer",
     "check_number",
+    "check_output_file",
     "check_pair",
     "check_unknown",
 ]
@@ -126,6 +127,26 @@ def check_pair(
             f"{name} must satisfy {lo} <= lo <= hi <= {hi}{_unit(unit)}, got {value!r}"
         )
     return a, b
+
+
+def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = None):
+    """A file path to write: of one of ``suffixes`` (case-insensitive) where given, not an
+    existing directory, in a directory that exists. Returns it as a ``pathlib.Path``."""
+    from pathlib import Path
+
+    try:
+        p = Path(path)  # type: ignore[arg-type]
+    except TypeError:
+        raise ValueError(f"{name} must be a file path, got {path!r}") from None
+    if suffixes is not None:
+        suffixes = tuple(suffixes)
+        if p.suffix.lower() not in suffixes:
+            raise ValueError(f"{name}: the file must end in {', '.join(suffixes)}, got {str(p)!r}")
+    if p.is_dir():
+        raise ValueError(f"{name}: {str(p)!r} is a directory; give a file name")
+    if not p.parent.is_dir():
+        raise ValueError(f"{name}: the directory {str(p.parent)!r} does not exist")
+    return p
 
 
 def check_unknown(owner: str, given: Iterable[str], accepted: Iterable[str]) -> None:

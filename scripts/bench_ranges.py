@@ -78,9 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     with tqdm(total=len(CELLS) * len(seeds), desc="cells", unit="episode") as bar:
         for name, kwargs in CELLS.items():
             result[name] = run_cell(kwargs, seeds, bar)
-    lines = header(
-        "Accepted ranges: execution at their corners", "bench_ranges.py", argv, "mujoco"
-    )
+    lines = header("Accepted ranges: execution at their corners", "bench_ranges.py", argv, "mujoco")
     lines += [
         f"{args.episodes} seeded RotateRandom-v0 tasks per cell (seeds {seeds.start} to "
         f"{seeds.stop - 1}), scripted plan, one setting changed from the default (sizes are "

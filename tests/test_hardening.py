@@ -545,6 +545,23 @@ def test_cli_bad_arguments_exit_2_with_the_subcommands_usage(tmp_path, capsys, a
     assert match.replace("{tmp}", str(tmp_path)) in err or pytest.fail(err)
 
 
+def test_api_output_paths_are_checked_before_any_work(tmp_path):
+    from stable_support.envs.model import write_model_xml
+    from stable_support.envs.video import record_video
+
+    poly = ConvexPolygon.from_name("fig12_body")
+    with pytest.raises(ValueError, match="the directory .*missing' does not exist"):
+        write_model_xml(poly, tmp_path / "missing" / "m.xml")
+    with pytest.raises(ValueError, match="is a directory; give a file name"):
+        write_model_xml(poly, tmp_path)
+    env = gym.make(ROTATE, render_mode="rgb_array", width=64, height=48)
+    with pytest.raises(ValueError, match="video path: the directory .* does not exist"):
+        record_video(env, ScriptedPlanPolicy(env), tmp_path / "missing" / "v.mp4")
+    with pytest.raises(ValueError, match=r"fps must be a finite number in \(0.0, 1000.0\]"):
+        record_video(env, ScriptedPlanPolicy(env), tmp_path / "v.mp4", fps=1e9)
+    assert list(tmp_path.iterdir()) == []
+
+
 BAD_INPUTS = {
     "unbounded work (rotations, time limits)": len(UNBOUNDED) + len(ENV_UNBOUNDED) + 1,
     "polygons (vertices, size, fit, mass)": len(POLYGONS) + len(ENV_POLYGONS),
@@ -554,5 +571,5 @@ BAD_INPUTS = {
     "actions and call order": len(ACTIONS) + 4,
     "faults (termination reasons)": 6,
     "API calls (plans, JSON, edges, goals, policy)": 6 + 6 + 2 + 3 + 3 + 3,
-    "command line": len(CLI),
+    "command line and output paths": len(CLI) + 4,
 }

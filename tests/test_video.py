@@ -89,7 +89,7 @@ def test_record_video_reads_back(tmp_path, suffix):
 
 
 def test_record_video_refuses_bad_paths_and_modes(tmp_path):
-    with pytest.raises(ValueError, match=r"\.mp4 or \.gif"):
+    with pytest.raises(ValueError, match=r"must end in \.mp4, \.gif"):
         record_video(_env(), lambda o: np.zeros(8), tmp_path / "x.avi")
     with pytest.raises(ValueError, match="render_mode='rgb_array'"):
         record_video(gym.make("StableSupport/Rotate-v0"), lambda o: np.zeros(8), tmp_path / "x.mp4")
