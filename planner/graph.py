@@ -344,14 +344,17 @@ def _segment(
 _HAND_OFF_SAMPLES = 15
 
 
-def _margin_at(node: Node, psi: float) -> float:
-    """The largest distance (m) from a chord midpoint of the node's regions at psi to that
-    region's boundary (0 where no region of the node supports psi)."""
-    best = 0.0
+def _margins_at(node: Node, psis: np.ndarray) -> np.ndarray:
+    """At each psi, the largest distance (m) from a chord midpoint of the node's regions to
+    that region's boundary (0 where no region of the node supports psi)."""
+    best = np.zeros(len(psis))
     for r in node.regions:
-        focus = r.focus_at(psi)
-        if focus is not None:
-            best = max(best, float(r.shape.exterior.distance(shapely.Point(*focus))))
+        foci = [r.focus_at(float(p)) for p in psis]
+        have = np.array([f is not None for f in foci])
+        if not have.any():
+            continue
+        points = shapely.points(np.array([f for f in foci if f is not None]))
+        best[have] = np.maximum(best[have], shapely.distance(r.shape.exterior, points))
     return best
 
 
@@ -364,9 +367,10 @@ def _hand_off_psi(a: Node, b: Node, lo: float, hi: float) -> float:
     mid = 0.5 * (lo + hi)
     if hi - lo <= 1e-9:
         return mid
-    best, best_score = mid, min(_margin_at(a, mid), _margin_at(b, mid))
-    for psi in np.linspace(lo, hi, _HAND_OFF_SAMPLES + 2)[1:-1]:
-        score = min(_margin_at(a, psi), _margin_at(b, psi))
+    psis = np.concatenate([[mid], np.linspace(lo, hi, _HAND_OFF_SAMPLES + 2)[1:-1]])
+    scores = np.minimum(_margins_at(a, psis), _margins_at(b, psis))
+    best, best_score = mid, scores[0]
+    for psi, score in zip(psis[1:], scores[1:], strict=True):
         if score > best_score + 1e-6:
             best, best_score = float(psi), score
     return best

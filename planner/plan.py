@@ -45,12 +45,16 @@ def contact_points(
 ) -> np.ndarray:
     """(2, 2) body-frame tip centres that put the force focus at ``focus`` on ``edges``
     (the bracket of paper eq. 17): ``-(d_j + R) n_j + (c . t_j) t_j`` for each edge j, the
-    focus's projection onto the edge line offset outward by the tip radius R."""
+    focus's projection onto the edge line offset outward by the tip radius R. ``focus`` may
+    be (m, 2): the result is then (m, 2, 2). The arithmetic is element-wise, so that one focus
+    and many give the same bits."""
     focus = np.asarray(focus, dtype=float)
     idx = list(edges)
     n, t = poly.normals[idx], poly.tangents[idx]
     d = poly.distances[idx] + finger_radius
-    return -d[:, None] * n + (t @ focus)[:, None] * t
+    c = focus[..., None, :]  # (..., 1, 2)
+    along = c[..., 0] * t[:, 0] + c[..., 1] * t[:, 1]  # (..., 2): c . t_j
+    return -d[:, None] * n + along[..., None] * t
 
 
 class NoPlanError(ValueError):
@@ -450,21 +454,38 @@ class Plan:
         """Per segment, the smallest distance (m) from its focus path to the boundary of its
         permissible region: how far the focus may move (a contact slipping along its edge, a
         COM off the centroid) before the support is lost. ``regions``: precomputed
-        ``permissible_regions`` of the plan's settings (without a force bound)."""
-        from .regions import permissible_regions
+        ``permissible_regions`` of the plan's settings (without a force bound); by default only
+        the plan's own pairs' regions are computed."""
+        from .regions import region_of
 
-        if regions is None:
-            regions = permissible_regions(self.polygon, self.finger_radius, self.include_boundaries)
+        shapes: dict = {}
+        if regions is not None:
+            for r in regions:
+                shapes.setdefault((r.edges, r.side), []).append(r.shape)
         out = []
         for seg in self.segments:
-            path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]
-            mid = shapely.Point(*path[samples // 2])
-            shapes = [r.shape for r in regions if r.edges == seg.edges and r.side == seg.side]
-            if not shapes:
+            key = (tuple(seg.edges), seg.side)
+            if key not in shapes:
+                r = (
+                    region_of(
+                        self.polygon,
+                        seg.edges,
+                        seg.side,
+                        self.finger_radius,
+                        self.include_boundaries,
+                    )
+                    if regions is None
+                    else None
+                )
+                shapes[key] = [r.shape] if r is not None else []
+            if not shapes[key]:
                 out.append(0.0)
                 continue
-            shape = min(shapes, key=lambda sh: sh.distance(mid))
-            out.append(float(min(shape.exterior.distance(shapely.Point(*p)) for p in path)))
+            path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]
+            mid = shapely.Point(*path[samples // 2])
+            shape = min(shapes[key], key=lambda sh: sh.distance(mid))
+            points = shapely.points(np.array(path))
+            out.append(float(shapely.distance(shape.exterior, points).min()))
         return tuple(out)
 
     # -- display -------------------------------------------------------------------------------

@@ -48,6 +48,7 @@ __all__ = [
     "is_stable_support",
     "pair_geometry",
     "permissible_regions",
+    "region_of",
     "supportable_orientations",
     "unsupportable_orientations",
 ]
@@ -610,6 +611,19 @@ def _two_edges(edges: object) -> tuple:
     except (TypeError, ValueError):
         raise ValueError(f"edges must be a pair of edge indices (i, k), got {edges!r}") from None
     return i, k
+
+
+def region_of(
+    poly: ConvexPolygon,
+    edges: tuple[int, int],
+    side: int,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+) -> Region | None:
+    """The permissible region of one edge pair on one side, without a force bound: the region
+    ``permissible_regions`` lists for them (None where there is none)."""
+    geom = pair_geometry(poly, edges, finger_radius)
+    return _region(geom, side, bool(include_boundaries), 2.0 * poly.circumradius)
 
 
 def _as_focus(focus: object) -> np.ndarray:

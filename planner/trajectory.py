@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .checks import check_integer, check_number
-from .geometry import rotation_matrix
-from .plan import Plan, Segment
+from .geometry import TWO_PI, rotation_matrix
+from .plan import Plan, Segment, contact_points
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
@@ -176,7 +176,8 @@ class FingerTrajectory:
         rot = self._rotation_at(t)
         frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
         body = self._contact_body(seg, leg.edge, frac)
-        return self.com + rotation_matrix(seg.psi_at_fraction(frac)) @ body, True
+        psi = seg.psi_at_fraction(frac)
+        return _to_world(body, math.cos(psi), math.sin(psi), self.com), True
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),
@@ -198,8 +199,39 @@ class FingerTrajectory:
 def _world_contacts(
     plan: Plan, seg: Segment, focus, psi: float, com: np.ndarray, radius: float
 ) -> np.ndarray:
-    body = seg.contacts(plan.polygon, focus, radius)
-    return com + body @ rotation_matrix(psi).T
+    return _to_world(seg.contacts(plan.polygon, focus, radius), math.cos(psi), math.sin(psi), com)
+
+
+def _to_world(body: np.ndarray, cos, sin, com: np.ndarray) -> np.ndarray:
+    """Body-frame points (..., 2) rotated by psi (its cosine and sine, broadcasting) and moved
+    to ``com``, element-wise (the same bits for one point and many)."""
+    bx, by = body[..., 0], body[..., 1]
+    world = np.empty_like(body)
+    world[..., 0] = com[0] + (bx * cos - by * sin)
+    world[..., 1] = com[1] + (bx * sin + by * cos)
+    return world
+
+
+def _contacts_along(
+    poly, seg: Segment, fractions: np.ndarray, com: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """World tip centres (m, 2, 2) on the segment's two edges and the orientations (m,) at path
+    fractions ``fractions`` (m,): eq. 12's psi and eq. 17's contacts for every fraction at once
+    (the element-wise arithmetic of ``Segment.psi_at_fraction`` and ``contact_points``)."""
+    s = np.asarray(fractions, dtype=float)
+    foci = (1.0 - s)[:, None] * np.asarray(seg.focus_start) + s[:, None] * np.asarray(seg.focus_end)
+    lin = seg.psi_start + s * seg.rotation
+    side = -seg.side
+    psis = np.array(
+        [
+            b + math.remainder(math.atan2(side * x, side * y) - b, TWO_PI)
+            for x, y, b in zip(foci[:, 0].tolist(), foci[:, 1].tolist(), lin.tolist(), strict=True)
+        ]
+    )
+    body = contact_points(poly, seg.edges, foci, radius)  # (m, 2, 2)
+    cos = np.array([math.cos(p) for p in psis.tolist()])[:, None]
+    sin = np.array([math.sin(p) for p in psis.tolist()])[:, None]
+    return _to_world(body, cos, sin, com), psis
 
 
 def _world_normal(plan: Plan, edge: int, psi: float) -> np.ndarray:
@@ -266,16 +298,7 @@ class _Builder:
 
     def _contacts_along(self, seg: Segment, fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World contacts (m, 2, 2) and orientations (m,) at path fractions of a segment."""
-        psis = np.array([seg.psi_at_fraction(f) for f in fractions])
-        pts = np.array(
-            [
-                _world_contacts(
-                    self.plan, seg, seg.focus_at_fraction(f), psi, self.com, self.radius
-                )
-                for f, psi in zip(fractions, psis, strict=True)
-            ]
-        )
-        return pts, psis
+        return _contacts_along(self.plan.polygon, seg, fractions, self.com, self.radius)
 
     def hand_off(
         self, j: int, seg: Segment, nxt: Segment, assignments, t: float, dwell: float

@@ -358,7 +358,8 @@ def _one_step(env_id=ROTATE, **kwargs):
     return env
 
 
-def test_a_physics_fault_before_the_first_step_ends_the_episode():
+def test_a_physics_fault_before_the_first_step_ends_the_episode(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT in the cwd
     env = _one_step()
     env.unwrapped.data.qvel[:] = 1e30
     obs, reward, terminated, _, info = env.step(np.zeros(8))
