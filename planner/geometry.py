@@ -32,6 +32,8 @@ def rotation_matrix(theta: float) -> np.ndarray:
 def gravity_direction(psi: float | np.ndarray) -> np.ndarray:
     """The unit gravity direction in the body frame at orientation psi (paper eq. 1):
     ``-(sin psi, cos psi)``, over leading axes."""
+    if isinstance(psi, float):  # the common scalar case, without np.stack's overhead
+        return np.array([-np.sin(psi), -np.cos(psi)])
     psi = np.asarray(psi, dtype=float)
     return -np.stack([np.sin(psi), np.cos(psi)], axis=-1)
 

@@ -369,13 +369,12 @@ class _Builder:
             int
         )
         if (sub > 1).any():
-            fractions = np.concatenate(
-                [
-                    fractions[a] + (fractions[a + 1] - fractions[a]) * np.arange(m) / m
-                    for a, m in enumerate(sub)
-                ]
-                + [[1.0]]
-            )
+            # Interval a split into sub[a] equal steps: fraction_a + width_a * k / sub[a] (the
+            # same arithmetic, in the same order, as one interval at a time).
+            starts = np.repeat(np.arange(len(sub)), sub)
+            k = np.arange(len(starts)) - np.repeat(np.cumsum(sub) - sub, sub)
+            widths = fractions[1:] - fractions[:-1]
+            fractions = np.append(fractions[starts] + widths[starts] * k / sub[starts], 1.0)
             pts, psis = self._contacts_along(seg, fractions)
         dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
         dt = np.maximum(np.abs(np.diff(psis)) / self.omega, dmove / (0.98 * self.vmax))
