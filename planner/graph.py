@@ -105,10 +105,54 @@ class Transition:
 
 @dataclass(frozen=True)
 class ThreeFingerGraph:
-    """The three-finger planning graph: nodes are regions, arcs are ``Transition``s."""
+    """The three-finger planning graph: nodes are regions, arcs are ``Transition``s.
+
+    Arcs are found on demand: ``transitions_from(a)`` (what the planner's search asks for the
+    regions it reaches) tests a's candidate partners only, regions on the same side sharing an
+    edge, each pair once; ``transitions`` lists every arc, in the order of a scan of all pairs
+    ``a < b`` (each pair's two directions together).
+    """
 
     regions: tuple[Region, ...]
-    transitions: tuple[Transition, ...]
+    _partners: dict = field(repr=False, compare=False)
+    _pairs: dict = field(default_factory=dict, repr=False, compare=False)
+    _out: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def _pair(self, a: int, b: int):
+        """The transition data of regions ``a < b`` (None where they cannot hand off)."""
+        if (a, b) not in self._pairs:
+            ra, rb = self.regions[a], self.regions[b]
+            shared = set(ra.edges) & set(rb.edges)
+            hit = None
+            if len(shared) == 1 and circular_overlap(ra.psi, rb.psi) > ANGLE_TOL:
+                hit = _transition(ra, rb, shared.pop())
+            self._pairs[(a, b)] = hit
+        return self._pairs[(a, b)]
+
+    def _arc(self, source: int, target: int) -> Transition | None:
+        hit = self._pair(min(source, target), max(source, target))
+        if hit is None:
+            return None
+        psi, focus, overlap, kept = hit
+        return Transition(
+            source, target, kept, self.regions[source].unwrap_psi(psi), focus, overlap
+        )
+
+    def transitions_from(self, source: int) -> tuple[Transition, ...]:
+        """The arcs leaving region ``source``, by target index."""
+        if source not in self._out:
+            arcs = (self._arc(source, t) for t in sorted(self._partners.get(source, ())))
+            self._out[source] = tuple(a for a in arcs if a is not None)
+        return self._out[source]
+
+    @cached_property
+    def transitions(self) -> tuple[Transition, ...]:
+        out = []
+        for a in range(len(self.regions)):
+            for b in sorted(t for t in self._partners.get(a, ()) if t > a):
+                if self._pair(a, b) is not None:
+                    out += [self._arc(a, b), self._arc(b, a)]
+        return tuple(out)
 
 
 def four_finger_graph(
@@ -151,22 +195,17 @@ def three_finger_graph(
     """
     if regions is None:
         regions = permissible_regions(poly, finger_radius, include_boundaries)
-    regions = list(regions)
-    transitions: list[Transition] = []
-    for a, ra in enumerate(regions):
-        for b in range(a + 1, len(regions)):
-            rb = regions[b]
-            shared = set(ra.edges) & set(rb.edges)
-            if len(shared) != 1 or ra.side != rb.side:
-                continue
-            if circular_overlap(ra.psi, rb.psi) <= ANGLE_TOL:
-                continue
-            hit = _transition(ra, rb, shared.pop())
-            if hit is not None:
-                psi, focus, overlap, kept = hit
-                transitions.append(Transition(a, b, kept, ra.unwrap_psi(psi), focus, overlap))
-                transitions.append(Transition(b, a, kept, rb.unwrap_psi(psi), focus, overlap))
-    return ThreeFingerGraph(tuple(regions), tuple(transitions))
+    regions = tuple(regions)
+    # Only regions on the same side sharing an edge can hand off: group them by (edge, side).
+    groups: dict[tuple[int, int], list[int]] = {}
+    for a, r in enumerate(regions):
+        for e in r.edges:
+            groups.setdefault((e, r.side), []).append(a)
+    partners: dict[int, set[int]] = {}
+    for members in groups.values():
+        for a in members:
+            partners.setdefault(a, set()).update(b for b in members if b != a)
+    return ThreeFingerGraph(regions, partners)
 
 
 def _transition(ra: Region, rb: Region, kept: int):
@@ -178,7 +217,7 @@ def _transition(ra: Region, rb: Region, kept: int):
         inter = max(inter.geoms, key=lambda g: g.area)
     pts = np.asarray(inter.exterior.coords[:-1])
     pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 1e-12]
-    psis = np.array([ra.orientation(p) for p in pts])
+    psis = ra.orientations(pts)
     lo, hi = float(psis.min()), float(psis.max())
     if hi - lo <= ANGLE_TOL:
         return None
@@ -418,9 +457,6 @@ def _three_finger_plan(
     """
     regions = graph.regions
     lo_w, hi_w = min(start, goal) - TWO_PI, max(start, goal) + TWO_PI
-    out: dict[int, list[Transition]] = {}
-    for t in graph.transitions:
-        out.setdefault(t.source, []).append(t)
 
     def lifted_contains(r: Region, m: int, psi: float) -> bool:
         lo, hi = r.psi[0] + TWO_PI * m, r.psi[1] + TWO_PI * m
@@ -454,7 +490,7 @@ def _three_finger_plan(
             return _three_finger_segments(
                 poly, graph, chain, parent, start, goal, finger_radius, closed, -key[0]
             )
-        for t in out.get(idx, []):
+        for t in graph.transitions_from(idx):
             psi_t = t.psi + TWO_PI * m
             if not lo_w <= psi_t <= hi_w:
                 continue

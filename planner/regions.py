@@ -310,6 +310,11 @@ class Region:
         """The equilibrium orientation (eq. 12) of a focus of this region, unwrapped near psi."""
         return self.unwrap_psi(float(self.geometry.orientation_of(focus, self.side)))
 
+    def orientations(self, foci: np.ndarray) -> np.ndarray:
+        """``orientation`` of each of (m, 2) foci, element-wise (the same values)."""
+        mid = 0.5 * (self.psi[0] + self.psi[1])
+        return mid + wrap_pi(self.geometry.orientation_of(foci, self.side) - mid)
+
 
 def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
     """Sutherland-Hodgman: keep the part of a convex polygon with ``normal . x >= offset``."""
