@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 __all__ = [
     "RenderingUnavailableError",
     "SceneRenderer",
@@ -98,6 +100,11 @@ def make_renderer(model, width: int, height: int):
         ) from exc
 
 
+_RESOURCE_COUNTS = ("ntex", "nmesh", "nskin", "nflex", "nhfield", "ngeom", "ncam", "nlight")
+"""What a rendering context holds for a model (or sizes by it): a new model may reuse the
+context when these agree and its textures are the same."""
+
+
 class SceneRenderer:
     """Offscreen frames of one model from one camera: RGB or depth, with optional decorations
     added to the scene before rendering. The GL context is made on the first frame."""
@@ -106,6 +113,36 @@ class SceneRenderer:
         self.model, self.width, self.height = model, width, height
         self.camera, self.shadows, self.depth = camera, shadows, depth
         self._renderer = None
+
+    def set_model(self, model) -> bool:
+        """Render ``model`` from now on, keeping the GL context and its uploaded textures and
+        uploading only the meshes, when it shares the current model's textures and resource
+        counts (as a new polygon in the same scene does); False (nothing changed) otherwise.
+        Making a rendering context costs 30 to 60 steady frames with software GL."""
+        import mujoco
+
+        r = self._renderer
+        if r is None:
+            self.model = model
+            return True
+        old = self.model
+        same = (
+            all(getattr(old, k) == getattr(model, k) for k in _RESOURCE_COUNTS)
+            and np.array_equal(old.tex_data, model.tex_data)
+            and hasattr(r, "_model")
+            and hasattr(r, "_mjr_context")
+        )
+        if not same:
+            return False
+        for name in ("offwidth", "offheight"):
+            setattr(model.vis.global_, name, getattr(old.vis.global_, name))
+        self.model = model
+        r._model = model
+        if r._gl_context:
+            r._gl_context.make_current()
+        for mesh in range(model.nmesh):
+            mujoco.mjr_uploadMesh(model, r._mjr_context, mesh)
+        return True
 
     def render(self, data, decorate=None, env=None):
         """A frame of ``data``; ``decorate(scene, env)`` may append geoms to the scene first."""

@@ -189,10 +189,13 @@ class StableSupportRotateEnv(gym.Env):
         self._writer.set_episode(task.goal, self.config.max_finger_speed, self.dt, task.polygon)
 
     def _build_physics(self) -> None:
-        """A new model for the task's polygon; a renderer of the old model is closed."""
+        """A new model for the task's polygon; the renderer moves to it (only the object's
+        mesh is uploaded again), or is closed where it cannot."""
         cfg = self.config
         self.physics = Physics(self.task.polygon, cfg.n_fingers, cfg.finger_radius, cfg.finger_mode)
-        self.close()
+        renderer = getattr(self, "_renderer", None)
+        if renderer is not None and not renderer.set_model(self.physics.model):
+            self.close()
 
     # -- what users and policies read ----------------------------------------------------------
 

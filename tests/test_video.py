@@ -239,3 +239,24 @@ def test_missing_gl_backend_gives_a_clear_message(tmp_path):
         assert "RENDERED" not in text, text
         assert "RenderingUnavailableError" in text, text
         assert "MUJOCO_GL=egl" in text and "MUJOCO_GL=osmesa" in text, text
+
+
+def test_a_new_polygon_renders_as_with_a_fresh_context():
+    """RotateRandom-v0 keeps its rendering context across resets (only the object's mesh is
+    uploaded again): the frame equals that of an env rendering the same episode afresh."""
+    kw = dict(render_mode="rgb_array", width=160, height=120)
+    kept = gym.make("StableSupport/RotateRandom-v0", **kw)
+    kept.reset(seed=0)
+    kept.render()
+    renderer, first_n = kept.unwrapped._renderer, kept.unwrapped.polygon.n
+    kept.reset(seed=5)
+    assert kept.unwrapped.polygon.n != first_n  # a mesh of another vertex count
+    assert kept.unwrapped._renderer is renderer  # kept, not rebuilt
+    fresh = gym.make("StableSupport/RotateRandom-v0", **kw)
+    fresh.reset(seed=5)
+    assert kept.unwrapped.polygon.n == fresh.unwrapped.polygon.n
+    a, b = kept.render(), fresh.render()
+    assert a.std() > 1  # a real picture
+    np.testing.assert_array_equal(a, b)
+    kept.close()
+    fresh.close()
