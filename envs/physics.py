@@ -74,6 +74,9 @@ class Physics:
         self._finger_of_geom = {int(g): j for j, g in enumerate(tips)}
         self._tips = slice(int(tips[0]), int(tips[-1]) + 1)
         self.qpos, self.qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
+        self._mocap_x = d.mocap_pos[:n_fingers, 0]  # views the finger commands write
+        self._mocap_z = d.mocap_pos[:n_fingers, 2]
+        self._piece_plans: dict = {}
         self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
         if finger_mode != "mocap":
             self._tip_qadr = np.array(
@@ -161,12 +164,10 @@ class Physics:
     def set_fingers(self, positions: np.ndarray) -> None:
         """Command the fingers to world-plane positions (n, 2) (m): the mocap bodies, and in
         servo mode the position actuators' set points too."""
-        n = self.n_fingers
-        mocap = self.data.mocap_pos
-        mocap[:n, 0] = positions[:, 0]
-        mocap[:n, 2] = positions[:, 1]
+        self._mocap_x[:] = positions[:, 0]
+        self._mocap_z[:] = positions[:, 1]
         if self.finger_mode == "servo":
-            ctrl = self.data.ctrl.reshape(n, 2)
+            ctrl = self.data.ctrl.reshape(self.n_fingers, 2)
             ctrl[:, 0] = positions[:, 0]
             ctrl[:, 1] = positions[:, 1] - _TIP_HEIGHT
 
@@ -187,17 +188,24 @@ class Physics:
         """Run ``nstep`` steps while the finger commands move linearly from ``start`` to ``end``
         (n, 2) in ``pieces`` equal pieces, as a servo tracks a moving set point (one piece: the
         command jumps to ``end`` at once)."""
+        m, d = self.model, self.data
         if pieces <= 1:
             self.set_fingers(end)
-            mujoco.mj_step(self.model, self.data, nstep=nstep)
+            mujoco.mj_step(m, d, nstep=nstep)
             return
-        done = 0
-        for k in range(1, pieces + 1):
-            upto = (nstep * k) // pieces
-            self.set_fingers(start + (end - start) * (k / pieces))
-            if upto > done:
-                mujoco.mj_step(self.model, self.data, nstep=upto - done)
-            done = upto
+        # Every piece's set point at once: start + (end - start) * (k / pieces), k = 1..pieces.
+        key = (nstep, pieces)
+        plan = self._piece_plans.get(key)
+        if plan is None:
+            bounds = [(nstep * k) // pieces for k in range(pieces + 1)]
+            fractions = np.array([k / pieces for k in range(1, pieces + 1)])[:, None, None]
+            plan = self._piece_plans[key] = (np.diff(bounds).tolist(), fractions)
+        counts, fractions = plan
+        points = start + (end - start) * fractions
+        for k, count in enumerate(counts):
+            self.set_fingers(points[k])
+            if count > 0:
+                mujoco.mj_step(m, d, nstep=count)
 
     # -- state -----------------------------------------------------------------------------------
 

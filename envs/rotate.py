@@ -155,6 +155,7 @@ class StableSupportRotateEnv(gym.Env):
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()
+        self._dt = self.physics.timestep * config.frame_skip
         self.task.time_limit = (
             config.time_limit if config.time_limit is not None else MAX_EPISODE_STEPS * self.dt
         )
@@ -215,7 +216,7 @@ class StableSupportRotateEnv(gym.Env):
     @property
     def dt(self) -> float:
         """Control period (s): frame_skip MuJoCo steps."""
-        return self.physics.timestep * self.config.frame_skip
+        return self._dt
 
     def object_pose(self) -> np.ndarray:
         """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
@@ -286,11 +287,12 @@ class StableSupportRotateEnv(gym.Env):
         if self._noise.active:
             self._noise.advance(self.np_random)
         start, end = self._landed, self._landing()
-        self.physics.step_fingers(start, end, self.config.frame_skip, self.config.command_substeps)
+        cfg, physics, dt = self.config, self.physics, self._dt
+        physics.step_fingers(start, end, cfg.frame_skip, cfg.command_substeps)
         self._landed = end
-        self.elapsed += self.dt
+        self.elapsed += dt
         obs = self._observe()
-        ev = self.task.evaluate(self.physics, self.dt, self.physics.take_faults(), a)
+        ev = self.task.evaluate(physics, dt, physics.take_faults(), a)
         if ev.physics_warning:
             obs = _finite(obs)
         if ev.termination:

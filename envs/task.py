@@ -261,7 +261,7 @@ class RotationTask:
         # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the
         # physics reads its warning counters. Non-finite poses are caught too.
         warning = bool(faults) or not math.isfinite(x + z + th)
-        touching = physics.touch.max() > 0.0
+        touching = physics.touch.any()  # the touch sensors read >= 0
         self._no_contact_time = 0.0 if touching else self._no_contact_time + dt
         if warning:
             reason = "physics"
