@@ -388,11 +388,10 @@ def _margins_at(node: Node, psis: np.ndarray) -> np.ndarray:
     that region's boundary (0 where no region of the node supports psi)."""
     best = np.zeros(len(psis))
     for r in node.regions:
-        foci = [r.focus_at(float(p)) for p in psis]
-        have = np.array([f is not None for f in foci])
+        foci, have = r.foci_at(psis)
         if not have.any():
             continue
-        points = shapely.points(np.array([f for f in foci if f is not None]))
+        points = shapely.points(foci[have])
         best[have] = np.maximum(best[have], shapely.distance(r.shape.exterior, points))
     return best
 

@@ -47,6 +47,7 @@ __all__ = [
     "force_windows",
     "is_stable_support",
     "pair_geometry",
+    "clear_region_cache",
     "permissible_regions",
     "region_of",
     "supportable_orientations",
@@ -169,6 +170,41 @@ class PairGeometry:
         if not lo < hi:
             return None
         return lo, hi
+
+    def chords(
+        self, psis: np.ndarray, side: int, closed: bool = False
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``chord`` for an array of orientations at once: ``(rho_lo, rho_hi, valid)``, each
+        (m,), with ``valid`` False where ``chord`` gives None. The arithmetic is element-wise
+        where ``chord`` uses dot products, so values may differ from it in the last bit."""
+        psis = np.asarray(psis, dtype=float)
+        lo_w, hi_w = self.window_psi
+        d = np.mod(psis - lo_w, TWO_PI)
+        d = np.where(d > math.pi + (hi_w - lo_w) / 2, d - TWO_PI, d)
+        if closed:
+            valid = (d >= -ANGLE_TOL) & (d <= hi_w - lo_w + ANGLE_TOL)
+        else:
+            valid = (d > 0.0) & (d < hi_w - lo_w)
+        g0, g1 = -np.sin(psis), -np.cos(psis)
+        w0, w1 = side * g0, side * g1
+        lo = np.zeros_like(psis)
+        hi = np.full_like(psis, math.inf)
+        for j in range(2):
+            tau = self.tangents[j, 0] * w0 + self.tangents[j, 1] * w1
+            a, b = self.extents[j]
+            flat = np.abs(tau) < 1e-15
+            if flat.any() and not a < 0.0 < b:
+                valid &= ~flat
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r1, r2 = a / tau, b / tau
+            lo = np.where(flat, lo, np.maximum(lo, np.minimum(r1, r2)))
+            hi = np.where(flat, hi, np.minimum(hi, np.maximum(r1, r2)))
+        q = 0.5 * (self.virtual_vertex[0] * g0 + self.virtual_vertex[1] * g1)
+        if side == BELOW:
+            hi = np.minimum(hi, q)
+        else:
+            lo = np.maximum(lo, -q)
+        return lo, hi, valid & (lo < hi)
 
     def stable_mask(self, focus: np.ndarray, side: int | None = None) -> np.ndarray:
         """Exact strict permissibility of foci (``(..., 2)`` array) for this pair.
@@ -305,6 +341,15 @@ class Region:
         if ch is None:
             return None
         return (1.0 - fraction) * ch[0] + fraction * ch[1]
+
+    def foci_at(self, psis: np.ndarray, fraction: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+        """``focus_at`` for an array of orientations: the foci (m, 2) and where they exist (m,)
+        (see ``PairGeometry.chords`` on the last bit)."""
+        psis = np.asarray(psis, dtype=float)
+        lo, hi, valid = self.geometry.chords(psis, self.side, closed=self.closed)
+        w = self.side * np.stack([-np.sin(psis), -np.cos(psis)], axis=-1)
+        foci = (1.0 - fraction) * (lo[:, None] * w) + fraction * (hi[:, None] * w)
+        return foci, valid
 
     def orientation(self, focus: np.ndarray) -> float:
         """The equilibrium orientation (eq. 12) of a focus of this region, unwrapped near psi."""
@@ -584,6 +629,12 @@ def permissible_regions(
     else:
         _REGION_CACHE.move_to_end(key)
     return list(cached)
+
+
+def clear_region_cache() -> None:
+    """Forget the cached regions (``permissible_regions`` then computes afresh: benchmarks
+    time it so)."""
+    _REGION_CACHE.clear()
 
 
 _REGION_CACHE: OrderedDict = OrderedDict()

@@ -89,6 +89,23 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
+def env_step_us(repeats: int, steps: int = 1000) -> float:
+    """One ``StableSupport/Rotate-v0`` env.step with zero actions (us), best of ``repeats``:
+    the unit the speed tables count in."""
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401 - registers the ids
+
+    env = gym.make("StableSupport/Rotate-v0").unwrapped
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape)
+
+    def run():
+        for _ in range(steps):
+            env.step(action)
+
+    return 1e6 * best_time(run, repeats) / steps
+
+
 def finish(table: str, result: dict, args, marker: str) -> int:
     """The common ending of a benchmark: print the table, write ``--json``, and with
     ``--record`` replace its section of docs/benchmarks.md."""

@@ -1,12 +1,14 @@
-"""Planner timings against the vertex count, with fitted growth exponents.
+"""Planner timings against the vertex count, in ms and in env steps, with growth exponents.
 
     python scripts/bench_planner.py [--sizes 3 4 8 16 32 64] [--repeats 5] [--json out.json] [--record]
 
-For a random convex polygon of each size (vertices on an ellipse, so every point is a corner)
-it times, best of ``--repeats``: ``permissible_regions``; the whole four-finger pipeline
-(regions + graph + plan) for a full turn; and the three-finger pipeline for a half turn. It fits
-``time ~ n^k`` by least squares on log-log data. ``--record`` appends the table to
-docs/benchmarks.md.
+Two families of convex polygons about 10 cm across: ``ellipse`` (angles jittered by up to 0.3
+of a step on an 11:9 ellipse) and ``near-regular`` (angles jittered by up to 0.1 of a step on a
+circle: nearly parallel opposite edges, many hand-offs). For each size it times, best of
+``--repeats`` and with the region cache cleared before each run (cold): ``permissible_regions``;
+the four-finger pipeline for a full turn (regions + graph + plan); the three-finger pipeline for
+a half turn. Each time is also given in units of one ``StableSupport/Rotate-v0`` ``env.step``
+measured in the same run. It fits ``time ~ n^k`` by least squares on log-log data (n >= 8).
 """
 
 from __future__ import annotations
@@ -16,17 +18,27 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
+from stable_support.planner import (
+    ConvexPolygon,
+    NoPlanError,
+    clear_region_cache,
+    permissible_regions,
+    plan_rotation,
+)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import best_time, finish, header  # noqa: E402
+from _common import best_time, env_step_us, finish, header  # noqa: E402
 from tqdm import tqdm
 
+FAMILIES = {"ellipse": (0.3, 0.055, 0.045), "near-regular": (0.1, 0.05, 0.05)}
+"""name: (angle jitter as a fraction of 2 pi / n, semi-axis x, semi-axis y) in m."""
 
-def random_polygon(n: int, rng: np.random.Generator) -> ConvexPolygon:
-    """A convex n-gon about 10 cm across: jittered angles on an ellipse."""
-    ang = np.sort((np.arange(n) + rng.uniform(-0.3, 0.3, n)) * 2 * np.pi / n)
-    return ConvexPolygon(np.column_stack([0.055 * np.cos(ang), 0.045 * np.sin(ang)]))
+
+def family_polygon(family: str, n: int, rng: np.random.Generator) -> ConvexPolygon:
+    """A convex n-gon of ``family``: jittered angles on an ellipse or a circle."""
+    jitter, ax, ay = FAMILIES[family]
+    ang = np.sort((np.arange(n) + rng.uniform(-jitter, jitter, n)) * 2 * np.pi / n)
+    return ConvexPolygon(np.column_stack([ax * np.cos(ang), ay * np.sin(ang)]))
 
 
 def plan_or_none(poly: ConvexPolygon, rotation: float, strategy: str):
@@ -36,29 +48,47 @@ def plan_or_none(poly: ConvexPolygon, rotation: float, strategy: str):
         return None
 
 
-def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:
-    rng = np.random.default_rng(seed)
-    rows = []
-    for n in tqdm(sizes, desc="polygon sizes", file=sys.stderr):
-        poly = random_polygon(n, rng)
-        regions = permissible_regions(poly)
-        row = {
-            "n": poly.n,
-            "pairs": len(poly.independent_pairs()),
-            "regions": len(regions),
-            "regions_ms": 1e3 * best_time(lambda p=poly: permissible_regions(p), repeats),
-            "four_finger_ms": 1e3
-            * best_time(lambda p=poly: plan_or_none(p, 2 * np.pi, "four_finger"), repeats),
-        }
-        plan = plan_or_none(poly, 2 * np.pi, "four_finger")
-        row["four_finger_hand_offs"] = None if plan is None else plan.n_hand_offs
-        if n <= three_finger_max:
-            row["three_finger_ms"] = 1e3 * best_time(
-                lambda p=poly: plan_or_none(p, np.pi, "three_finger"), repeats
-            )
-        rows.append(row)
-    ns = np.array([r["n"] for r in rows], dtype=float)
+def cold(fn):
+    """``fn`` run with the region cache cleared first (the time of a new polygon)."""
 
+    def run():
+        clear_region_cache()
+        return fn()
+
+    return run
+
+
+def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:
+    step_us = env_step_us(repeats)
+    families = {}
+    for family in FAMILIES:
+        rng = np.random.default_rng(seed)
+        rows = []
+        for n in tqdm(sizes, desc=f"{family} sizes", file=sys.stderr):
+            poly = family_polygon(family, n, rng)
+            regions = permissible_regions(poly)
+            row = {
+                "n": poly.n,
+                "pairs": len(poly.independent_pairs()),
+                "regions": len(regions),
+                "regions_ms": 1e3 * best_time(cold(lambda p=poly: permissible_regions(p)), repeats),
+                "four_finger_ms": 1e3
+                * best_time(
+                    cold(lambda p=poly: plan_or_none(p, 2 * np.pi, "four_finger")), repeats
+                ),
+            }
+            plan = plan_or_none(poly, 2 * np.pi, "four_finger")
+            row["four_finger_hand_offs"] = None if plan is None else plan.n_hand_offs
+            if n <= three_finger_max:
+                row["three_finger_ms"] = 1e3 * best_time(
+                    cold(lambda p=poly: plan_or_none(p, np.pi, "three_finger")), repeats
+                )
+            rows.append(row)
+        families[family] = {"rows": rows, "exponents": _exponents(rows)}
+    return {"env_step_us": step_us, "families": families, "seed": seed, "repeats": repeats}
+
+
+def _exponents(rows: list[dict]) -> dict:
     def exponent(key: str) -> float:
         pts = [(r["n"], r[key]) for r in rows if r.get(key) is not None and r["n"] >= 8]
         if len(pts) < 2:
@@ -66,36 +96,44 @@ def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dic
         x, y = np.log(np.array(pts, dtype=float)).T
         return float(np.polyfit(x, y, 1)[0])
 
-    del ns
-    return {
-        "rows": rows,
-        "exponents": {k: exponent(k) for k in ("regions_ms", "four_finger_ms", "three_finger_ms")},
-        "seed": seed,
-        "repeats": repeats,
-    }
+    return {k: exponent(k) for k in ("regions_ms", "four_finger_ms", "three_finger_ms")}
 
 
 def markdown(result: dict, command: list[str] | None) -> str:
+    step_ms = result["env_step_us"] / 1e3
     lines = header(
         "Planner: time against vertex count", "bench_planner.py", command, "numpy", "shapely"
     ) + [
-        "| n | edge pairs | regions | permissible_regions (ms) | four-finger full turn: regions+graph+plan (ms) | hand-offs | three-finger half turn (ms) |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for r in result["rows"]:
-        three = f"{r['three_finger_ms']:.1f}" if "three_finger_ms" in r else "-"
-        hand = "-" if r["four_finger_hand_offs"] is None else str(r["four_finger_hand_offs"])
-        lines.append(
-            f"| {r['n']} | {r['pairs']} | {r['regions']} | {r['regions_ms']:.2f} | {r['four_finger_ms']:.2f} | {hand} | {three} |"
-        )
-    e = result["exponents"]
-    lines += [
-        "",
-        f"Fitted growth exponents (n >= 8): permissible_regions **{e['regions_ms']:.2f}**, "
-        f"four-finger pipeline **{e['four_finger_ms']:.2f}**, three-finger pipeline **{e['three_finger_ms']:.2f}** "
-        "(the number of edge pairs grows as n^2; the three-finger graph compares region pairs that share an edge).",
+        f"Times in ms and, in brackets, in env steps: one `StableSupport/Rotate-v0` env.step "
+        f"took {result['env_step_us']:.0f} us in the same run. Cold: the region cache is "
+        "cleared before each timing, as for a new polygon.",
         "",
     ]
+
+    def cell(ms):
+        return "-" if ms is None else f"{ms:.2f} ({ms / step_ms:.0f})"
+
+    for family, res in result["families"].items():
+        lines += [
+            f"**{family}** polygons",
+            "",
+            "| n | edge pairs | regions | permissible_regions | four-finger full turn: regions+graph+plan | hand-offs | three-finger half turn |",
+            "|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for r in res["rows"]:
+            hand = "-" if r["four_finger_hand_offs"] is None else str(r["four_finger_hand_offs"])
+            lines.append(
+                f"| {r['n']} | {r['pairs']} | {r['regions']} | {cell(r['regions_ms'])} | "
+                f"{cell(r['four_finger_ms'])} | {hand} | {cell(r.get('three_finger_ms'))} |"
+            )
+        e = res["exponents"]
+        lines += [
+            "",
+            f"Fitted growth exponents (n >= 8): permissible_regions **{e['regions_ms']:.2f}**, "
+            f"four-finger pipeline **{e['four_finger_ms']:.2f}**, three-finger pipeline "
+            f"**{e['three_finger_ms']:.2f}**.",
+            "",
+        ]
     return "\n".join(lines)
 
 

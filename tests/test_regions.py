@@ -293,3 +293,29 @@ def test_region_orientation_spans_are_below_pi(poly):
         assert -1e-12 <= start and start + reg.span <= geom.psi_span + 1e-12
         assert reg.shape.is_valid and reg.shape.area > 0
         assert reg.closed
+
+
+def test_vectorised_chords_agree_with_the_scalar_ones():
+    """Region.foci_at (all psis at once, element-wise arithmetic) gives Region.focus_at's foci
+    to rounding, and the same existence except where psi sits on an interval's end."""
+    from stable_support.planner import random_convex_polygon
+
+    rng = np.random.default_rng(3)
+    total = mismatched = 0
+    worst = 0.0
+    for k in range(12):
+        poly = random_convex_polygon(rng, (3, 10))
+        for closed in (False, True):
+            for r in permissible_regions(poly, 0.003 * (k % 2), closed):
+                psis = np.linspace(r.psi[0] - 0.2, r.psi[1] + 0.2, 30)
+                foci, ok = r.foci_at(psis)
+                for p, f, o in zip(psis, foci, ok, strict=True):
+                    ref = r.focus_at(float(p))
+                    total += 1
+                    if (ref is None) != (not o):
+                        mismatched += 1
+                    elif ref is not None:
+                        worst = max(worst, float(np.abs(ref - f).max()))
+    assert total > 5000
+    assert mismatched <= total // 1000
+    assert worst < 1e-9
