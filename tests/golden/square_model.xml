@@ -13,7 +13,7 @@
 
   <asset>
     <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.74 0.76 0.79" width="512" height="512"/>
-    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.78 0.82 0.88" width="256" height="1536"/>
+    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.78 0.82 0.88" width="64" height="384"/>
     <material name="floor" texture="grid" texrepeat="8 8" reflectance="0.05"/>
     <material name="object" specular="0.3" shininess="0.4" rgba="0.85 0.55 0.25 1"/>
     <material name="finger" shininess="0.6" rgba="0.15 0.35 0.8 1"/>
