@@ -6,6 +6,8 @@
   data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
   in MuJoCo);
 * the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0);
+* the reset of each id and the first frame after a reset against a steady one, in ms and in
+  units of one Rotate-v0 env.step measured in the same run;
 * ``gym.make_vec`` sync and async with 1, 2 and 4 envs (total env steps per second);
 * render frames per second at 640x480 and 320x240 (plain, with overlays and caption, and
   without shadows), and render + H.264 encoding.
@@ -24,7 +26,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import best_time, finish, header  # noqa: E402
+from _common import best_time, env_step_us, finish, header  # noqa: E402
 
 MARKER = "## Environment: step, reset, vectorisation and rendering"
 SEED = 0  # reset seed of every env here (--seed)
@@ -81,6 +83,42 @@ def policy_and_reset(steps: int, repeats: int) -> dict:
         "reset_ms": 1e3 * t_reset,
         "random_reset_ms": 1e3 * t_random,
     }
+
+
+def resets_and_first_frames(repeats: int, episodes: int) -> dict:
+    """Reset costs of the three ids and the first frame after a reset against a steady frame,
+    each also in units of one Rotate-v0 env.step measured here."""
+    import gymnasium as gym
+
+    step_us = env_step_us(repeats)
+    out = {"env_step_us": step_us}
+    for env_id in ("Rotate", "RotateRandom", "RotateGoal"):
+        env = gym.make(f"StableSupport/{env_id}-v0")
+        env.reset(seed=SEED)
+        t0 = time.perf_counter()
+        for seed in range(SEED + 1, SEED + 1 + episodes):
+            env.reset(seed=seed)
+        out[f"{env_id}_reset_ms"] = 1e3 * (time.perf_counter() - t0) / episodes
+        env.close()
+    for env_id in ("Rotate", "RotateRandom"):
+        env = gym.make(f"StableSupport/{env_id}-v0", render_mode="rgb_array")
+        env.reset(seed=SEED)
+        env.render()
+        zero = np.zeros(env.action_space.shape)
+        steady, first = [], []
+        for seed in range(SEED + 1, SEED + 1 + max(3, episodes // 10)):
+            env.step(zero)
+            t0 = time.perf_counter()
+            env.render()
+            steady.append(time.perf_counter() - t0)
+            env.reset(seed=seed)
+            t0 = time.perf_counter()
+            env.render()
+            first.append(time.perf_counter() - t0)
+        env.close()
+        out[f"{env_id}_steady_frame_ms"] = 1e3 * float(np.median(steady))
+        out[f"{env_id}_first_frame_ms"] = 1e3 * float(np.median(first))
+    return out
 
 
 def vector_scaling(steps: int) -> list[dict]:
@@ -173,6 +211,33 @@ def markdown(r: dict, argv) -> str:
         f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; reset: {p['reset_ms']:.2f} ms (Rotate-v0, plan cached), "
         f"{p['random_reset_ms']:.1f} ms (RotateRandom-v0: new polygon, plan and model).",
         "",
+    ]
+    f = r.get("first")
+    if f:
+        u = f["env_step_us"] / 1e3
+        lines += [
+            f"Resets and first frames, in ms and in env steps (one Rotate-v0 env.step took "
+            f"{f['env_step_us']:.0f} us in the same run; resets are means over seeded episodes, "
+            "frames medians at 640x480):",
+            "",
+            "| operation | ms | env steps |",
+            "|---|---:|---:|",
+        ]
+        for env_id, what in (
+            ("Rotate", "plan cached"),
+            ("RotateRandom", "new polygon, plan, trajectory and model"),
+            ("RotateGoal", "new goal, plan and trajectory"),
+        ):
+            ms = f[f"{env_id}_reset_ms"]
+            lines.append(f"| {env_id}-v0 reset ({what}) | {ms:.2f} | {ms / u:.0f} |")
+        for env_id in ("Rotate", "RotateRandom"):
+            a, b = f[f"{env_id}_first_frame_ms"], f[f"{env_id}_steady_frame_ms"]
+            lines.append(
+                f"| {env_id}-v0 first frame after a reset / a steady frame | {a:.0f} / {b:.0f} "
+                f"| ratio **{a / b:.2f}** |"
+            )
+        lines.append("")
+    lines += [
         "| vectorisation | 1 env | 2 envs | 4 envs |",
         "|---|---:|---:|---:|",
     ]
@@ -241,6 +306,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--skip-render", action="store_true", help="leave rendering out")
     parser.add_argument(
+        "--episodes", type=int, default=50, help="seeded resets per id (default 50)"
+    )
+    parser.add_argument(
         "--plots", type=Path, help="write the vectorisation scaling plot (PNG) into this directory"
     )
     parser.add_argument("--seed", type=int, default=0, help="reset seed of the envs (default 0)")
@@ -251,10 +319,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     global SEED
     SEED = args.seed
-    for name in ("steps", "repeats", "frames"):
+    for name in ("steps", "repeats", "frames", "episodes"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
-    tasks = ["step", "policy", "vector"] + ([] if args.skip_render else ["render"])
+    tasks = ["step", "policy", "vector"] + ([] if args.skip_render else ["first", "render"])
     result: dict = {}
     for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
         if task == "step":
@@ -264,6 +332,8 @@ def main(argv: list[str] | None = None) -> int:
             result["policy"] = policy_and_reset(args.steps, args.repeats)
         elif task == "vector":
             result["vector"] = vector_scaling(args.steps)
+        elif task == "first":
+            result["first"] = resets_and_first_frames(args.repeats, args.episodes)
         else:
             result["render"] = rendering(args.frames)
     result.setdefault("render", [])

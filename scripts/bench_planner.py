@@ -18,13 +18,15 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from stable_support.planner import (
-    ConvexPolygon,
-    NoPlanError,
-    clear_region_cache,
-    permissible_regions,
-    plan_rotation,
-)
+from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
+
+try:
+    from stable_support.planner import clear_region_cache
+except ImportError:  # a version without the region cache: every call is cold
+
+    def clear_region_cache() -> None:
+        pass
+
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_time, env_step_us, finish, header  # noqa: E402
