@@ -54,6 +54,7 @@ plane y = 0.
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -104,6 +105,12 @@ def _plate_inertia(poly: ConvexPolygon, thickness: float) -> np.ndarray:
     return np.array([poly.density * syy + ext, poly.inertia, poly.density * sxx + ext])
 
 
+@functools.cache
+def _scene_spec() -> mujoco.MjSpec:
+    """The parsed scene (``scene_path()``), once per process; ``build_spec`` copies it."""
+    return mujoco.MjSpec.from_file(scene_path())
+
+
 def build_spec(
     poly: ConvexPolygon,
     n_fingers: int = 4,
@@ -143,7 +150,7 @@ def build_spec(
             f"solref must be two positive numbers (timeconst, dampratio), got {solref!r}"
         )
 
-    spec = mujoco.MjSpec.from_file(scene_path())
+    spec = _scene_spec().copy()
     spec.modelname = f"stable_support_{poly.name or 'polygon'}"
     spec.option.timestep = timestep
     spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
