@@ -100,7 +100,7 @@ class RotateConfig:
     height: int = 480
     camera_name: str | None = None
     camera_id: int | None = None
-    shadows: bool = True
+    shadows: bool = False
 
     @classmethod
     def create(cls, **kwargs: Any) -> RotateConfig:

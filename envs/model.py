@@ -182,7 +182,17 @@ def build_spec(
 
     for j in range(int(n_fingers)):
         _add_finger(spec, j, finger_radius, finger_mode, solref)
+    _frame_camera(spec.camera("front"), poly.circumradius + finger_radius)
     return spec
+
+
+def _frame_camera(camera, reach: float) -> None:
+    """Move the front camera along -y so that its view spans the fingers' working circle
+    (the polygon's circumscribed circle plus the tips' 2 cm keep-out margin) with a quarter
+    to spare: the object fills the frame whatever its size."""
+    half_height = 1.25 * (reach + 0.02)
+    distance = half_height / math.tan(math.radians(camera.fovy) / 2)
+    camera.pos = [0.0, -max(0.2, distance), camera.pos[2]]
 
 
 def _add_finger(

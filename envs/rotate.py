@@ -128,7 +128,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, ``"weld"`` (dynamic tips held to them by an equality) or ``"servo"`` (tips on slide joints driven by position servos of finite stiffness; see ``stable_support.envs.model``) |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
     | ``render_mode``, ``width``, ``height``, ``camera_name``, ``camera_id`` | None, 640, 480, ``"front"``, None | rendering |
-    | ``shadows`` | True | render shadows (about half the frame rate of ``False`` with software GL) |
+    | ``shadows`` | False | render shadows (about half the frame rate with software GL) |
 
     Bad arguments raise ``ValueError`` naming the argument and the accepted values. The
     checked values are ``env.unwrapped.config`` (a frozen ``RotateConfig``).
@@ -159,19 +159,7 @@ class StableSupportRotateEnv(gym.Env):
         self.task.time_limit = (
             config.time_limit if config.time_limit is not None else MAX_EPISODE_STEPS * self.dt
         )
-        m = self.physics.model
-        camera_id = (
-            -1
-            if config.camera_name is None
-            else mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, config.camera_name)
-        )
-        if config.camera_name is not None and camera_id < 0:
-            raise ValueError(
-                f"camera_name {config.camera_name!r} is not a camera of the model; available: 'front'"
-            )
-        cam = config.camera_id
-        if cam is not None and not (isinstance(cam, (int, np.integer)) and -1 <= cam < m.ncam):
-            raise ValueError(f"camera_id must be an integer in [-1, {m.ncam}), got {cam!r}")
+        _check_camera(config, self.physics.model)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
         n = config.n_fingers
         self.action_space = spaces.Box(-1.0, 1.0, (2 * n,), dtype=np.float32)
@@ -242,12 +230,7 @@ class StableSupportRotateEnv(gym.Env):
 
     def _info(self, ev: StepEvaluation | None = None) -> dict:
         """The info dict of ``reset`` (no evaluation yet) and ``step``."""
-        flags = (ev.success, ev.dropped, ev.physics_warning) if ev else (False, False, False)
-        info = dict(zip(("is_success", "dropped", "physics_warning"), flags, strict=True))
-        info["angle_error"] = ev.angle_error if ev else self.angle_error()
-        info["time"] = self.elapsed
-        info["termination"] = ev.termination if ev else ""
-        return {**info, **ev.terms} if ev else info
+        return _step_info(ev, self.angle_error() if ev is None else ev.angle_error, self.elapsed)
 
     # -- gymnasium API -------------------------------------------------------------------------
 
@@ -316,14 +299,7 @@ class StableSupportRotateEnv(gym.Env):
         """Render the current state; ``decorate(scene, env)`` may add geoms to the scene first
         (the theory overlays of ``stable_support.envs.video`` do)."""
         if self._renderer is None:
-            from .render import SceneRenderer
-
-            cfg = self.config
-            camera = cfg.camera_id if cfg.camera_id is not None else (cfg.camera_name or "front")
-            depth = self.render_mode == "depth_array"
-            self._renderer = SceneRenderer(
-                self.physics.model, cfg.width, cfg.height, camera, cfg.shadows, depth
-            )
+            self._renderer = _scene_renderer(self.config, self.physics.model)
         return self._renderer.render(self.physics.data, decorate, self)
 
     def close(self):
@@ -347,6 +323,38 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self._set_episode_constants()
         self.physics.set_state(physics_state)
+
+
+def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) -> dict:
+    """The info dict: the end flags, why the episode ended, the angle error, the time and the
+    reward terms (none before the first step)."""
+    flags = (ev.success, ev.dropped, ev.physics_warning) if ev else (False, False, False)
+    info = dict(zip(("is_success", "dropped", "physics_warning"), flags, strict=True))
+    info["angle_error"] = angle_error
+    info["time"] = elapsed
+    info["termination"] = ev.termination if ev else ""
+    return {**info, **ev.terms} if ev else info
+
+
+def _check_camera(cfg: RotateConfig, m) -> None:
+    """Refuse a camera name or id the model does not have."""
+    if cfg.camera_name is not None:
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cfg.camera_name) < 0:
+            raise ValueError(
+                f"camera_name {cfg.camera_name!r} is not a camera of the model; available: 'front'"
+            )
+    cam = cfg.camera_id
+    if cam is not None and not (isinstance(cam, (int, np.integer)) and -1 <= cam < m.ncam):
+        raise ValueError(f"camera_id must be an integer in [-1, {m.ncam}), got {cam!r}")
+
+
+def _scene_renderer(cfg: RotateConfig, model):
+    """The offscreen renderer of ``render()``, for the configured camera, size and mode."""
+    from .render import SceneRenderer
+
+    camera = cfg.camera_id if cfg.camera_id is not None else (cfg.camera_name or "front")
+    depth = cfg.render_mode == "depth_array"
+    return SceneRenderer(model, cfg.width, cfg.height, camera, cfg.shadows, depth)
 
 
 def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:

@@ -1,10 +1,13 @@
 """Theory overlays in the MuJoCo scene, captions, and video writing with imageio.
 
-Overlays (``Overlays``) are added to the renderer's scene after ``update_scene``: the planned
-force focus, the contact lines of action (from each supporting contact along its edge normal to
-the focus), the line of gravity through the centre of mass, a faint ghost of the polygon at the
-goal orientation, and contact-force arrows from MuJoCo's contact forces. The caption (time,
-angle, goal and active edge pair) is drawn onto the frame with Pillow.
+Overlays (``Overlays``) are added to the renderer's scene after ``update_scene``, all read
+from the simulation so that they are true by construction: the force focus of the finger
+contacts in force and their lines of action (``contact_focus``: on the line of gravity whenever
+the body is in equilibrium, hand-offs included), the line of gravity through the centre of
+mass, a faint outline of the polygon at the goal orientation, contact-force arrows from
+MuJoCo's contact forces and a marker on each finger tip. The caption (time, angle, goal, the
+edges touched and the focus's side of the COM) and a colour legend are drawn onto the frame
+with Pillow.
 
 Gymnasium's ``gymnasium.wrappers.RecordVideo`` is an alternative for plain frames (it needs the
 ``moviepy`` extra: ``pip install "gymnasium[other]"``); ``record_video`` here adds the overlays,
@@ -19,10 +22,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from stable_support.planner import rotation_matrix
+from stable_support.planner import cross2, rotation_matrix
 from stable_support.planner.checks import check_number, check_output_file
 
-__all__ = ["Overlays", "VideoResult", "add_caption", "record_video", "video_writer", "write_video"]
+__all__ = [
+    "Overlays",
+    "VideoResult",
+    "add_caption",
+    "add_legend",
+    "contact_focus",
+    "record_video",
+    "video_writer",
+    "write_video",
+]
 
 _Y = 0.0  # the motion plane
 _FRONT = -0.012  # overlays sit just in front of the prism's face (which is at y = -0.01)
@@ -41,7 +53,8 @@ class Overlays:
     gravity: bool = True
     goal_ghost: bool = True
     force_arrows: bool = True
-    force_scale: float = 0.012  # arrow length per weight of the object (m)
+    finger_markers: bool = True
+    force_scale: float = 0.008  # arrow length per weight of the object (m), at most 3 cm
 
     def draw(self, scene, env) -> None:
         """Append the overlay geoms for the env's current state to a ``mujoco.MjvScene``."""
@@ -51,46 +64,87 @@ class Overlays:
         u = env
         x, z, th = u.object_pose()
         com = np.array([x, z])
-        traj = u.trajectory
         if self.gravity:
             add.line(_world(com + [0, 0.09]), _world(com - [0, 0.12]), 0.0005, (0.2, 0.2, 0.2, 0.6))
         if self.goal_ghost:
             verts = u.polygon.vertices @ rotation_matrix(u.goal).T + com
             for a, b in zip(verts, np.roll(verts, -1, axis=0), strict=True):
                 add.line(_world(a, -0.013), _world(b, -0.013), 0.0007, (0.1, 0.6, 0.25, 0.45))
-        if traj is not None and (self.focus or self.lines_of_action):
-            pt = traj.at(u.elapsed)
-            seg = traj.plan.segments[pt.segment]
-            rotating = any(r.t0 <= u.elapsed <= r.t1 for r in traj.rotations)
-            frac = 0.0
-            for r in traj.rotations:
-                if r.t0 <= u.elapsed <= r.t1:
-                    frac = float(np.interp(u.elapsed, r.times, r.fractions))
-            if not rotating:
-                frac = 1.0 if u.elapsed > 0 else 0.0
-            focus_body = seg.focus_at_fraction(frac)
-            focus = com + rotation_matrix(th) @ focus_body
-            if self.lines_of_action:
-                contacts = seg.contacts(u.polygon, focus_body, 0.0) @ rotation_matrix(th).T + com
-                for c in contacts:
-                    add.line(_world(c), _world(focus), 0.0005, (0.85, 0.1, 0.1, 0.8))
-            if self.focus:
-                add.sphere(_world(focus, -0.014), 0.0022, (0.9, 0.1, 0.1, 1.0))
+        if self.focus or self.lines_of_action:
+            found = contact_focus(u.physics)
+            if found is not None:
+                focus, contacts = found
+                if self.lines_of_action:
+                    for p, n in contacts:
+                        # Along the contact's line of action, to the point nearest the focus.
+                        end = p + float((focus - p) @ n) * n
+                        add.line(_world(p), _world(end), 0.0005, (0.85, 0.1, 0.1, 0.8))
+                if self.focus:
+                    add.sphere(_world(focus, -0.014), 0.0022, (0.9, 0.1, 0.1, 1.0))
         if self.force_arrows:
             self._force_arrows(add, u)
+        if self.finger_markers:
+            # Each tip marked by a disc a little larger than the tip, in front of the object
+            # (the tip itself is a few pixels across): blue at a contact, grey when free.
+            touch = u.physics.touch
+            for j, (fx, fz) in enumerate(u.physics.finger_positions()):
+                rgba = (0.1, 0.3, 0.85, 1.0) if touch[j] > 0 else (0.5, 0.55, 0.65, 0.9)
+                add.sphere(np.array([fx, _FRONT - 0.004, fz]), 0.004, rgba)
 
     def _force_arrows(self, add, u) -> None:
         weight = u.physics.weight
         for _, pos, normal, force in u.physics.finger_contacts():
-            # The force on the object pushes from the finger into it, along the normal.
-            length = min(0.05, self.force_scale * force / weight)
+            # The force on the object acts at the contact, into the object along the normal.
+            length = min(0.03, self.force_scale * force / weight)
             if length < 1e-4:
                 continue
-            start = pos - normal * length
-            start[1] = end_y = _FRONT
-            end = pos.copy()
-            end[1] = end_y
-            add.arrow(start, end, 0.0018, (0.95, 0.55, 0.0, 1.0))
+            start = pos.copy()
+            end = pos + normal * length
+            start[1] = end[1] = _FRONT + 0.001  # behind the lines of action
+            add.arrow(start, end, 0.0014, (0.95, 0.55, 0.0, 0.85))
+
+
+def contact_focus(physics, min_share: float = 0.05):
+    """The force focus of the finger contacts in force, from the simulation: ``(focus,
+    [(point, normal), ...])`` in the world plane (m), or None when no finger pushes.
+
+    Contacts carrying at least ``min_share`` of the total normal force count. With two, the
+    focus is where their lines of action meet (paper sec. 2); with more (a hand-off) it is the
+    point of their resultant's line of action nearest to the force-weighted least-squares
+    meeting point of all their lines. Either way it lies on the resultant's line of action,
+    which in equilibrium is the line of gravity through the centre of mass.
+    """
+    found = [
+        (np.array([pos[0], pos[2]]), np.array([nrm[0], nrm[2]]), f)
+        for _, pos, nrm, f in physics.finger_contacts()
+        if f > 0
+    ]
+    total = sum(f for _, _, f in found)
+    found = [(p, n / np.linalg.norm(n), f) for p, n, f in found if f >= min_share * total]
+    if not found:
+        return None
+    resultant = sum(f * n for _, n, f in found)
+    com = physics.qpos[0:2].copy()
+    moment = sum(f * float(cross2(p - com, n)) for p, n, f in found)
+    r2 = float(resultant @ resultant)
+    if len(found) == 1 or r2 < 1e-18:
+        p, n, _ = found[0]
+        return p, [(p, n)]
+    # A point of the resultant's line of action: cross(q - com, R) = M.
+    on_line = com + (moment / r2) * np.array([resultant[1], -resultant[0]])
+    a = np.zeros((2, 2))
+    b = np.zeros(2)
+    for p, n, f in found:
+        proj = f * (np.eye(2) - np.outer(n, n))
+        a += proj
+        b += proj @ p
+    try:
+        meet = np.linalg.solve(a, b)
+    except np.linalg.LinAlgError:  # all lines parallel
+        meet = on_line
+    direction = resultant / math.sqrt(r2)
+    focus = on_line + float((meet - on_line) @ direction) * direction
+    return focus, [(p, n) for p, n, _ in found]
 
 
 DEFAULT_OVERLAYS = Overlays()
@@ -147,15 +201,11 @@ class _GeomAdder:
 
 def add_caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     """Draw caption lines in the top-left corner of an RGB frame (returns a new array)."""
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw
 
     img = Image.fromarray(frame)
     draw = ImageDraw.Draw(img)
-    size = max(12, frame.shape[0] // 28)
-    try:
-        font = ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1
-        font = ImageFont.load_default()
+    font = _font(max(12, frame.shape[0] // 28))
     y = 6
     for text in lines:
         box = draw.textbbox((8, y), text, font=font)
@@ -165,27 +215,76 @@ def add_caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(img)
 
 
+LEGEND = (
+    ("dot", (230, 25, 25), "force focus of the contacts in force"),
+    ("line", (215, 25, 25), "their lines of action"),
+    ("line", (50, 50, 50), "line of gravity through the COM"),
+    ("line", (255, 140, 0), "contact forces (8 mm per weight)"),
+    ("line", (25, 150, 65), "goal orientation"),
+    ("dot", (25, 75, 215), "finger at a contact (grey: free)"),
+)
+"""What the overlays' colours mean, drawn in the frame's lower left corner."""
+
+
+def add_legend(frame: np.ndarray, entries=LEGEND) -> np.ndarray:
+    """Draw a small colour legend in the lower left corner of an RGB frame (a new array)."""
+    from PIL import Image, ImageDraw
+
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img)
+    font = _font(max(10, frame.shape[0] // 40))
+    height = font.getbbox("Ag")[3] + 4
+    y = frame.shape[0] - 6 - height * len(entries)
+    width = max(draw.textlength(text, font=font) for *_, text in entries)
+    draw.rectangle((4, y - 4, 30 + width, frame.shape[0] - 4), fill=(255, 255, 255))
+    for mark, rgb, text in entries:
+        mid = y + height // 2
+        if mark == "dot":
+            draw.ellipse((11, mid - 4, 19, mid + 4), fill=rgb)
+        else:
+            draw.line((8, mid, 22, mid), fill=rgb, width=3)
+        draw.text((26, y), text, fill=(20, 20, 20), font=font)
+        y += height
+    return np.asarray(img)
+
+
+def _font(size: int):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1
+        return ImageFont.load_default()
+
+
 def caption_lines(env) -> list[str]:
-    """Time, orientation, goal and the active edge pair of the env."""
-    _, _, th = env.object_pose()
+    """Time, orientation and goal; the edges the fingers in force touch and the side of the
+    centre of mass their focus is on, read from the simulation (as the overlays are)."""
+    x, z, th = env.object_pose()
     lines = [
         f"t = {env.elapsed:5.2f} s   theta = {math.degrees(th):8.2f} deg   goal = {math.degrees(env.goal):.1f} deg"
     ]
-    traj = env.trajectory
-    if traj is not None:
-        pt = traj.at(env.elapsed)
-        seg = traj.plan.segments[pt.segment]
-        side = "below" if seg.side > 0 else "above"
-        lines.append(
-            f"support: edges {seg.edges}, focus {side} the COM   segment {pt.segment + 1}/{len(traj.plan.segments)}"
+    found = contact_focus(env.physics)
+    if found is not None:
+        focus, contacts = found
+        poly = env.polygon
+        rot = rotation_matrix(th)
+        # The edge a contact is on: the one whose line (offset by the tip) passes nearest.
+        edges = sorted(
+            {
+                int(np.argmin(np.abs(poly.normals @ (rot.T @ (p - [x, z])) + poly.distances)))
+                for p, _ in contacts
+            }
         )
+        side = "below" if focus[1] < z else "above"
+        lines.append(f"contacts on edges {tuple(edges)}, force focus {side} the COM")
     return lines
 
 
 def render_frame(
-    env, overlays: Overlays | None = DEFAULT_OVERLAYS, caption: bool = True
+    env, overlays: Overlays | None = DEFAULT_OVERLAYS, caption: bool = True, legend: bool = True
 ) -> np.ndarray:
-    """One RGB frame of the env with overlays and caption."""
+    """One RGB frame of the env with overlays, caption and (with overlays) their legend."""
     u = env.unwrapped
     if u.render_mode != "rgb_array":
         raise ValueError(
@@ -194,6 +293,8 @@ def render_frame(
     frame = u.render_with(overlays.draw if overlays is not None else None)
     if caption:
         frame = add_caption(frame, caption_lines(u))
+    if overlays is not None and legend:
+        frame = add_legend(frame)
     return frame
 
 
@@ -303,6 +404,8 @@ def record_video(
                     frames += 1
                 if terminated or truncated:
                     break
+            bar.total = steps  # the episode may end before the plan's expected time
+            bar.refresh()
         last = render_frame(env, overlays, caption)
         for _ in range(int(round(hold * real_fps))):
             writer.append_data(last)

@@ -317,7 +317,7 @@ class Plan:
         segs = self.segments
         if not segs:
             raise PlanValidationError("a plan has at least one segment")
-        self._check_fields()
+        _check_fields(self)
         if abs(segs[0].psi_start - self.start) > _PSI_TOL:
             raise PlanValidationError(
                 f"first segment starts at {segs[0].psi_start}, not at start {self.start}"
@@ -349,48 +349,6 @@ class Plan:
             self._check_segment_foci(j, seg, geom, samples)
             if seg.hand_off == "three_finger":
                 self._check_three_finger(j, segs[j - 1], seg)
-
-    def _check_fields(self) -> None:
-        """Every field well formed: known strategy, sides and hand-offs, finite numbers, edge
-        indices of the polygon."""
-        if self.strategy not in STRATEGIES:
-            raise PlanValidationError(
-                f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {self.strategy!r}"
-            )
-        numbers = {"start": self.start, "goal": self.goal, "finger_radius": self.finger_radius}
-        for name, v in numbers.items():
-            if not (isinstance(v, (int, float, np.number)) and math.isfinite(v)):
-                raise PlanValidationError(f"{name} must be a finite number, got {v!r}")
-        if self.finger_radius < 0:
-            raise PlanValidationError(f"finger_radius must be >= 0, got {self.finger_radius!r}")
-        n = self.polygon.n
-        for j, seg in enumerate(self.segments):
-            if seg.side not in (BELOW, ABOVE):
-                raise PlanValidationError(
-                    f"segment {j}: side must be BELOW (1) or ABOVE (-1), got {seg.side!r}"
-                )
-            if seg.hand_off not in HAND_OFF_KINDS:
-                raise PlanValidationError(
-                    f"segment {j}: hand_off must be one of {', '.join(map(repr, HAND_OFF_KINDS))}, "
-                    f"got {seg.hand_off!r}"
-                )
-            values = np.array([*seg.focus_start, *seg.focus_end, seg.psi_start, seg.psi_end], float)
-            if not np.isfinite(values).all():
-                raise PlanValidationError(
-                    f"segment {j}: foci and psi must be finite, got focus_start "
-                    f"{seg.focus_start}, focus_end {seg.focus_end}, psi {seg.psi_start}, {seg.psi_end}"
-                )
-            edges = tuple(seg.edges)
-            if len(edges) != 2 or not all(
-                isinstance(e, (int, np.integer)) and 0 <= e < n for e in edges
-            ):
-                raise PlanValidationError(
-                    f"segment {j}: edges must be two indices in [0, {n}), got {seg.edges!r}"
-                )
-            if seg.kept_edge is not None and seg.kept_edge not in edges:
-                raise PlanValidationError(
-                    f"segment {j}: kept_edge {seg.kept_edge!r} is not one of its edges {edges}"
-                )
 
     def _check_segment_foci(self, j: int, seg: Segment, geom: PairGeometry, samples: int) -> None:
         s = np.linspace(0.0, 1.0, samples)
@@ -518,6 +476,49 @@ class Plan:
 
     def __str__(self) -> str:
         return self.table()
+
+
+def _check_fields(plan: Plan) -> None:
+    """Every field well formed: known strategy, sides and hand-offs, finite numbers, edge
+    indices of the polygon."""
+    if plan.strategy not in STRATEGIES:
+        raise PlanValidationError(
+            f"strategy must be one of {', '.join(map(repr, STRATEGIES))}, got {plan.strategy!r}"
+        )
+    numbers = {"start": plan.start, "goal": plan.goal, "finger_radius": plan.finger_radius}
+    for name, v in numbers.items():
+        if not (isinstance(v, (int, float, np.number)) and math.isfinite(v)):
+            raise PlanValidationError(f"{name} must be a finite number, got {v!r}")
+    if plan.finger_radius < 0:
+        raise PlanValidationError(f"finger_radius must be >= 0, got {plan.finger_radius!r}")
+    n = plan.polygon.n
+    for j, seg in enumerate(plan.segments):
+        if seg.side not in (BELOW, ABOVE):
+            raise PlanValidationError(
+                f"segment {j}: side must be BELOW (1) or ABOVE (-1), got {seg.side!r}"
+            )
+        if seg.hand_off not in HAND_OFF_KINDS:
+            raise PlanValidationError(
+                f"segment {j}: hand_off must be one of {', '.join(map(repr, HAND_OFF_KINDS))}, "
+                f"got {seg.hand_off!r}"
+            )
+        values = np.array([*seg.focus_start, *seg.focus_end, seg.psi_start, seg.psi_end], float)
+        if not np.isfinite(values).all():
+            raise PlanValidationError(
+                f"segment {j}: foci and psi must be finite, got focus_start "
+                f"{seg.focus_start}, focus_end {seg.focus_end}, psi {seg.psi_start}, {seg.psi_end}"
+            )
+        edges = tuple(seg.edges)
+        if len(edges) != 2 or not all(
+            isinstance(e, (int, np.integer)) and 0 <= e < n for e in edges
+        ):
+            raise PlanValidationError(
+                f"segment {j}: edges must be two indices in [0, {n}), got {seg.edges!r}"
+            )
+        if seg.kept_edge is not None and seg.kept_edge not in edges:
+            raise PlanValidationError(
+                f"segment {j}: kept_edge {seg.kept_edge!r} is not one of its edges {edges}"
+            )
 
 
 def _in_closed_region(geom: PairGeometry, side: int, focus: np.ndarray) -> bool:

@@ -35,10 +35,15 @@ def test_bench_planner_tiny(tmp_path):
         tmp_path,
     )
     data = json.loads(out.read_text())
-    assert [r["n"] for r in data["rows"]] == [4, 8]
-    assert all(r["regions_ms"] > 0 and r["four_finger_ms"] > 0 for r in data["rows"])
-    assert data["rows"][1]["regions"] > data["rows"][0]["regions"]
-    assert "| 8 | 28 |" in res.stdout
+    assert set(data["families"]) == {"ellipse", "near-regular"}
+    assert data["env_step_us"] > 0
+    for family in data["families"].values():
+        rows = family["rows"]
+        assert [r["n"] for r in rows] == [4, 8]
+        assert all(r["regions_ms"] > 0 and r["four_finger_ms"] > 0 for r in rows)
+        assert rows[1]["regions"] > rows[0]["regions"]
+    assert res.stdout.count("| 8 | 28 |") == 2  # a row per family
+    assert "env steps" in res.stdout
 
 
 def test_bench_planner_rejects_bad_sizes(tmp_path):

@@ -260,3 +260,29 @@ def test_a_new_polygon_renders_as_with_a_fresh_context():
     np.testing.assert_array_equal(a, b)
     kept.close()
     fresh.close()
+
+
+def test_the_drawn_focus_lies_on_the_line_of_gravity_in_every_phase():
+    """The overlay's focus comes from the contacts in force (contact_focus): through the whole
+    default rotation, hand-offs included, it stays on the vertical through the COM."""
+    from stable_support.envs import ScriptedPlanPolicy
+    from stable_support.envs.video import contact_focus
+
+    env = gym.make("StableSupport/Rotate-v0")
+    obs, _ = env.reset(seed=0)
+    u, policy = env.unwrapped, ScriptedPlanPolicy(env)
+    off, in_hand_off = [], []
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        focus, contacts = contact_focus(u.physics)
+        off.append(abs(focus[0] - u.physics.qpos[0]))
+        in_hand_off.append(any(t0 <= u.elapsed <= t1 for t0, t1, *_ in u.trajectory.holds))
+        if terminated or truncated:
+            break
+    off, in_hand_off = np.array(off), np.array(in_hand_off)
+    assert info["termination"] == "success"
+    assert in_hand_off.sum() > 50  # the hand-offs are covered
+    for phase in (in_hand_off, ~in_hand_off):
+        assert np.median(off[phase]) < 1e-3  # m
+        assert np.percentile(off[phase], 98) < 2e-3
+    assert off.max() < 0.01  # contact transients only
