@@ -51,11 +51,43 @@ def _draw_polygon(ax, poly: ConvexPolygon) -> None:
     ax.plot([0], [0], marker="+", color="black", ms=8, zorder=5)
 
 
-def _square_axes(ax, lim: float) -> None:
+def _square_axes(ax, lim: float, labels: tuple[bool, bool] = (True, True)) -> None:
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
-    ax.tick_params(labelsize=6)
+    ax.tick_params(labelsize=7)
+    if labels[0]:
+        ax.set_xlabel("x (mm)", fontsize=8)
+    if labels[1]:
+        ax.set_ylabel("y (mm)", fontsize=8)
+
+
+def _deg_range(lo: float, hi: float) -> str:
+    """A psi interval (rad) in degrees, both ends in [0, 360)."""
+    a, b = math.degrees(lo) % 360, math.degrees(hi) % 360
+    return f"{a:.0f}-{b:.0f} deg" + (" (through 0)" if b < a else "")
+
+
+def _limit(poly: ConvexPolygon, regions) -> float:
+    """Half-width (mm) of a panel: the polygon and its regions, at most three circumradii
+    (regions of nearly parallel edges reach far; they are clipped there)."""
+    reach = max([poly.circumradius] + [float(np.abs(r.outline).max()) for r in regions])
+    return 1000 * min(3.0 * poly.circumradius, 1.1 * reach, max(1.25 * poly.circumradius, reach))
+
+
+def _region_legend(fig, plt) -> None:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(color=_BELOW_COLOR, alpha=0.5, label="region, focus below the COM"),
+        Patch(color=_ABOVE_COLOR, alpha=0.5, label="region, focus above the COM"),
+        Line2D([], [], color=_BELOW_COLOR, ls=":", label="stability circle (eq. 16)"),
+        Line2D([], [], color="#555555", ls="--", lw=0.8, label="equilibrium cone (eq. 13)"),
+        Line2D([], [], color="black", lw=2.5, label="contact edges"),
+        Line2D([], [], color="black", marker="+", ls="", label="centre of mass"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
 
 
 def _draw_region(ax, region, **kw) -> None:
@@ -78,14 +110,14 @@ def plot_regions(
     pairs = sorted({r.edges for r in regions})
     cols = min(max_cols, max(1, len(pairs)))
     rows = max(1, math.ceil(len(pairs) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * rows), squeeze=False)
-    lim = 1.25 * poly.circumradius * 1000
+    fig, axes = plt.subplots(rows, cols, figsize=(2.9 * cols, 3.5 * rows + 0.9), squeeze=False)
     for ax in axes.ravel():
         ax.set_axis_off()
-    for ax, edges in zip(axes.ravel(), pairs, strict=False):
+    for k, (ax, edges) in enumerate(zip(axes.ravel(), pairs, strict=False)):
         ax.set_axis_on()
         _draw_polygon(ax, poly)
         regs = [r for r in regions if r.edges == edges]
+        lim = _limit(poly, regs)
         geom = regs[0].geometry
         for j, e in enumerate(edges):
             a, b = poly.edge_endpoints(e)
@@ -111,47 +143,79 @@ def plot_regions(
         ax.add_patch(plt.Circle(c, rad, fill=False, ls=":", color=_BELOW_COLOR, lw=1.0, zorder=3))
         for r in regs:
             _draw_region(ax, r)
-        spans = ", ".join(
-            f"{math.degrees(r.psi[0]):.0f}-{math.degrees(r.psi[1]):.0f}" for r in regs
+        spans = "\n".join(
+            f"{'below' if r.side == BELOW else 'above'}: psi {_deg_range(*r.psi)}" for r in regs
         )
-        ax.set_title(f"edges {edges}\npsi {spans} deg", fontsize=8)
-        _square_axes(ax, lim)
+        ax.set_title(f"edges {edges}\n{spans}", fontsize=8)
+        _square_axes(ax, _limit(poly, regs), (True, k % cols == 0))
     fig.suptitle(
-        f"Permissible force-focus regions of {poly.name or 'the polygon'} (mm, body frame)\n"
-        "blue: focus above the COM; orange: below it, inside the dotted stability circle; dashed: equilibrium cone",
-        fontsize=9,
+        f"Permissible force-focus regions of {poly.name or 'the polygon'}, body frame"
+        + (f", {finger_radius * 1e3:g} mm tips" if finger_radius else ", point contacts"),
+        fontsize=10,
     )
-    fig.tight_layout()
+    _region_legend(fig, plt)
+    fig.tight_layout(rect=(0, 0.9 / (3.5 * rows + 0.9), 1, 1))
     return fig
 
 
-def plot_graph(poly: ConvexPolygon, finger_radius: float = 0.0, include_boundaries: bool = False):
-    """The four-finger planning graph: each node's psi interval as a bar, arcs as overlaps."""
+def plot_graph(
+    poly: ConvexPolygon,
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+    plan: Plan | None = None,
+):
+    """The four-finger planning graph (Fig. 9): each node's psi interval as a bar, each arc a
+    vertical join where two intervals overlap (dashed: a shared end point only); ``plan``'s
+    nodes and hand-offs are highlighted."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     plt = pyplot()
     graph = four_finger_graph(poly, finger_radius, include_boundaries)
     nodes = sorted(range(len(graph.nodes)), key=lambda i: graph.nodes[i].psi[0])
     row = {idx: k for k, idx in enumerate(nodes)}
-    fig, ax = plt.subplots(figsize=(8, 0.32 * len(nodes) + 1.5))
+    used = set() if plan is None else {tuple(s.edges) for s in plan.segments}
+    fig, ax = plt.subplots(figsize=(8, 0.34 * len(nodes) + 1.9))
     for idx in nodes:
         node = graph.nodes[idx]
         lo, hi = (math.degrees(x) for x in node.psi)
+        color = "#c0392b" if node.edges in used else _ABOVE_COLOR
         for shift in (0, -360):
-            ax.barh(row[idx], hi - lo, left=lo + shift, height=0.6, color=_ABOVE_COLOR, alpha=0.7)
+            ax.barh(row[idx], hi - lo, left=lo + shift, height=0.6, color=color, alpha=0.75)
     for a, b, overlap in graph.arcs:
-        style = "-" if overlap > 0 else "--"
         na, nb = graph.nodes[a], graph.nodes[b]
         x = math.degrees(max(na.psi[0], nb.psi[0]) % (2 * math.pi))
-        ax.plot([x, x], [row[a], row[b]], style, color="#444444", lw=0.6, alpha=0.6)
+        style = {"ls": "-", "lw": 1.4} if overlap > 0 else {"ls": (0, (2, 2)), "lw": 1.4}
+        ax.plot([x, x], [row[a], row[b]], color="#333333", alpha=0.7, **style)
+    if plan is not None:
+        for seg in plan.segments[1:]:
+            x = math.degrees(seg.psi_start) % 360
+            ax.axvline(x, color="#c0392b", lw=1.0, ls=":")
     ax.set_yticks(range(len(nodes)))
-    ax.set_yticklabels([str(graph.nodes[i].edges) for i in nodes], fontsize=7)
+    ax.set_yticklabels([str(graph.nodes[i].edges) for i in nodes], fontsize=8)
+    ax.set_ylabel("node: edge pair (i, k)", fontsize=9)
     ax.set_xlim(0, 360)
-    ax.set_xlabel("psi (deg)")
+    ax.set_xticks(range(0, 361, 45))
+    ax.set_xlabel("body orientation psi (deg)", fontsize=9)
+    ax.grid(axis="x", color="#dddddd", lw=0.5)
     ax.set_title(
-        f"Four-finger planning graph: {len(graph.nodes)} nodes, {len(graph.arcs)} arcs\n"
-        "(lines join overlapping intervals; dashed: shared end point only)",
-        fontsize=9,
+        f"Four-finger planning graph of {poly.name or 'the polygon'}: {len(graph.nodes)} nodes, "
+        f"{len(graph.arcs)} arcs",
+        fontsize=10,
     )
-    fig.tight_layout()
+    handles = [
+        Patch(color=_ABOVE_COLOR, alpha=0.75, label="node: psi interval of a stable support"),
+        Line2D([], [], color="#333333", lw=1.4, label="arc: intervals overlap"),
+        Line2D([], [], color="#333333", lw=1.4, ls=(0, (2, 2)), label="arc: shared end point only"),
+    ]
+    if plan is not None:
+        handles += [
+            Patch(color="#c0392b", alpha=0.75, label="node on the plan"),
+            Line2D([], [], color="#c0392b", ls=":", label="the plan's hand-offs"),
+        ]
+    height = 0.34 * len(nodes) + 1.9
+    fig.legend(handles=handles, fontsize=7, loc="lower center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0.55 / height, 1, 1))
     return fig
 
 
@@ -165,9 +229,14 @@ def plot_orientations(
     ax = fig.add_subplot(projection="polar")
     pairs = sorted({r.edges for r in regions})
     for k, edges in enumerate(pairs):
+        radius = 1.0 + 0.08 * k
         for r in (r for r in regions if r.edges == edges):
             t = np.linspace(r.psi[0], r.psi[1], 60)
-            ax.plot(t, np.full_like(t, 1.0 + 0.08 * k), color=_ABOVE_COLOR, lw=2)
+            ax.plot(t, np.full_like(t, radius), color=_ABOVE_COLOR, lw=2)
+            mid = 0.5 * (r.psi[0] + r.psi[1])
+            ax.text(
+                mid, radius + 0.035, f"{edges[0]},{edges[1]}", fontsize=6, ha="center", va="center"
+            )
     outer = 1.0 + 0.08 * len(pairs) + 0.15
     for lo, hi in supportable_orientations(
         poly, finger_radius, include_boundaries, regions=regions
@@ -178,14 +247,31 @@ def plot_orientations(
     for lo, hi in gaps:
         t = np.linspace(lo, max(hi, lo + 1e-3), 50)
         ax.plot(t, np.full_like(t, outer), color="#d62728", lw=6)
-    ax.set_theta_zero_location("N")
-    ax.set_theta_direction(-1)
+    # psi grows counter-clockwise from the x axis, as theta does in the simulation.
+    ax.set_theta_zero_location("E")
+    ax.set_theta_direction(1)
     ax.set_yticks([])
+    ax.set_ylim(0, outer + 0.1)
+    points = sum(1 for lo, hi in gaps if hi - lo < 1e-9)
     ax.set_title(
-        "Supportable orientations psi (deg)\n"
-        f"per edge pair (blue), union (green), gaps (red: {len(gaps)})",
+        f"Supportable orientations psi of {poly.name or 'the polygon'} (deg, counter-clockwise)",
         fontsize=9,
     )
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color=_ABOVE_COLOR, lw=2, label="one edge pair (labelled i,k)"),
+        Line2D([], [], color="#2a9d4b", lw=4, label="union: supportable"),
+        Line2D(
+            [],
+            [],
+            color="#d62728",
+            lw=6,
+            label=f"unsupportable: {len(gaps) - points} range(s), {points} single orientation(s)",
+        ),
+    ]
+    fig.legend(handles=handles, loc="lower center", fontsize=7, ncol=1, frameon=False)
+    fig.subplots_adjust(bottom=0.16)
     return fig
 
 
@@ -197,8 +283,11 @@ def plot_plan(plan: Plan):
     n = len(plan.segments)
     cols = min(4, n)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows), squeeze=False)
-    lim = 1.25 * poly.circumradius * 1000
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows + 0.4), squeeze=False)
+    lim = _limit(
+        poly,
+        [r for r in regions if (r.edges, r.side) in {(s.edges, s.side) for s in plan.segments}],
+    )
     for ax in axes.ravel():
         ax.set_axis_off()
     for j, (ax, seg) in enumerate(zip(axes.ravel(), plan.segments, strict=False)):
@@ -220,10 +309,11 @@ def plot_plan(plan: Plan):
         )
         ax.plot(*f0, "o", color="#b30000", ms=3, zorder=6)
         ax.set_title(
-            f"{j + 1}. edges {seg.edges}: {math.degrees(seg.psi_start):.0f} -> {math.degrees(seg.psi_end):.0f} deg",
+            f"{j + 1}. edges {seg.edges}, focus {'below' if seg.side == BELOW else 'above'}\n"
+            f"psi {math.degrees(seg.psi_start):.0f} -> {math.degrees(seg.psi_end):.0f} deg",
             fontsize=8,
         )
-        _square_axes(ax, lim)
+        _square_axes(ax, lim, (j // cols == rows - 1 or j + cols >= n, j % cols == 0))
     fig.suptitle(
         f"{plan.strategy.replace('_', '-')} plan {math.degrees(plan.start):.0f} -> {math.degrees(plan.goal):.0f} deg: "
         "focus paths (red) in their regions, mm",
@@ -241,7 +331,7 @@ def save_figures(plan: Plan, out_dir: str | Path, prefix: str = "") -> list[Path
     poly = plan.polygon
     figs = {
         "regions": plot_regions(poly, plan.finger_radius, plan.include_boundaries),
-        "graph": plot_graph(poly, plan.finger_radius, plan.include_boundaries),
+        "graph": plot_graph(poly, plan.finger_radius, plan.include_boundaries, plan=plan),
         "orientations": plot_orientations(poly, plan.finger_radius, plan.include_boundaries),
         "plan": plot_plan(plan),
     }
