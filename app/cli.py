@@ -36,6 +36,7 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 MAX_FINGER_RADIUS_MM = 50.0  # the env's bound (0.05 m)
 FPS_RANGE = (1.0, 240.0)
 DEFAULT_MAX_TURNS = 2.0  # as the env's max_turns
+DEFAULT_TIP_MM = 3.0  # every command, as the env's finger_radius (0: the paper's point contacts)
 
 
 def _polygon_arg(text: str) -> ConvexPolygon:
@@ -52,7 +53,12 @@ def _polygon_arg(text: str) -> ConvexPolygon:
         try:
             return ConvexPolygon(verts)
         except InvalidPolygonError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+            hint = (
+                "; quote the vertex list so that it is one argument: --polygon '0,0 0.1,0 0,0.1'"
+                if len(verts) < 3
+                else ""
+            )
+            raise argparse.ArgumentTypeError(f"{exc}{hint}") from None
     raise argparse.ArgumentTypeError(
         f"unknown polygon {text!r}; use one of {', '.join(polygon_names())} or vertices as 'x0,y0 x1,y1 ...' in metres"
     )
@@ -94,9 +100,18 @@ def format_regions(
     gaps = unsupportable_orientations(poly, finger_radius, include_boundaries, regions=regions)
     lines.append("")
     lines.append("supportable orientations (deg): " + ", ".join(_deg(iv) for iv in sup))
+    ranges = [(a, b) for a, b in gaps if b - a > 1e-9]
+    points = [a for a, b in gaps if b - a <= 1e-9]
     lines.append(
-        "unsupportable orientations (deg): "
-        + (", ".join(f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}]" for a, b in gaps) or "none")
+        "unsupportable ranges (deg): "
+        + (
+            ", ".join(f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}]" for a, b in ranges)
+            or "none"
+        )
+    )
+    lines.append(
+        "single unsupportable orientations (deg; passable with --include-boundaries): "
+        + (", ".join(f"{math.degrees(a):.2f}" for a in points) or "none")
     )
     return "\n".join(lines)
 
@@ -223,7 +238,8 @@ def _polygon_args(p: argparse.ArgumentParser, radius: float) -> None:
         "--finger-radius",
         type=float,
         default=radius,
-        help=f"tip radius in mm, 0 to {MAX_FINGER_RADIUS_MM:g} (default {radius:g})",
+        help=f"tip radius in mm, 0 (the paper's point contacts) to {MAX_FINGER_RADIUS_MM:g} "
+        f"(default {radius:g}, as the env's)",
     )
     p.add_argument(
         "--include-boundaries",
@@ -272,14 +288,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stable-support",
         description="Stably supported rotations of a planar polygon with two frictionless contacts "
-        "(Abell & Erdmann), planned and executed in MuJoCo. Angles in degrees, lengths in mm.",
+        "(Abell & Erdmann), planned and executed in MuJoCo. Angles in degrees, the tip radius in "
+        "mm, polygon vertices in metres.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
     demo = sub.add_parser(
         "demo", help="the default polygon's Fig. 12-like rotation: video, figures and a summary"
     )
-    _polygon_args(demo, 3.0)
+    _polygon_args(demo, DEFAULT_TIP_MM)
     _task_args(demo)
     _render_args(demo)
     demo.add_argument(
@@ -288,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(func=_cmd_demo)
 
     plan = sub.add_parser("plan", help="plan a rotation and print it")
-    _polygon_args(plan, 0.0)
+    _polygon_args(plan, DEFAULT_TIP_MM)
     _task_args(plan)
     plan.add_argument("--json", action="store_true", help="print the plan as JSON")
     plan.set_defaults(func=_cmd_plan)
@@ -296,12 +313,12 @@ def build_parser() -> argparse.ArgumentParser:
     regions = sub.add_parser(
         "regions", help="table of a polygon's permissible regions (and a figure with --out)"
     )
-    _polygon_args(regions, 0.0)
+    _polygon_args(regions, DEFAULT_TIP_MM)
     regions.add_argument("--out", help="also write the regions figure (PNG)")
     regions.set_defaults(func=_cmd_regions)
 
     figures = sub.add_parser("figures", help="write the paper-style figures for a rotation")
-    _polygon_args(figures, 0.0)
+    _polygon_args(figures, DEFAULT_TIP_MM)
     _task_args(figures)
     figures.add_argument(
         "--out", default=".", help="output directory (default: the working directory)"
@@ -309,7 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
     figures.set_defaults(func=_cmd_figures)
 
     video = sub.add_parser("video", help="render a planned rotation executed in MuJoCo")
-    _polygon_args(video, 3.0)
+    _polygon_args(video, DEFAULT_TIP_MM)
     _task_args(video)
     _render_args(video)
     video.add_argument(
@@ -318,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     video.set_defaults(func=_cmd_video)
 
     export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
-    _polygon_args(export, 3.0)
+    _polygon_args(export, DEFAULT_TIP_MM)
     export.add_argument(
         "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
     )

@@ -21,7 +21,7 @@ import shapely
 from .checks import check_bool
 from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
-from .regions import ABOVE, BELOW, PairGeometry, pair_geometry
+from .regions import ABOVE, BELOW, PairGeometry, Side, pair_geometry
 
 __all__ = [
     "HAND_OFF_KINDS",
@@ -154,7 +154,7 @@ class Segment:
         kept = d.get("kept_edge")
         return cls(
             edges=_field(d, "edges", int, 2),
-            side=_field(d, "side", int),
+            side=_side(_field(d, "side", int)),
             focus_start=_field(d, "focus_start", float, 2),
             focus_end=_field(d, "focus_end", float, 2),
             psi_start=_field(d, "psi_start", float),
@@ -162,6 +162,11 @@ class Segment:
             hand_off=_field(d, "hand_off", str),
             kept_edge=None if kept is None else _field(d, "kept_edge", int),
         )
+
+
+def _side(value: int):
+    """A side read from JSON as a ``Side`` (other values are kept for ``validate`` to name)."""
+    return Side(value) if value in (BELOW, ABOVE) else value
 
 
 def _field(d: dict, name: str, kind: type, length: int | None = None):

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
+from enum import IntEnum
 from functools import cached_property
 
 import numpy as np
@@ -41,6 +42,7 @@ from .polygon import ConvexPolygon
 __all__ = [
     "ABOVE",
     "BELOW",
+    "Side",
     "PairGeometry",
     "Region",
     "equilibrium_orientation",
@@ -54,10 +56,25 @@ __all__ = [
     "unsupportable_orientations",
 ]
 
-BELOW = 1
-"""``Region.side`` of foci on the gravity side of the centre of mass (``r > 0`` in eq. 12)."""
-ABOVE = -1
-"""``Region.side`` of foci on the side opposite gravity (``r < 0`` in eq. 12)."""
+
+class Side(IntEnum):
+    """A region's side of the centre of mass: the sign of ``r`` in eq. 12. An ``int`` (+1 or
+    -1, as the equations use it) that prints as ``below`` or ``above``."""
+
+    BELOW = 1
+    """Foci on the gravity side of the centre of mass (``r > 0``)."""
+    ABOVE = -1
+    """Foci on the side opposite gravity (``r < 0``)."""
+
+    def __str__(self) -> str:
+        return self.name.lower()
+
+    def __repr__(self) -> str:
+        return f"Side.{self.name}"
+
+
+BELOW = Side.BELOW
+ABOVE = Side.ABOVE
 
 # Segments of the inscribed polygon that draws a whole stability circle.
 _CIRCLE_SEGMENTS = 1024

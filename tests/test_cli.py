@@ -6,11 +6,32 @@ import pytest
 from stable_support.app.cli import main
 
 
-def test_regions_of_the_gap_triangle_lists_gaps(capsys):
-    assert main(["regions", "--polygon", "triangle_gaps"]) == 0
+def test_regions_of_the_gap_triangle_lists_ranges_and_single_gaps_apart(capsys):
+    assert main(["regions", "--polygon", "triangle_gaps", "--finger-radius", "0"]) == 0
     out = capsys.readouterr().out
-    gaps = out.split("unsupportable orientations (deg): ")[1]
-    assert "[210.9" in gaps
+    ranges = out.split("unsupportable ranges (deg): ")[1].splitlines()[0]
+    points = out.split("single unsupportable orientations (deg")[1].splitlines()[0]
+    assert ranges.startswith("[210.94, 228.87], [353.57, 360.00]")
+    assert "164.05" in points and "164.05" not in ranges
+    assert "below" in out and "above" in out  # sides print as words
+
+
+def test_every_command_defaults_to_the_envs_tip_radius():
+    import stable_support.envs  # noqa: F401
+    from stable_support.app.cli import build_parser
+    from stable_support.envs import RotateConfig
+
+    parser = build_parser()
+    defaults = {name: sub.get_default("finger_radius") for name, sub in parser.subcommands.items()}
+    assert set(defaults) == {"demo", "plan", "regions", "figures", "video", "export-xml"}
+    assert set(defaults.values()) == {RotateConfig().finger_radius * 1000}
+
+
+def test_an_unquoted_vertex_list_says_to_quote_it(capsys):
+    with pytest.raises(SystemExit):
+        main(["regions", "--polygon", "0,0", "1,0", "0,1"])
+    err = capsys.readouterr().err
+    assert "at least 3 vertices, got 1" in err and "quote the vertex list" in err
 
 
 def test_vertices_on_the_command_line(capsys):
