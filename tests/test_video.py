@@ -286,3 +286,32 @@ def test_the_drawn_focus_lies_on_the_line_of_gravity_in_every_phase():
         assert np.median(off[phase]) < 1e-3  # m
         assert np.percentile(off[phase], 98) < 2e-3
     assert off.max() < 0.01  # contact transients only
+
+
+def test_figures_are_labelled_in_mm_and_degrees_in_range():
+    """Region panels have mm axes, psi ranges by side within [0, 360) and a legend; the graph
+    names its axes and highlights the plan; the polar plot turns counter-clockwise from x."""
+    import math
+    import re
+
+    from stable_support.app.figures import plot_graph, plot_orientations, plot_regions, pyplot
+    from stable_support.planner import ConvexPolygon, plan_rotation
+
+    poly = ConvexPolygon.from_name("fig12_body")
+    fig = plot_regions(poly, 0.003)
+    panels = [ax for ax in fig.axes if ax.axison]
+    assert len(panels) == 10 and all(ax.get_xlabel() == "x (mm)" for ax in panels)
+    degrees = [int(v) for ax in panels for v in re.findall(r"(\d+)-(?:\d+) deg", ax.get_title())]
+    assert degrees and max(degrees) < 360
+    assert all("below" in ax.get_title() or "above" in ax.get_title() for ax in panels)
+    assert fig.legends and len(fig.legends[0].get_texts()) == 6
+    plan = plan_rotation(poly, math.radians(-45), math.pi, finger_radius=0.003)
+    graph = plot_graph(poly, 0.003, plan=plan)
+    ax = graph.axes[0]
+    assert ax.get_ylabel() == "node: edge pair (i, k)" and "psi (deg)" in ax.get_xlabel()
+    labels = [t.get_text() for t in graph.legends[0].get_texts()]
+    assert "node on the plan" in labels and "arc: shared end point only" in labels
+    polar = plot_orientations(poly, 0.003).axes[0]
+    assert polar.get_theta_direction() == 1 and polar.get_theta_offset() == 0.0
+    for f in (fig, graph, polar.figure):
+        pyplot().close(f)
