@@ -25,7 +25,7 @@
   <worldbody>
     <geom name="floor" size="1 1 0.01" pos="0 0 -0.2" type="plane" contype="2" conaffinity="0" material="floor"/>
     <geom name="backdrop" size="0.6 0.005 0.5" pos="0 0.12 0" type="box" contype="0" conaffinity="0" group="1" material="backdrop"/>
-    <camera name="front" quat="0.707107 0.707107 0 0" pos="0 -0.4 -0.01" fovy="40"/>
+    <camera name="front" quat="0.707107 0.707107 0 0" pos="0 -0.273266 -0.01" fovy="40"/>
     <light name="key" pos="0.3 -0.6 0.6" dir="-0.333333 0.666667 -0.666667" diffuse="0.6 0.6 0.6"/>
     <light name="fill" castshadow="false" pos="-0.4 -0.5 0.3" dir="0.565685 0.707107 -0.424264" diffuse="0.3 0.3 0.3"/>
     <body name="object" simple="false">
