@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -570,6 +571,12 @@ def _explain(poly, regions, start, goal, strategy, closed, direction_note="") ->
     )
 
 
+_GRAPH_CACHE: OrderedDict = OrderedDict()
+_GRAPH_CACHE_SIZE = 32
+"""Planning graphs of the cached regions (``plan_rotation`` without ``regions``), by the same
+value key and the strategy: a random task plans several rotations of one polygon."""
+
+
 def check_rotation_length(
     rotation: float, max_turns: float, name: str = "goal - start", angles: dict | None = None
 ) -> None:
@@ -641,14 +648,22 @@ def plan_rotation(
     if direction is None:  # the other directions turn by less than one turn
         check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
     closed = check_bool("include_boundaries", include_boundaries)
+    key = None
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
-    if strategy == "four_finger":
-        graph = four_finger_graph(poly, finger_radius, closed, regions)
-        solve = lambda s, g: _four_finger_plan(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731
+        key = (poly.vertices.tobytes(), float(finger_radius), closed, max_force_ratio, strategy)
+    graph = _GRAPH_CACHE.get(key) if key is not None else None
+    if graph is None:
+        build = four_finger_graph if strategy == "four_finger" else three_finger_graph
+        graph = build(poly, finger_radius, closed, regions)
+        if key is not None:
+            _GRAPH_CACHE[key] = graph
+            if len(_GRAPH_CACHE) > _GRAPH_CACHE_SIZE:
+                _GRAPH_CACHE.popitem(last=False)
     else:
-        graph3 = three_finger_graph(poly, finger_radius, closed, regions)
-        solve = lambda s, g: _three_finger_plan(poly, graph3, s, g, float(finger_radius), closed)  # noqa: E731
+        _GRAPH_CACHE.move_to_end(key)
+    search = _four_finger_plan if strategy == "four_finger" else _three_finger_plan
+    solve = lambda s, g: search(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731
 
     if direction is None:
         plan = solve(start, goal)
