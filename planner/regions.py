@@ -652,9 +652,11 @@ def clear_region_cache() -> None:
     """Forget the cached regions (``permissible_regions`` then computes afresh: benchmarks
     time it so)."""
     _REGION_CACHE.clear()
+    _PAIR_CACHE.clear()
 
 
 _REGION_CACHE: OrderedDict = OrderedDict()
+_PAIR_CACHE: OrderedDict = OrderedDict()  # region_of's
 _REGION_CACHE_SIZE = 64
 """Regions are cached by value (the body-frame vertices and the settings): a random task
 plans several rotations of one polygon, and a plan's margins need its regions again. Regions
@@ -694,9 +696,24 @@ def region_of(
     include_boundaries: bool = False,
 ) -> Region | None:
     """The permissible region of one edge pair on one side, without a force bound: the region
-    ``permissible_regions`` lists for them (None where there is none)."""
+    ``permissible_regions`` lists for them (None where there is none). Cached by value, as
+    the regions are."""
+    key = (
+        poly.vertices.tobytes(),
+        tuple(edges),
+        int(side),
+        float(finger_radius),
+        bool(include_boundaries),
+    )
+    if key in _PAIR_CACHE:
+        _PAIR_CACHE.move_to_end(key)
+        return _PAIR_CACHE[key]
     geom = pair_geometry(poly, edges, finger_radius)
-    return _region(geom, side, bool(include_boundaries), 2.0 * poly.circumradius)
+    region = _region(geom, side, bool(include_boundaries), 2.0 * poly.circumradius)
+    _PAIR_CACHE[key] = region
+    if len(_PAIR_CACHE) > 16 * _REGION_CACHE_SIZE:
+        _PAIR_CACHE.popitem(last=False)
+    return region
 
 
 def _as_focus(focus: object) -> np.ndarray:
