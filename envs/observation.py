@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["PARTS", "ObservationLayout", "ObservationWriter"]
+__all__ = ["GOAL_PARTS", "PARTS", "ObservationLayout", "ObservationWriter"]
 
 PARTS = (
     # name, size (per finger where marked n), low, high, unit, meaning
@@ -37,13 +37,21 @@ PARTS = (
 )
 
 
+GOAL_PARTS = ("goal", "angle_error")
+"""The parts that depend on the goal: left out of a goal env's ``observation`` (the goal is in
+``desired_goal`` there, so that relabelled goals never contradict the observation)."""
+
+
 @dataclass(frozen=True)
 class ObservationLayout:
     """Named slices of the flat observation for ``n_fingers`` fingers and, where
-    ``max_vertices > 0``, a padded polygon block at the end (RotateRandom-v0)."""
+    ``max_vertices > 0``, a padded polygon block at the end (RotateRandom-v0). With
+    ``with_goal=False`` the ``GOAL_PARTS`` are left out (their attributes are None)."""
 
     n_fingers: int
     max_vertices: int = 0
+    goal: object = None  # the goal parts' slices; None where ``with_goal`` is False
+    with_goal: bool = True
 
     def _sizes(self) -> list[tuple[str, int, float, float]]:
         n, v = self.n_fingers, self.max_vertices
@@ -52,9 +60,12 @@ class ObservationLayout:
             (name, scale.get(size, size), lo, hi)  # type: ignore[arg-type]
             for name, size, lo, hi, _, _ in PARTS
             if scale.get(size, size)  # the vertex block is absent without max_vertices
+            and (self.with_goal or name not in GOAL_PARTS)
         ]
 
     def __post_init__(self):
+        for name in GOAL_PARTS:
+            object.__setattr__(self, name, None)
         start = 0
         for name, size, _, _ in self._sizes():
             object.__setattr__(self, name, slice(start, start + size) if size > 1 else start)
@@ -91,7 +102,8 @@ class ObservationWriter:
     def set_episode(self, goal: float, finger_speed: float, dt: float, polygon=None) -> None:
         lay, o = self.layout, self.buf
         self.goal = goal
-        o[lay.goal] = math.sin(goal), math.cos(goal)
+        if lay.goal is not None:
+            o[lay.goal] = math.sin(goal), math.cos(goal)
         o[lay.finger_speed], o[lay.control_period] = finger_speed, dt
         if lay.max_vertices and polygon is not None:
             o[lay.vertices] = 0.0
@@ -108,5 +120,6 @@ class ObservationWriter:
         o[lay.angular_velocity] = physics.qvel[2]
         physics.finger_offsets(self._fingers)
         o[lay.forces] = physics.touch
-        o[lay.angle_error] = self.goal - th
+        if lay.angle_error is not None:
+            o[lay.angle_error] = self.goal - th
         return o.copy()

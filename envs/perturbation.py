@@ -75,4 +75,5 @@ class ExecutionNoise:
         s, c = obs[layout.orientation]
         th = math.atan2(s, c) + d_th
         obs[layout.orientation] = math.sin(th), math.cos(th)
-        obs[layout.angle_error] -= d_th
+        if layout.angle_error is not None:
+            obs[layout.angle_error] -= d_th

@@ -174,6 +174,7 @@ class ScriptedPlanPolicy:
         self._guard = _HandOffGuard(self.env)
         self._waiting = False
         self._applied = np.zeros(2)
+        self._theta = float(self.env.start)
 
     @property
     def clock(self) -> float:
@@ -188,7 +189,12 @@ class ScriptedPlanPolicy:
     def _observe(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         """Observed orientation (rad), COM (world, m) and finger tips minus COM (n, 2)."""
         lay = self.env.layout
-        theta = self.env.goal - float(obs[lay.angle_error])
+        if lay.angle_error is not None:
+            theta = self.env.goal - float(obs[lay.angle_error])
+        else:  # a goal env's observation: unwrap sin and cos near the last orientation
+            s, c = obs[lay.orientation]
+            theta = self._theta + math.remainder(math.atan2(s, c) - self._theta, 2 * math.pi)
+        self._theta = theta
         return theta, np.asarray(obs[lay.com], dtype=float), obs[lay.fingers].reshape(-1, 2)
 
     def _edges_in_contact(self, pt) -> dict[int, int]:

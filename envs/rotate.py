@@ -139,6 +139,7 @@ class StableSupportRotateEnv(gym.Env):
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    _goal_in_observation = True  # the goal env keeps it out (see ObservationLayout)
 
     def __init__(self, **kwargs: Any):
         base, _ = split_kwargs(type(self).__name__, kwargs, None)
@@ -163,7 +164,7 @@ class StableSupportRotateEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
         n = config.n_fingers
         self.action_space = spaces.Box(-1.0, 1.0, (2 * n,), dtype=np.float32)
-        self.layout = ObservationLayout(n, max_vertices)
+        self.layout = ObservationLayout(n, max_vertices, with_goal=self._goal_in_observation)
         self._writer = ObservationWriter(self.layout)
         self.observation_space = self.layout.space()
         self._step_length = config.max_finger_speed * self.dt
@@ -329,11 +330,17 @@ def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) ->
     """The info dict: the end flags, why the episode ended, the angle error, the time and the
     reward terms (none before the first step)."""
     flags = (ev.success, ev.dropped, ev.physics_warning) if ev else (False, False, False)
-    info = dict(zip(("is_success", "dropped", "physics_warning"), flags, strict=True))
-    info["angle_error"] = angle_error
-    info["time"] = elapsed
-    info["termination"] = ev.termination if ev else ""
-    return {**info, **ev.terms} if ev else info
+    # numpy scalars, not Python ones: array-based clients (TorchRL's info reader) need a dtype.
+    info = {
+        k: np.bool_(v)
+        for k, v in zip(("is_success", "dropped", "physics_warning"), flags, strict=False)
+    }
+    info["angle_error"] = np.float64(angle_error)
+    info["time"] = np.float64(elapsed)
+    info["termination"] = np.str_(ev.termination if ev else "")
+    if ev:
+        info.update((k, np.float64(v)) for k, v in ev.terms.items())
+    return info
 
 
 def _check_camera(cfg: RotateConfig, m) -> None:

@@ -381,11 +381,19 @@ class GoalTask(RotationTask):
         return np.abs(np.arctan2(cross, dot))
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray:
-        """-1 beyond ``distance_threshold`` and 0 within (sparse), or minus the angle (dense)."""
+        """-1 beyond ``distance_threshold`` and 0 within (sparse), or minus the angle (dense);
+        with ``drop_penalty > 0`` also ``-drop_penalty`` where ``info["dropped"]`` (``info``: a
+        dict, or a sequence of dicts over the leading axes, as SB3's HER passes them with
+        ``copy_info_dict=True``). The step reward is exactly this."""
         d = self.goal_distance(achieved_goal, desired_goal)
         if self.task_config.reward_type == "sparse":
-            return -(d > self.task_config.distance_threshold).astype(np.float64)
-        return -d
+            r = -(d > self.task_config.distance_threshold).astype(np.float64)
+        else:
+            r = -d
+        penalty = self.config.drop_penalty
+        if penalty:
+            r = r - penalty * _dropped(info, np.shape(r))
+        return r
 
     @staticmethod
     def achieved_goal(physics: Physics) -> np.ndarray:
@@ -396,8 +404,9 @@ class GoalTask(RotationTask):
         return np.array([math.cos(self.goal), math.sin(self.goal)])
 
     def reward_terms(self, physics, abs_err, success, dropped, action) -> dict[str, float]:
-        """``reward_goal`` (``compute_reward``) and ``reward_drop``."""
-        goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), {}))
+        """``reward_goal`` and ``reward_drop``: their sum is ``compute_reward`` of the step's
+        goals and info."""
+        goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), None))
         return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
 
 
@@ -414,3 +423,16 @@ def _goal_array(name: str, value: object) -> np.ndarray:
         bad = np.argwhere(~np.isfinite(a))[0]
         raise ValueError(f"{name} must be finite; entry {tuple(bad.tolist())} is {a[tuple(bad)]}")
     return a
+
+
+def _dropped(info, shape: tuple) -> np.ndarray:
+    """``info["dropped"]`` as floats of ``shape``: from a dict, or from a sequence of dicts
+    over the leading axes; 0 where the info says nothing."""
+    if info is None:
+        return np.zeros(shape)
+    if isinstance(info, dict):
+        return np.full(shape, float(bool(info.get("dropped", False))))
+    flags = [
+        float(bool(i.get("dropped", False))) if isinstance(i, dict) else 0.0 for i in np.ravel(info)
+    ]
+    return np.asarray(flags, dtype=float).reshape(shape)

@@ -90,16 +90,22 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
 
     ## Observation space
 
-    ``Dict``: ``observation`` is the Rotate-v0 observation (``12 + 3 n``), ``achieved_goal`` is
-    ``(cos theta, sin theta)`` of the object, ``desired_goal`` is ``(cos goal, sin goal)``.
+    ``Dict``: ``observation`` is the Rotate-v0 observation without its goal-dependent entries
+    (sin and cos of the goal and the angle error: ``9 + 3 n`` entries), so that a relabelled
+    ``desired_goal`` never contradicts it; ``achieved_goal`` is ``(cos theta, sin theta)`` of
+    the object, ``desired_goal`` is ``(cos goal, sin goal)``.
 
     ## Rewards
 
     ``compute_reward(achieved_goal, desired_goal, info)`` is vectorised over leading axes:
     ``reward_type="sparse"`` (default) gives ``-1`` where the angle between them exceeds
     ``distance_threshold`` (default 1 deg) and ``0`` where it does not; ``"dense"`` gives minus
-    that angle (rad). The step reward is ``reward_goal`` (that function) plus ``reward_drop``
-    (``-drop_penalty`` on the step the object is dropped), both in ``info``.
+    that angle (rad). The step reward is exactly ``compute_reward(achieved_goal,
+    desired_goal, info)`` of the step: ``drop_penalty`` defaults to 0 here, so that a
+    relabelled transition's reward follows from its goals alone; with ``drop_penalty > 0``,
+    ``compute_reward`` subtracts it where ``info["dropped"]`` (SB3's ``HerReplayBuffer`` then
+    needs ``copy_info_dict=True`` to hand it the infos). ``info`` holds the parts,
+    ``reward_goal`` and ``reward_drop``.
     ``info["is_success"]`` is 1 when the object is within the threshold and nearly at rest for
     0.2 s (the episode then terminates), and ``info["angle_error"]`` is the unwrapped error
     along the plan.
@@ -114,10 +120,13 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
     * v0: initial version.
     """
 
+    _goal_in_observation = False
+
     def __init__(self, **kwargs: Any):
         name = type(self).__name__
         base, task = split_kwargs(name, kwargs, GoalTaskConfig, ("goal",))
         task_config = GoalTaskConfig.create(**task)
+        base.setdefault("drop_penalty", 0.0)  # the reward depends on the goals alone (HER)
         config = RotateConfig.create(**base)
         check_rotation_length(task_config.rotation[1], config.max_turns, "rotation[1]")
         self._setup(config, task_config)
@@ -157,5 +166,5 @@ StableSupportRotateRandomEnv.__init__.__signature__ = signature_of(  # type: ign
     defaults={"min_margin": MIN_MARGIN},
 )
 StableSupportRotateGoalEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
-    RotateConfig, GoalTaskConfig, drop=("goal",)
+    RotateConfig, GoalTaskConfig, drop=("goal",), defaults={"drop_penalty": 0.0}
 )

@@ -24,6 +24,7 @@ __all__ = [
     "check_output_file",
     "check_pair",
     "check_unknown",
+    "UnknownArgumentError",
 ]
 
 
@@ -149,12 +150,20 @@ def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = 
     return p
 
 
+class UnknownArgumentError(TypeError, ValueError):
+    """An unknown keyword argument: a ``TypeError`` worded as Python words its own (clients
+    such as TorchRL retry without an argument on that message) that is also a
+    ``ValueError``, as every other refused argument is."""
+
+
 def check_unknown(owner: str, given: Iterable[str], accepted: Iterable[str]) -> None:
-    """Refuse keyword arguments outside ``accepted``, listing the accepted ones."""
+    """Refuse keyword arguments outside ``accepted`` with ``UnknownArgumentError``, listing the
+    accepted ones."""
     unknown = sorted(set(given) - set(accepted))
     if unknown:
-        raise ValueError(
-            f"{owner}: unknown argument(s) {', '.join(map(repr, unknown))}; "
+        more = f" (and {', '.join(map(repr, unknown[1:]))})" if len(unknown) > 1 else ""
+        raise UnknownArgumentError(
+            f"{owner}() got an unexpected keyword argument {unknown[0]!r}{more}; "
             f"accepted: {', '.join(sorted(accepted))}"
         )
 

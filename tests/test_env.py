@@ -193,7 +193,7 @@ def test_bad_actions(action, match):
         ({"render_mode": "human"}, "render_mode must be one of None, 'rgb_array', 'depth_array'"),
         ({"width": 5}, "width"),
         ({"camera_name": "top"}, "camera_name 'top'"),
-        ({"gravity": 3}, "unknown argument.*'gravity'.*accepted: .*goal"),
+        ({"gravity": 3}, "got an unexpected keyword argument 'gravity'; accepted: .*goal"),
         ({"finger_radius": 0}, "finger_radius"),
     ],
 )

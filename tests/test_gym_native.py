@@ -284,3 +284,29 @@ def test_domain_randomization_changes_the_model_and_is_restored():
     plain.reset(seed=0)
     assert plain.model.body("object").mass[0] == pytest.approx(nominal)
     assert plain.randomization == {}
+
+
+@pytest.mark.parametrize("drop_penalty", [None, 10.0])
+def test_goal_env_step_reward_is_exactly_compute_reward(drop_penalty):
+    """Every step's reward equals compute_reward of its own goals and info, drops included
+    (HER recomputes rewards from what it stored)."""
+    kwargs = {} if drop_penalty is None else {"drop_penalty": drop_penalty}
+    env = gym.make("StableSupport/RotateGoal-v0", **kwargs)
+    u = env.unwrapped
+    rng = np.random.default_rng(0)
+    steps = drops = 0
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        while True:
+            obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 8))
+            want = u.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+            assert reward == float(want)
+            steps, drops = steps + 1, drops + bool(info["dropped"])
+            if terminated or truncated:
+                break
+    assert drops >= 3 and steps > 100  # drops are covered
+    # The same vectorised over a batch of stored transitions, infos as HER keeps them.
+    infos = np.array([{"dropped": True}, {"dropped": False}])
+    goals = np.array([[1.0, 0.0], [1.0, 0.0]])
+    batch = u.compute_reward(goals, goals, infos)
+    np.testing.assert_array_equal(batch, [-(drop_penalty or 0.0), 0.0])
