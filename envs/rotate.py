@@ -21,7 +21,12 @@ from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
 from .task import RotationTask, StepEvaluation
 
-__all__ = ["ROTATE_MAX_FORCE_RATIO", "WORKSPACE", "StableSupportRotateEnv"]
+__all__ = ["ROTATE_MAX_FORCE_RATIO", "ROTATE_RESET_NOISE", "WORKSPACE", "StableSupportRotateEnv"]
+
+ROTATE_RESET_NOISE = 0.01
+"""rad: Rotate-v0's default start perturbation, so that seeds give different episodes (as in
+Gymnasium's MuJoCo envs); 0 keeps the exact task. The random variants draw their tasks and
+keep 0."""
 
 ROTATE_MAX_FORCE_RATIO = 16.0
 """Rotate-v0's contact-force bound (times the weight): its default task, the paper's Fig. 12
@@ -83,7 +88,8 @@ class StableSupportRotateEnv(gym.Env):
 
     The plan's first two fingers at their contacts (where they land: off by a finger bias if
     randomised), the other fingers parked outside the object's keep-out circle; the object at
-    rest at orientation ``start`` plus uniform noise of ``reset_noise_scale`` (rad), its COM
+    rest at orientation ``start`` plus uniform noise of ``reset_noise_scale`` (rad; kept within
+    half the room the first pair's region leaves about ``start``, so the start stays supported), its COM
     placed so that it just rests on the two fingers (at the origin without perturbations).
 
     ## Episode end
@@ -123,7 +129,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
-    | ``reset_noise_scale`` | 0.0 | initial pose noise (see Starting state) |
+    | ``reset_noise_scale`` | 0.01 (0 in the random variants) | start orientation noise (rad; see Starting state): each seed a different episode; 0 keeps the exact task |
     | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact softness, start-pose noise, finger bias and jitter, camera noise on the observed pose (off by default; units in its docstring) |
     | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, ``"weld"`` (dynamic tips held to them by an equality) or ``"servo"`` (tips on slide joints driven by position servos of finite stiffness; see ``stable_support.envs.model``) |
     | ``require_plan`` | True | raise ``NoPlanError`` when no plan reaches the goal; if False, start on a support of ``start`` without a plan |
@@ -144,6 +150,7 @@ class StableSupportRotateEnv(gym.Env):
     def __init__(self, **kwargs: Any):
         base, _ = split_kwargs(type(self).__name__, kwargs, None)
         base.setdefault("max_force_ratio", ROTATE_MAX_FORCE_RATIO)
+        base.setdefault("reset_noise_scale", ROTATE_RESET_NOISE)
         self._setup(RotateConfig.create(**base), None)
 
     def _make_task(self, config: RotateConfig, task_config) -> RotationTask:
@@ -390,5 +397,6 @@ def _finite(obs):
 
 
 StableSupportRotateEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
-    RotateConfig, defaults={"max_force_ratio": ROTATE_MAX_FORCE_RATIO}
+    RotateConfig,
+    defaults={"max_force_ratio": ROTATE_MAX_FORCE_RATIO, "reset_noise_scale": ROTATE_RESET_NOISE},
 )

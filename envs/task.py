@@ -218,7 +218,7 @@ class RotationTask:
         theta = self.start
         if noise > 0:
             # Three draws, as when the noise also moved the COM; ``seat`` now places it.
-            theta += float(rng.uniform(-noise, noise, 3)[2])
+            theta += self._within_support(float(rng.uniform(-noise, noise, 3)[2]))
         physics.set_object_pose(np.array([0.0, 0.0, theta]))
         self._prev_abs_error = abs(self.goal - float(physics.qpos[2]))
         self._success_time = 0.0
@@ -227,6 +227,20 @@ class RotationTask:
         dt = physics.timestep * cfg.frame_skip
         self._window = deque(maxlen=max(2, round(SUCCESS_HOLD_TIME / dt) + 1))
         return drawn
+
+    def _within_support(self, delta: float) -> float:
+        """A start perturbation (rad) kept within half the room the first pair's region leaves
+        on each side of ``start``, so that the perturbed start is still stably supported."""
+        cfg, seg = self.config, self.plan.segments[0]
+        regions = permissible_regions(
+            self.polygon, cfg.plan_finger_radius, cfg.include_boundaries, cfg.max_force_ratio
+        )
+        for r in regions:
+            if r.edges == tuple(seg.edges) and r.side == seg.side:
+                s = r.unwrap_psi(self.start)
+                if r.psi[0] <= s <= r.psi[1]:
+                    return float(np.clip(delta, 0.5 * (r.psi[0] - s), 0.5 * (r.psi[1] - s)))
+        return delta
 
     def seat(self, physics: Physics, fingers: np.ndarray) -> None:
         """Move the object's COM (keeping its orientation) so that the first pair's tips, at

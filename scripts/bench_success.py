@@ -101,6 +101,7 @@ def run_task(task: dict, variant: dict, seed: int) -> dict:
             polygon=polygon,
             start=task["start"],
             goal=task["goal"],
+            reset_noise_scale=0.0,  # the exact task (pose noise is one of the variants)
             **variant.get("env", {}),
         )
         obs, _ = env.reset(seed=seed)

@@ -224,3 +224,25 @@ def test_signature_shows_the_defaults_the_env_applies(env_id):
     for name in ("max_force_ratio", "min_margin", "frame_skip", "command_substeps", "finger_mode"):
         assert params[name].default == getattr(env.config, name), name
     assert "polygon" not in params if env_id.endswith("Random-v0") else "polygon" in params
+
+
+def test_rotate_v0_perturbs_its_start_by_default_and_still_succeeds():
+    """Each seed starts a little differently (reset_noise_scale 0.01 rad by default), within
+    the first support, and the scripted plan succeeds from every one; 0 keeps the exact task."""
+    env = gym.make("StableSupport/Rotate-v0")
+    policy = ScriptedPlanPolicy(env)
+    u = env.unwrapped
+    starts, ends = [], []
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        starts.append(u.object_pose()[2])
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            if terminated or truncated:
+                break
+        ends.append(info["termination"])
+    offsets = np.array(starts) - u.start
+    assert np.abs(offsets).max() <= 0.01 and np.ptp(offsets) > 0.005
+    assert ends == ["success"] * 6
+    exact = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0)
+    assert {float(exact.reset(seed=s)[0][2]) for s in range(3)} == {math.sin(u.start)}
