@@ -221,9 +221,16 @@ def _cmd_export_xml(args: argparse.Namespace) -> int:
     from stable_support.envs.model import write_model_xml
 
     path = write_model_xml(
-        args.polygon, args.out, n_fingers=args.n_fingers, finger_radius=args.finger_radius / 1000.0
+        args.polygon,
+        args.out,
+        held=math.radians(args.start),
+        n_fingers=args.n_fingers,
+        finger_radius=args.finger_radius / 1000.0,
     )
-    print(f"wrote {path} (open it with: python -m mujoco.viewer --mjcf={path})")
+    print(
+        f"wrote {path}, held at {args.start:g} deg (open it with: python -m mujoco.viewer "
+        f"--mjcf={path})"
+    )
     return 0
 
 
@@ -341,6 +348,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     export.add_argument(
         "--n-fingers", type=int, default=4, help="number of fingers, 2 to 8 (default 4)"
+    )
+    export.add_argument(
+        "--start",
+        type=float,
+        default=DEMO_START,
+        help=f"the orientation the model starts held at, degrees (default {DEMO_START:g})",
     )
     export.set_defaults(func=_cmd_export_xml)
     parser.subcommands = sub.choices  # type: ignore[attr-defined]

@@ -69,7 +69,7 @@ from stable_support.planner.checks import (
     check_output_file,
 )
 
-__all__ = ["FINGER_MODES", "build_model", "build_spec", "model_xml", "write_model_xml"]
+__all__ = ["FINGER_MODES", "build_model", "build_spec", "hold_at", "model_xml", "write_model_xml"]
 
 FINGER_MODES = ("mocap", "weld", "servo")
 SERVO_STIFFNESS = 2.0e4
@@ -274,15 +274,60 @@ def build_model(
     return build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
 
 
-def model_xml(poly: ConvexPolygon, **kwargs) -> str:
-    """The generated MJCF text (mesh vertices inline), loadable with ``mujoco.MjModel.from_xml_string``."""
+def model_xml(poly: ConvexPolygon, held: float | None = None, **kwargs) -> str:
+    """The generated MJCF text (mesh vertices inline), loadable with
+    ``mujoco.MjModel.from_xml_string``; ``held`` (rad) adds the held pose (``hold_at``)."""
     spec = build_spec(poly, **kwargs)
+    if held is not None:
+        hold_at(spec, poly, held, kwargs.get("n_fingers", 4), kwargs.get("finger_radius", 0.003))
     spec.compile()
     return spec.to_xml()
 
 
-def write_model_xml(poly: ConvexPolygon, path: str | Path, **kwargs) -> Path:
-    """Write the generated MJCF to ``path`` so it can be opened in MuJoCo's viewer."""
+def write_model_xml(
+    poly: ConvexPolygon, path: str | Path, held: float | None = -math.pi / 4, **kwargs
+) -> Path:
+    """Write the generated MJCF to ``path`` so it can be opened in MuJoCo's viewer. By default
+    the model starts held at -45 deg (Rotate-v0's start; ``held=None``: unsupported at 0)."""
     path = check_output_file("path", path)
-    path.write_text(model_xml(poly, **kwargs))
+    path.write_text(model_xml(poly, held=held, **kwargs))
     return path
+
+
+def hold_at(
+    spec: mujoco.MjSpec, poly: ConvexPolygon, theta: float, n_fingers: int, finger_radius: float
+) -> None:
+    """Make the model start held at orientation ``theta`` (rad): the object turned to it (its
+    hinge's ``ref`` is theta, so qpos still reads the world orientation), the first finger pair
+    at the contacts of a stable support of theta (the planner's hold plan) and the other
+    fingers parked, as Rotate-v0 starts; the same state is keyframe ``held``. In weld and servo
+    modes only the keyframe holds (the tips' joints count from their bodies' frames).
+
+    Raises NoPlanError when no stable support holds theta.
+    """
+    from stable_support.planner import contact_points, plan_rotation, rotation_matrix
+    from stable_support.planner.trajectory import finger_trajectory
+
+    theta = check_number("theta", theta, -math.pi * 4, math.pi * 4, unit="rad")
+    strategy = "four_finger" if n_fingers >= 4 else "three_finger"
+    plan = plan_rotation(
+        poly, theta, theta, strategy=strategy, finger_radius=finger_radius, max_force_ratio=16.0
+    )
+    if n_fingers >= 3:
+        fingers = finger_trajectory(plan, n_fingers=n_fingers, com=(0.0, 0.0)).at(0.0).fingers
+    else:  # two fingers: the pair itself
+        seg = plan.segments[0]
+        body = contact_points(poly, seg.edges, np.asarray(seg.focus_start), finger_radius)
+        fingers = body @ rotation_matrix(theta).T
+    body = spec.body("object")
+    body.quat = [math.cos(theta / 2), 0.0, -math.sin(theta / 2), 0.0]  # about the hinge, -y
+    spec.joint("object_theta").ref = theta
+    mpos = []
+    for j, (x, z) in enumerate(fingers):
+        spec.body(f"finger{j}").pos = [float(x), 0.0, float(z)]
+        mpos += [float(x), 0.0, float(z)]
+    qpos = [0.0, 0.0, theta]
+    for j, (x, z) in enumerate(fingers):  # weld and servo tips count from z = _TIP_HEIGHT
+        if spec.joint(f"tip{j}_x") is not None:
+            qpos += [float(x), float(z) - 0.5]
+    spec.add_key(name="held", qpos=qpos, mpos=mpos)

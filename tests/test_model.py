@@ -146,3 +146,23 @@ def test_simulated_stability_threshold_matches_eq16_with_tip_offset():
         assert 0.95 <= thr <= 1.10, (radius, thr)
     thr6 = _simulated_threshold(0.006) * _bound(0.006)
     assert thr6 > 1.08 * _bound(0.0)
+
+
+@pytest.mark.parametrize("n_fingers", [2, 3, 4])
+def test_the_exported_model_starts_held(tmp_path, n_fingers):
+    """write_model_xml's model starts at the held pose (keyframe ``held`` too): left alone in
+    MuJoCo for a second, the object stays put on its two fingers."""
+    import mujoco
+
+    poly = ConvexPolygon.from_name("fig12_body")
+    path = write_model_xml(poly, tmp_path / "held.xml", n_fingers=n_fingers)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    np.testing.assert_allclose(m.qpos0[:3], [0.0, 0.0, -math.pi / 4], atol=1e-6)  # MJCF digits
+    np.testing.assert_allclose(m.key("held").qpos[:3], m.qpos0[:3])
+    mujoco.mj_step(m, d, nstep=1000)
+    assert abs(d.qpos[2] + math.pi / 4) < math.radians(0.5)
+    assert np.hypot(d.qpos[0], d.qpos[1]) < 1e-3
+    assert (d.sensordata[:n_fingers] > 0).sum() == 2
+    plain = mujoco.MjModel.from_xml_string(model_xml(poly))  # no held pose: theta 0
+    assert plain.qpos0[2] == 0.0 and plain.nkey == 0
