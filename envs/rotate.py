@@ -19,7 +19,7 @@ from .config import MAX_EPISODE_STEPS, RENDER_MODES, RotateConfig, signature_of,
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
-from .task import RotationTask, StepEvaluation
+from .task import RotationTask, StepEvaluation, Termination
 
 __all__ = ["ROTATE_MAX_FORCE_RATIO", "ROTATE_RESET_NOISE", "WORKSPACE", "StableSupportRotateEnv"]
 
@@ -344,7 +344,7 @@ def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) ->
     }
     info["angle_error"] = np.float64(angle_error)
     info["time"] = np.float64(elapsed)
-    info["termination"] = np.str_(ev.termination if ev else "")
+    info["termination"] = Termination(ev.termination if ev else "")
     if ev:
         info.update((k, np.float64(v)) for k, v in ev.terms.items())
     return info

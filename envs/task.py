@@ -31,7 +31,14 @@ from stable_support.planner.trajectory import FingerTrajectory, finger_trajector
 from .config import MASS_RANGE, GoalTaskConfig, RandomTaskConfig, RotateConfig
 from .physics import Physics
 
-__all__ = ["TERMINATIONS", "GoalTask", "RandomPolygonTask", "RotationTask", "StepEvaluation"]
+__all__ = [
+    "TERMINATIONS",
+    "GoalTask",
+    "Termination",
+    "RandomPolygonTask",
+    "RotationTask",
+    "StepEvaluation",
+]
 
 _DEG = math.pi / 180
 _PLAN_CACHE_SIZE = 32
@@ -50,6 +57,39 @@ TERMINATIONS = ("success", "dropped", "strayed", "contact_lost", "physics")
 """Why an episode terminated (``info["termination"]``; ``""`` while it runs): it succeeded,
 the COM fell ``DROP_HEIGHT``, strayed ``STRAY_DISTANCE`` sideways, no finger touched for
 ``NO_CONTACT_TIME``, or MuJoCo reported a fault (or the pose became non-finite)."""
+
+
+class Termination(np.int64):
+    """``info["termination"]``: a numpy integer (array-based clients read its code, the
+    index into ``("",) + TERMINATIONS``: 0 while the episode runs) that prints, formats and
+    compares as its name: ``info["termination"] == "dropped"``."""
+
+    NAMES = ("", *TERMINATIONS)
+
+    def __new__(cls, name: str = ""):
+        return super().__new__(cls, cls.NAMES.index(name))
+
+    def __str__(self) -> str:
+        return self.NAMES[int(self)]
+
+    def __repr__(self) -> str:
+        return f"Termination({str(self)!r})"
+
+    def __format__(self, spec: str) -> str:
+        return format(str(self), spec)
+
+    def __eq__(self, other):
+        if isinstance(other, str):
+            return str(self) == other
+        return np.int64.__eq__(self, other)
+
+    def __ne__(self, other):
+        return not self.__eq__(other)
+
+    __hash__ = np.int64.__hash__
+
+    def __reduce__(self):
+        return (Termination, (str(self),))
 
 
 @dataclass(frozen=True)

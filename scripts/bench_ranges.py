@@ -53,7 +53,7 @@ def run_cell(kwargs: dict, seeds: range, bar) -> dict:
             obs, _, terminated, truncated, info = env.step(policy(obs))
             if terminated or truncated:
                 break
-        ends[info["termination"] or "truncated"] += 1
+        ends[str(info["termination"]) or "truncated"] += 1
         bar.update()
     env.close()
     return {
