@@ -106,3 +106,18 @@ def test_gymnasium_environments_match(env_id):
     from gymnasium.utils.env_match import check_environments_match
 
     check_environments_match(gym.make(env_id), gym.make(env_id), num_steps=40, seed=3)
+
+
+def test_the_readme_client_notes_hold():
+    """FlattenObservation then NormalizeObservation on the Dict env, and compute_reward reached
+    through gymnasium 1.x wrappers."""
+    from gymnasium.wrappers import FlattenObservation, NormalizeObservation
+
+    env = gym.make("StableSupport/RotateGoal-v0")
+    wrapped = NormalizeObservation(FlattenObservation(env))
+    obs, _ = wrapped.reset(seed=0)
+    obs, *_ = wrapped.step(wrapped.action_space.sample())
+    assert obs.shape == (21 + 4,) and np.isfinite(obs).all()
+    compute_reward = env.get_wrapper_attr("compute_reward")
+    goal = np.array([1.0, 0.0])
+    assert compute_reward(goal, goal, {}) == 0.0 == env.unwrapped.compute_reward(goal, goal, {})
