@@ -1,6 +1,6 @@
 """The accepted ranges of RotateRandom-v0, executed: scripted-plan success at their corners.
 
-    python scripts/bench_ranges.py [--episodes 10] [--seed 0] [--json out.json] [--record]
+    python scripts/bench_ranges.py [--episodes 10] [--seed 0] [--cells ...] [--json out.json] [--record]
 
 Each cell draws ``--episodes`` seeded random tasks with one setting of the object's size
 (diameter, m), areal density (kg/m^2) and vertex count changed from the default, runs
@@ -33,7 +33,9 @@ CELLS = {
     "density 20": {"density": 20.0},
     "3-16 vertices": {"n_vertices": (3, 16), "max_vertices": 16},
     "32 vertices": {"n_vertices": (32, 32), "max_vertices": 32},
+    "64 vertices": {"n_vertices": (64, 64), "max_vertices": 64},
 }
+DEFAULT_CELLS = [name for name in CELLS if name != "64 vertices"]  # that one takes minutes
 
 
 def run_cell(kwargs: dict, seeds: range, bar) -> dict:
@@ -70,14 +72,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="first task seed")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument("--record", action="store_true", help="write into docs/benchmarks.md")
+    parser.add_argument(
+        "--cells",
+        nargs="+",
+        default=DEFAULT_CELLS,
+        help=f"which cells (default all but '64 vertices'): {', '.join(map(repr, CELLS))}",
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"argument --episodes: must be >= 1, got {args.episodes}")
+    unknown = [c for c in args.cells if c not in CELLS]
+    if unknown:
+        parser.error(f"argument --cells: unknown {unknown}; choose from {list(CELLS)}")
     seeds = range(args.seed, args.seed + args.episodes)
     result = {}
-    with tqdm(total=len(CELLS) * len(seeds), desc="cells", unit="episode") as bar:
-        for name, kwargs in CELLS.items():
-            result[name] = run_cell(kwargs, seeds, bar)
+    with tqdm(total=len(args.cells) * len(seeds), desc="cells", unit="episode") as bar:
+        for name in args.cells:
+            result[name] = run_cell(CELLS[name], seeds, bar)
     lines = header("Accepted ranges: execution at their corners", "bench_ranges.py", argv, "mujoco")
     lines += [
         f"{args.episodes} seeded RotateRandom-v0 tasks per cell (seeds {seeds.start} to "
