@@ -377,7 +377,8 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
-    sq = float(a @ a)
+    with np.errstate(over="ignore"):  # a huge finite entry is clipped below
+        sq = float(a @ a)
     if not math.isfinite(sq):
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
