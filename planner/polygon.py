@@ -454,10 +454,8 @@ def random_convex_polygon(
     jitter = 1.0 - rng.uniform(0.75, 1.0, n)
     stretch = rng.uniform(0.6, 1.0)
     unit = np.column_stack([np.cos(angles) * stretch, np.sin(angles)])
-    for halvings in range(60):
-        pts = unit * (1.0 - jitter * 0.5**halvings)[:, None]
-        if halvings == 59:
-            pts = unit
+    for scale in [0.5**k for k in range(59)] + [0.0]:  # the jitter halved, at last none
+        pts = unit * (1.0 - jitter * scale)[:, None]
         verts = np.asarray(shapely.MultiPoint(pts).convex_hull.exterior.coords[:-1])
         if len(verts) != n:
             continue
