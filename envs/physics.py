@@ -77,6 +77,7 @@ class Physics:
         self._mocap_x = d.mocap_pos[:n_fingers, 0]  # views the finger commands write
         self._mocap_z = d.mocap_pos[:n_fingers, 2]
         self._piece_plans: dict = {}
+        self._warnings = d.warning.number  # a view: take_faults reads and clears it
         self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
         if finger_mode != "mocap":
             self._tip_qadr = np.array(
@@ -143,11 +144,11 @@ class Physics:
         """The MuJoCo warnings (``_FAULTS``, e.g. ``"BADQVEL"``) raised since the last call,
         read from the data's warning counters (so that every step is covered, whatever the
         clock does), which are then cleared."""
-        counts = self.data.warning.number
+        counts = self._warnings  # a view of the data's counters
         if not counts.any():
             return ()
         names = tuple(name for index, name in _FAULTS if counts[index] > 0)
-        self.data.warning.number[:] = 0
+        counts[:] = 0
         return names
 
     # -- writers ---------------------------------------------------------------------------------

@@ -7,7 +7,6 @@ layout (``observation.ObservationLayout``) and the task (``task.RotationTask``).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -374,18 +373,17 @@ def _scene_renderer(cfg: RotateConfig, model):
 def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
     """The action as float64, clipped to [-1, 1]; a wrong shape or a non-finite entry is
     refused with a message naming what was expected."""
-    a = np.asarray(action, dtype=np.float64)
+    a = action if type(action) is np.ndarray and action.dtype == np.float64 else None
+    if a is None:
+        a = np.asarray(action, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
-    with np.errstate(over="ignore"):  # a huge finite entry is clipped below
-        sq = float(a @ a)
-    if not math.isfinite(sq):
+    if not np.abs(a).max() <= 1.0:  # also true for NaN
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             raise ValueError(
                 f"action must be finite (no NaN or inf); entry {int(bad[0])} is {a[bad[0]]}"
             )
-    if sq > 1.0 and np.abs(a).max() > 1.0:  # some |a_i| > 1 needs a @ a > 1
         a = np.clip(a, -1.0, 1.0)
     return a
 

@@ -59,6 +59,9 @@ the COM fell ``DROP_HEIGHT``, strayed ``STRAY_DISTANCE`` sideways, no finger tou
 ``NO_CONTACT_TIME``, or MuJoCo reported a fault (or the pose became non-finite)."""
 
 
+_TERMINATION_VALUES: dict = {}  # one immutable value per name
+
+
 class Termination(np.int64):
     """``info["termination"]``: a numpy integer (array-based clients read its code, the
     index into ``("",) + TERMINATIONS``: 0 while the episode runs) that prints, formats and
@@ -67,7 +70,10 @@ class Termination(np.int64):
     NAMES = ("", *TERMINATIONS)
 
     def __new__(cls, name: str = ""):
-        return super().__new__(cls, cls.NAMES.index(name))
+        cached = _TERMINATION_VALUES.get(name)
+        if cached is None:
+            cached = _TERMINATION_VALUES[name] = super().__new__(cls, cls.NAMES.index(name))
+        return cached
 
     def __str__(self) -> str:
         return self.NAMES[int(self)]
