@@ -275,6 +275,41 @@ def pair_geometry(
     return geom
 
 
+def _pair_geometries(
+    poly: ConvexPolygon, pairs: list[tuple[int, int]], finger_radius: float
+) -> list[PairGeometry]:
+    """``pair_geometry`` of every (ordered, independent) pair at once: the same element-wise
+    arithmetic, and the same 2x2 solve per pair, over arrays."""
+    if not pairs:
+        return []
+    ii = np.array([i for i, _ in pairs])
+    kk = np.array([k for _, k in pairs])
+    idx = np.stack([ii, kk], axis=1)  # (P, 2)
+    t, v = poly.tangents, poly.vertices
+    starts = np.sum(t * v, axis=1)  # t_j . (start of edge j)
+    ends = np.sum(t * np.roll(v, -1, axis=0), axis=1)  # t_j . (end of edge j)
+    alpha = poly.normal_angles
+    psi_lo = np.mod(math.pi / 2 - alpha[kk], TWO_PI)
+    span = np.mod(alpha[kk] - alpha[ii], TWO_PI)
+    normals = poly.normals[idx]  # (P, 2, 2)
+    distances = poly.distances[idx] + finger_radius
+    vertex = np.linalg.solve(normals, -distances[..., None])[..., 0]
+    return [
+        PairGeometry(
+            edges=(int(i), int(k)),
+            normals=normals[p].copy(),
+            tangents=t[idx[p]].copy(),
+            extents=np.stack([starts[idx[p]], ends[idx[p]]], axis=1),
+            distances=distances[p],
+            virtual_vertex=vertex[p],
+            psi_lo=float(psi_lo[p]),
+            psi_span=float(span[p]),
+            finger_radius=finger_radius,
+        )
+        for p, (i, k) in enumerate(pairs)
+    ]
+
+
 @dataclass(frozen=True)
 class Region:
     """One permissible force-focus region of an edge pair (paper sec. 3.2, Fig. 7).
@@ -668,8 +703,7 @@ def _compute_regions(
 ) -> list[Region]:
     scale = 2.0 * poly.circumradius
     regions = []
-    for edges in poly.independent_pairs():
-        full = pair_geometry(poly, edges, finger_radius)
+    for full in _pair_geometries(poly, poly.independent_pairs(), finger_radius):
         for window in force_windows(full, max_force_ratio):
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             for side in (ABOVE, BELOW):
