@@ -117,6 +117,19 @@ class PairGeometry:
         lo = self.psi_lo + self.window[0]
         return lo, lo + min(self.window[1], self.psi_span - self.window[0])
 
+    @cached_property
+    def contact_parallelogram(self) -> np.ndarray:
+        """(4, 2) CCW corners of the contact strips' intersection (both tips on their edges),
+        computed once for both sides' regions."""
+        t, ext = self.tangents, self.extents
+        corners = np.array(
+            [
+                _solve2(t, np.array([ext[0, ai], ext[1, ak]]))
+                for ai, ak in ((0, 0), (1, 0), (1, 1), (0, 1))
+            ]
+        )
+        return corners[::-1] if _area(corners) < 0 else corners
+
     def force_ratio(self, psi: float | np.ndarray) -> np.ndarray:
         """(f_i + f_k) / (m g): the contact forces balancing gravity at psi (eq. 2), over the
         weight. Depends on psi only, not on the focus."""
@@ -441,16 +454,7 @@ def _solve2(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
     """Vertices (CCW) of the contact parallelogram clipped to the equilibrium cone of ``side``."""
-    t = geom.tangents
-    ext = geom.extents
-    corners = np.array(
-        [
-            _solve2(t, np.array([ext[0, ai], ext[1, ak]]))
-            for ai, ak in ((0, 0), (1, 0), (1, 1), (0, 1))
-        ]
-    )
-    if _area(corners) < 0:
-        corners = corners[::-1]
+    corners = geom.contact_parallelogram
     # The foci of side at psi lie along w(psi) = side * g_hat(psi), which turns clockwise as psi
     # grows; the usable range [a, b] is the cone from w(b) counter-clockwise to w(a):
     # w(b) x c >= 0 and c x w(a) >= 0. For the whole range these are the normals' lines
