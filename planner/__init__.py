@@ -9,6 +9,7 @@ from .geometry import cross2, gravity_direction, rotation_matrix, wrap_pi
 from .graph import (
     FourFingerGraph,
     ThreeFingerGraph,
+    clear_planning_caches,
     four_finger_graph,
     plan_rotation,
     three_finger_graph,
@@ -59,6 +60,7 @@ __all__ = [
     "three_finger_graph",
     "equilibrium_orientation",
     "is_stable_support",
+    "clear_planning_caches",
     "clear_region_cache",
     "permissible_regions",
     "supportable_orientations",

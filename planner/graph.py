@@ -27,7 +27,7 @@ from .geometry import TWO_PI
 from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
 from .plan import STRATEGIES, NoPlanError, Plan, Segment
 from .polygon import ConvexPolygon
-from .regions import Region, permissible_regions, unsupportable_orientations
+from .regions import Region, clear_region_cache, permissible_regions, unsupportable_orientations
 
 __all__ = [
     "FourFingerGraph",
@@ -35,6 +35,7 @@ __all__ = [
     "ThreeFingerGraph",
     "Transition",
     "check_rotation_length",
+    "clear_planning_caches",
     "four_finger_graph",
     "plan_rotation",
     "three_finger_graph",
@@ -575,6 +576,13 @@ _GRAPH_CACHE: OrderedDict = OrderedDict()
 _GRAPH_CACHE_SIZE = 32
 """Planning graphs of the cached regions (``plan_rotation`` without ``regions``), by the same
 value key and the strategy: a random task plans several rotations of one polygon."""
+
+
+def clear_planning_caches() -> None:
+    """Forget the cached regions and planning graphs (the next plan computes them afresh, as
+    for a new polygon: benchmarks time it so)."""
+    clear_region_cache()
+    _GRAPH_CACHE.clear()
 
 
 def check_rotation_length(

@@ -5,7 +5,7 @@
 Two families of convex polygons about 10 cm across: ``ellipse`` (angles jittered by up to 0.3
 of a step on an 11:9 ellipse) and ``near-regular`` (angles jittered by up to 0.1 of a step on a
 circle: nearly parallel opposite edges, many hand-offs). For each size it times, best of
-``--repeats`` and with the region cache cleared before each run (cold): ``permissible_regions``;
+``--repeats`` and with the planning caches (regions, graphs) cleared before each run (cold): ``permissible_regions``;
 the four-finger pipeline for a full turn (regions + graph + plan); the three-finger pipeline for
 a half turn. Each time is also given in units of one ``StableSupport/Rotate-v0`` ``env.step``
 measured in the same run. It fits ``time ~ n^k`` by least squares on log-log data (n >= 8).
@@ -21,10 +21,10 @@ import numpy as np
 from stable_support.planner import ConvexPolygon, NoPlanError, permissible_regions, plan_rotation
 
 try:
-    from stable_support.planner import clear_region_cache
-except ImportError:  # a version without the region cache: every call is cold
+    from stable_support.planner import clear_planning_caches
+except ImportError:  # a version without the planning caches: every call is cold
 
-    def clear_region_cache() -> None:
+    def clear_planning_caches() -> None:
         pass
 
 
@@ -54,7 +54,7 @@ def cold(fn):
     """``fn`` run with the region cache cleared first (the time of a new polygon)."""
 
     def run():
-        clear_region_cache()
+        clear_planning_caches()
         return fn()
 
     return run
@@ -107,8 +107,8 @@ def markdown(result: dict, command: list[str] | None) -> str:
         "Planner: time against vertex count", "bench_planner.py", command, "numpy", "shapely"
     ) + [
         f"Times in ms and, in brackets, in env steps: one `StableSupport/Rotate-v0` env.step "
-        f"took {result['env_step_us']:.0f} us in the same run. Cold: the region cache is "
-        "cleared before each timing, as for a new polygon.",
+        f"took {result['env_step_us']:.0f} us in the same run. Cold: the planning caches "
+        "(regions, graphs) are cleared before each timing, as for a new polygon.",
         "",
     ]
 
