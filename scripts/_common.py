@@ -174,7 +174,8 @@ def observation_scale(env) -> np.ndarray:
     scale[lay.angular_velocity] = 1 / 0.1
     scale[lay.fingers] = 1 / 0.05
     scale[lay.forces] = 1 / (u.polygon.mass * 9.81)
-    scale[lay.angle_error] = 1 / math.pi
+    if lay.angle_error is not None:  # a goal env's observation has none
+        scale[lay.angle_error] = 1 / math.pi
     return scale
 
 
