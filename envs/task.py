@@ -25,6 +25,7 @@ from stable_support.planner import (
     plan_rotation,
     random_convex_polygon,
     supportable_orientations,
+    unsupportable_orientations,
 )
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
@@ -404,8 +405,11 @@ class RandomPolygonTask(RotationTask):
                 turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
                 if self.try_task(poly, start, start + turn):
                     return True
-        raise RuntimeError(
-            "no plannable random task found in 2000 draws; widen n_vertices, size or rotation"
+        raise NoPlanError(
+            f"no plannable random task found in 2000 draws of n_vertices = {tc.n_vertices}, "
+            f"size = {tc.size} m, rotation = {tc.rotation} rad (with max_force_ratio = "
+            f"{self.config.max_force_ratio} and min_margin = {self.config.min_margin} m); widen "
+            "n_vertices or size, shorten the rotation, or relax the bound or the margin"
         )
 
 
@@ -425,8 +429,29 @@ class GoalTask(RotationTask):
             turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
             if self.try_task(self.polygon, start, start + turn):
                 return False
-        raise RuntimeError(
-            "no plannable goal found in 200 draws for this polygon; check start and rotation"
+        cfg = self.config
+        gaps = unsupportable_orientations(
+            self.polygon,
+            cfg.plan_finger_radius,
+            cfg.include_boundaries,
+            regions=permissible_regions(
+                self.polygon, cfg.plan_finger_radius, cfg.include_boundaries, cfg.max_force_ratio
+            ),
+        )
+        where = ", ".join(
+            dict.fromkeys(  # each once
+                f"{math.degrees(a) % 360:.2f}"
+                if b - a <= 1e-9
+                else f"[{math.degrees(a):.1f}, {math.degrees(b):.1f}]"
+                for a, b in gaps
+            )
+        )
+        raise NoPlanError(
+            f"no plannable goal found in 200 draws of rotation = {tc.rotation} rad from start = "
+            f"{self.config.start:.3g} rad: within max_force_ratio = {cfg.max_force_ratio} the "
+            f"polygon cannot be supported at {where or 'no orientation'} deg (modulo 360), "
+            "which every rotation this long passes; shorten the rotation, raise max_force_ratio "
+            "or pass single orientations with include_boundaries=True"
         )
 
     @staticmethod

@@ -571,6 +571,22 @@ BAD_INPUTS = {
     "domain randomisation": len(DOMAIN),
     "actions and call order": len(ACTIONS) + 4,
     "faults (termination reasons)": 6,
+    "impossible task ranges": 1,
     "API calls (plans, JSON, edges, goals, policy)": 6 + 6 + 2 + 3 + 3 + 3,
     "command line and output paths": len(CLI) + 4,
 }
+
+
+def test_an_impossible_goal_range_names_what_blocks_it():
+    """Two-turn goals for fig12_body within the default force bound all pass its single
+    unsupportable orientation: the reset says so (a NoPlanError, a ValueError) and how out."""
+    from stable_support.planner import NoPlanError
+
+    env = gym.make(GOAL, rotation=(4 * math.pi - 0.3, 4 * math.pi))
+    with pytest.raises(
+        NoPlanError, match=r"cannot be supported at 356.82 deg .*raise max_force_ratio"
+    ):
+        env.reset(seed=0)
+    env = gym.make(GOAL, rotation=(4 * math.pi - 0.3, 4 * math.pi), max_force_ratio=20.0)
+    env.reset(seed=0)
+    assert abs(env.unwrapped.goal - env.unwrapped.start) > 4 * math.pi - 0.3
