@@ -27,6 +27,7 @@ from stable_support.planner import (
     supportable_orientations,
     unsupportable_orientations,
 )
+from stable_support.planner.checks import check_points
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
 from .config import MASS_RANGE, GoalTaskConfig, RandomTaskConfig, RotateConfig
@@ -496,18 +497,7 @@ class GoalTask(RotationTask):
 
 
 def _goal_array(name: str, value: object) -> np.ndarray:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be an array of shape (..., 2) (cos, sin), got {value!r}"
-        ) from None
-    if a.shape[-1:] != (2,):
-        raise ValueError(f"{name} must have shape (..., 2) (cos, sin), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        bad = np.argwhere(~np.isfinite(a))[0]
-        raise ValueError(f"{name} must be finite; entry {tuple(bad.tolist())} is {a[tuple(bad)]}")
-    return a
+    return check_points(name, value, "an array of shape (..., 2) (cos, sin)", "(..., 2) (cos, sin)")
 
 
 def _dropped(info, shape: tuple) -> np.ndarray:

@@ -23,6 +23,7 @@ __all__ = [
     "check_number",
     "check_output_file",
     "check_pair",
+    "check_points",
     "check_unknown",
     "UnknownArgumentError",
 ]
@@ -154,6 +155,23 @@ class UnknownArgumentError(TypeError, ValueError):
     """An unknown keyword argument: a ``TypeError`` worded as Python words its own (clients
     such as TorchRL retry without an argument on that message) that is also a
     ``ValueError``, as every other refused argument is."""
+
+
+def check_points(
+    name: str, value: object, what: str, shape: str, max_ndim: int | None = None
+) -> np.ndarray:
+    """A float array of 2-vectors over leading axes (at most ``max_ndim`` axes in all), every
+    entry finite; ``what`` and ``shape`` describe what is accepted in the messages."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+    if a.shape[-1:] != (2,) or (max_ndim is not None and a.ndim > max_ndim):
+        raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
+        raise ValueError(f"{name} must be finite; entry {bad} is {a[bad]}")
+    return a
 
 
 def check_unknown(owner: str, given: Iterable[str], accepted: Iterable[str]) -> None:

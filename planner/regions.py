@@ -34,7 +34,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from .checks import check_bool, check_number
+from .checks import check_bool, check_number, check_points
 from .geometry import TWO_PI, gravity_direction, wrap_pi
 from .intervals import ANGLE_TOL, merge_intervals
 from .polygon import ConvexPolygon
@@ -755,17 +755,9 @@ def region_of(
 
 
 def _as_focus(focus: object) -> np.ndarray:
-    try:
-        c = np.asarray(focus, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"focus must be a point (x, y) or an (N, 2) array, got {focus!r}"
-        ) from None
-    if c.shape[-1:] != (2,) or c.ndim > 2:
-        raise ValueError(f"focus must have shape (2,) or (N, 2), got {c.shape}")
-    if not np.isfinite(c).all():
-        raise ValueError("focus must be finite (no NaN or inf)")
-    return c
+    return check_points(
+        "focus", focus, "a point (x, y) or an (N, 2) array", "(2,) or (N, 2)", max_ndim=2
+    )
 
 
 def is_stable_support(
