@@ -25,6 +25,7 @@ from .randomization import DomainRandomization  # noqa: E402
 from .rotate import StableSupportRotateEnv  # noqa: E402
 from .task import GoalTask, RandomPolygonTask, RotationTask  # noqa: E402
 from .variants import StableSupportRotateGoalEnv, StableSupportRotateRandomEnv  # noqa: E402
+from .wrappers import PlanReferenceObservation  # noqa: E402
 
 __all__ = [
     "ENV_IDS",
@@ -34,6 +35,7 @@ __all__ = [
     "GoalTaskConfig",
     "ObservationLayout",
     "Physics",
+    "PlanReferenceObservation",
     "RandomPolygonTask",
     "RandomTaskConfig",
     "RotateConfig",

@@ -66,6 +66,14 @@ def check_fits(polygon: ConvexPolygon) -> ConvexPolygon:
     return polygon
 
 
+REWARD_TYPES = ("progress", "dense")
+"""Rotate-v0's rewards: ``progress`` (the default) and ``dense`` (progress plus shaping terms
+that pay for holding the body where the plan holds it)."""
+
+POSTURE_SCALE = 0.01
+"""m: the COM's distance from the plan's hold point at which the dense posture cost saturates."""
+
+
 @dataclass(frozen=True)
 class RotateConfig:
     """The arguments of ``StableSupport/Rotate-v0`` (see its docstring for their meaning)."""
@@ -90,6 +98,9 @@ class RotateConfig:
     success_bonus: float = 10.0
     drop_penalty: float = 10.0
     effort_weight: float = 0.01
+    reward_type: str = "progress"
+    alive_bonus: float = 0.01
+    posture_weight: float = 0.01
     terminate_on_success: bool = True
     reset_noise_scale: float = 0.0
     domain_randomization: Any = None
@@ -161,6 +172,9 @@ class RotateConfig:
             success_bonus=check_number("success_bonus", raw.success_bonus, 0.0, 1e6),
             drop_penalty=check_number("drop_penalty", raw.drop_penalty, 0.0, 1e6),
             effort_weight=check_number("effort_weight", raw.effort_weight, 0.0, 1e6),
+            reward_type=check_choice("reward_type", raw.reward_type, REWARD_TYPES),
+            alive_bonus=check_number("alive_bonus", raw.alive_bonus, 0.0, 1e6),
+            posture_weight=check_number("posture_weight", raw.posture_weight, 0.0, 1e6),
             terminate_on_success=check_bool("terminate_on_success", raw.terminate_on_success),
             reset_noise_scale=check_number(
                 "reset_noise_scale", raw.reset_noise_scale, 0.0, 0.2, unit="rad"

@@ -222,7 +222,7 @@ class ScriptedPlanPolicy:
             return targets
         theta_obs, com_obs, rel = self._observe(obs)
         now, _ = traj.theta_at(self.clock)
-        alpha = min(1.0, env.dt / self.filter_time)
+        alpha = 1.0 if self.filter_time <= env.dt else env.dt / self.filter_time
         self._lag += alpha * ((now - theta_obs) - self._lag)
         self._offset += alpha * ((traj.com - com_obs) - self._offset)
         shift = np.clip(self.position_gain * self._offset, -0.003, 0.003)

@@ -83,6 +83,11 @@ class StableSupportRotateEnv(gym.Env):
     this step (rad); ``success_bonus`` on the step that succeeds; ``-drop_penalty`` on the step the
     object is dropped; ``-effort_weight * mean(action^2)``.
 
+    ``reward_type="dense"`` adds two shaping terms for agents learning from scratch:
+    ``reward_alive`` (``alive_bonus`` on every step the object is not dropped) and
+    ``reward_posture`` (``-posture_weight * min(1, d / 1 cm)``, d the COM's distance from the
+    point the plan holds it at). The default ``"progress"`` pays the four terms above only.
+
     ## Starting state
 
     The plan's first two fingers at their contacts (where they land: off by a finger bias if
@@ -128,6 +133,8 @@ class StableSupportRotateEnv(gym.Env):
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |
+    | ``reward_type`` | ``"progress"`` | ``"progress"`` or ``"dense"`` (adds the shaping terms; see Rewards) |
+    | ``alive_bonus``, ``posture_weight`` | 0.01, 0.01 | weights of the dense reward's shaping terms |
     | ``reset_noise_scale`` | 0.01 (0 in the random variants) | start orientation noise (rad; see Starting state): each seed a different episode; 0 keeps the exact task |
     | ``domain_randomization`` | None | a dict or ``DomainRandomization``: mass scale, COM offset, tip-radius mismatch, contact softness, start-pose noise, finger bias and jitter, camera noise on the observed pose (off by default; units in its docstring) |
     | ``finger_mode`` | ``"mocap"`` | tips on the mocap bodies, ``"weld"`` (dynamic tips held to them by an equality) or ``"servo"`` (tips on slide joints driven by position servos of finite stiffness; see ``stable_support.envs.model``) |

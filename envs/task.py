@@ -30,7 +30,7 @@ from stable_support.planner import (
 from stable_support.planner.checks import check_points
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
-from .config import MASS_RANGE, GoalTaskConfig, RandomTaskConfig, RotateConfig
+from .config import MASS_RANGE, POSTURE_SCALE, GoalTaskConfig, RandomTaskConfig, RotateConfig
 from .physics import Physics
 
 __all__ = [
@@ -369,12 +369,19 @@ class RotationTask:
         ``reward_drop`` and ``reward_effort`` (mean squared action), each scaled by its
         configured weight."""
         cfg = self.config
-        return {
+        terms = {
             "reward_progress": cfg.progress_weight * (self._prev_abs_error - abs_err),
             "reward_success": cfg.success_bonus if success else 0.0,
             "reward_drop": -cfg.drop_penalty if dropped else 0.0,
             "reward_effort": -cfg.effort_weight * float(action @ action) / action.size,
         }
+        if cfg.reward_type == "dense":
+            # Shaping for learning from scratch: pay for every step the body is held, and charge
+            # for the COM straying from the point the plan holds it at (saturating at 1 cm).
+            away = math.hypot(*(physics.qpos[0:2] - self.trajectory.com))
+            terms["reward_alive"] = 0.0 if dropped else cfg.alive_bonus
+            terms["reward_posture"] = -cfg.posture_weight * min(1.0, away / POSTURE_SCALE)
+        return terms
 
 
 class RandomPolygonTask(RotationTask):

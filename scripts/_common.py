@@ -121,6 +121,17 @@ def finish(table: str, result: dict, args, marker: str) -> int:
 
 DEG = math.pi / 180
 
+# The realistic perturbation set of the robustness envelope (bench_robustness.py): a finger
+# servo's 1 mm calibration bias and 0.1 mm jitter, a 3 mm COM offset, a 20 % mass error and a
+# 0.5 mm tip-radius mismatch (units in DomainRandomization's docstring).
+REALISTIC = {
+    "mass_scale": 0.2,
+    "com_offset": 0.003,
+    "finger_bias": 0.001,
+    "finger_jitter": 1e-4,
+    "tip_radius_mismatch": 5e-4,
+}
+
 # Each task starts with a little pose noise (0.02 rad, 0.2 mm), so that evaluation seeds differ.
 NOISE = 0.02
 TASKS = {
@@ -163,6 +174,28 @@ def task_for(env_id: str | None, task: str) -> dict:
     return spec
 
 
+def with_options(spec: dict, reward_type: str = "progress", plan_reference: bool = False) -> dict:
+    """The task spec with the env's ``reward_type`` and, if asked, the plan's reference in the
+    observation."""
+    spec = {**spec, "kwargs": {**spec["kwargs"]}}
+    if reward_type != "progress":
+        spec["kwargs"]["reward_type"] = reward_type
+    if plan_reference:
+        spec["plan_reference"] = True
+    return spec
+
+
+def perturbed(spec: dict, perturbation: dict | None = None) -> dict:
+    """The task spec under a perturbation set (default the realistic one)."""
+    dr = REALISTIC if perturbation is None else perturbation
+    return {**spec, "kwargs": {**spec["kwargs"], "domain_randomization": dr}}
+
+
+def eval_seeds(seed: int, episodes: int) -> list[int]:
+    """The evaluation seeds every learning script uses: 10000 + seed onwards."""
+    return list(range(10_000 + seed, 10_000 + seed + episodes))
+
+
 def observation_scale(env) -> np.ndarray:
     """Fixed scales that bring the observation entries to order one for a network: positions
     over 5 cm, velocities over 0.1 m/s or rad/s, forces over the weight, angles over pi."""
@@ -181,7 +214,9 @@ def observation_scale(env) -> np.ndarray:
 
 def make_env(spec: dict, render_mode: str | None = None, **extra):
     """The task's env for learning: observations scaled to order one, and the episode time
-    appended (gymnasium's ``TimeAwareObservation``), since the plan to imitate is timed."""
+    appended (gymnasium's ``TimeAwareObservation``), since the plan to imitate is timed. With
+    ``spec["plan_reference"]`` the plan's reference is appended first
+    (``PlanReferenceObservation``)."""
     import gymnasium as gym
     import stable_support.envs  # noqa: F401 - registers the ids
 
@@ -193,6 +228,11 @@ def make_env(spec: dict, render_mode: str | None = None, **extra):
         **extra,
     )
     scale = observation_scale(env)
+    if spec.get("plan_reference"):
+        from stable_support.envs import PlanReferenceObservation
+
+        env = PlanReferenceObservation(env)  # already of order one
+        scale = np.concatenate([scale, np.ones(env.extra)])
     space = env.observation_space
     env = gym.wrappers.TransformObservation(
         env,
@@ -215,10 +255,11 @@ def evaluate(
     for seed in tqdm(seeds, desc="evaluate", disable=not progress, file=sys.stderr, leave=False):
         env = make_env(spec)
         obs, _ = env.reset(seed=seed)
-        steps, info = 0, {}
+        steps, info, ret = 0, {}, 0.0
         while True:
-            obs, _, terminated, truncated, info = env.step(act(env, obs))
+            obs, reward, terminated, truncated, info = env.step(act(env, obs))
             steps += 1
+            ret += float(reward)
             if terminated or truncated:
                 break
         rows.append(
@@ -228,6 +269,7 @@ def evaluate(
                 "dropped": bool(info["dropped"]),
                 "final_error_deg": abs(math.degrees(info["angle_error"])),
                 "length": steps,
+                "return": ret,
             }
         )
         env.close()
@@ -239,6 +281,7 @@ def evaluate(
         "mean_final_error_deg": float(err.mean()),
         "median_final_error_deg": float(np.median(err)),
         "mean_episode_length": float(np.mean([r["length"] for r in rows])),
+        "mean_return": float(np.mean([r["return"] for r in rows])),
         "episodes_detail": rows,
     }
 
@@ -280,31 +323,56 @@ def random_actor(seed: int) -> Callable:
     return lambda env, obs: rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
 
 
-def sb3_actor(model) -> Callable:
-    return lambda env, obs: model.predict(obs, deterministic=True)[0]
+def sb3_actor(model, normalizer=None) -> Callable:
+    """A trained SB3 model's deterministic action; ``normalizer`` (a ``VecNormalize``) scales
+    the observation first, with the statistics it was trained with."""
+    if normalizer is None:
+        return lambda env, obs: model.predict(obs, deterministic=True)[0]
+    return lambda env, obs: model.predict(normalizer.normalize_obs(obs), deterministic=True)[0]
 
 
 def learning_curve(csv_path: Path, png_path: Path, title: str) -> Path | None:
-    """Plot SB3's progress.csv (mean episode reward and success against timesteps)."""
+    """Plot SB3's progress.csv: the rollouts' success rate and mean episode return against
+    timesteps (SB3 logs the success rate from ``info["is_success"]`` at episode ends)."""
     import csv
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     if not csv_path.exists():
         return None
     with csv_path.open() as f:
         rows = [r for r in csv.DictReader(f) if r.get("time/total_timesteps")]
-    x = [float(r["time/total_timesteps"]) for r in rows]
-    y = [
-        float(r["rollout/ep_rew_mean"]) if r.get("rollout/ep_rew_mean") else math.nan for r in rows
+
+    def column(name: str) -> list[float]:
+        return [float(r[name]) if r.get(name) else math.nan for r in rows]
+
+    points = [
+        {"steps": s, "success_rate": p, "mean_return": g}
+        for s, p, g in zip(
+            column("time/total_timesteps"),
+            column("rollout/success_rate"),
+            column("rollout/ep_rew_mean"),
+            strict=True,
+        )
     ]
+    return plot_curve(points, png_path, title)
+
+
+def plot_curve(points: list[dict], png_path: Path, title: str) -> Path:
+    """Success rate (left axis, %) and mean episode return (right axis) against env steps, from
+    ``points`` (dicts with ``steps``, ``success_rate`` in [0, 1] and ``mean_return``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = [p["steps"] for p in points]
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(x, y, marker="o", ms=3)
+    ax.plot(x, [100 * p["success_rate"] for p in points], marker="o", ms=3, color="tab:green")
+    ax.set_ylim(-5, 105)
     ax.set_xlabel("environment steps")
-    ax.set_ylabel("mean episode reward")
+    ax.set_ylabel("success rate (%)", color="tab:green")
+    ax2 = ax.twinx()
+    ax2.plot(x, [p["mean_return"] for p in points], marker=".", ms=3, color="tab:blue")
+    ax2.set_ylabel("mean episode return", color="tab:blue")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(png_path, dpi=110)

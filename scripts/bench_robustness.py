@@ -28,17 +28,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import finish, header  # noqa: E402
+from _common import REALISTIC, finish, header  # noqa: E402
 
 MARKER = "## Robustness envelope"
 DEG = math.pi / 180
-REALISTIC = {
-    "mass_scale": 0.2,
-    "com_offset": 0.003,
-    "finger_bias": 0.001,
-    "finger_jitter": 1e-4,
-    "tip_radius_mismatch": 5e-4,
-}
 # name: (DomainRandomization key, magnitudes, unit shown, scale to that unit)
 SWEEPS = {
     "finger_bias": ("finger_bias", [0.0005, 0.001, 0.002, 0.003], "mm", 1e3),

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -34,6 +35,8 @@ from _common import build_ppo  # noqa: E402
 from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
 
 RESIDUAL_SCALE = 0.1  # the residual may change each action by at most this much
+TAKEOVER_LAG = math.radians(5.0)  # DAgger: the expert acts while the body lags the plan more
+DROP_DISCARD = 25  # DAgger: labels discarded before a drop (0.5 s)
 
 
 class ResidualPolicyWrapper(gym.Wrapper):
@@ -54,6 +57,14 @@ class ResidualPolicyWrapper(gym.Wrapper):
         return self.env.step(total)
 
 
+def expert_for(spec: dict, env) -> ScriptedPlanPolicy:
+    """The labelling expert: the scripted plan, on the env's clock when the agent sees the plan's
+    reference (which runs on that clock), so that labels and reference agree."""
+    if spec.get("plan_reference"):
+        return ScriptedPlanPolicy(env, time_warp=False, estimate_support=False)
+    return ScriptedPlanPolicy(env)
+
+
 def collect(spec: dict, episodes: int, noise: float, seed: int):
     from tqdm import tqdm
 
@@ -63,7 +74,7 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
         kwargs = {**spec["kwargs"], "reset_noise_scale": noise, "terminate_on_success": False}
         env = common.make_env({**spec, "kwargs": kwargs})
         obs, _ = env.reset(seed=seed + k)
-        expert = ScriptedPlanPolicy(env)
+        expert = expert_for(spec, env)
         after_success = 0
         while True:
             action = expert()  # acts on the env's own observation; the agent sees the wrapped one
@@ -75,7 +86,14 @@ def collect(spec: dict, episodes: int, noise: float, seed: int):
             if terminated or truncated or after_success > 50:
                 break
         env.close()
-    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)
+    steps = len(obs_list)
+    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32), steps
+
+
+def plan_lag(env) -> float:
+    """How far the body lags the plan at the env's time (rad)."""
+    u = env.unwrapped
+    return float(u.trajectory.theta_at(u.elapsed)[0] - u.object_pose()[2])
 
 
 def dagger_round(
@@ -83,22 +101,33 @@ def dagger_round(
 ):
     """One DAgger round: the learner acts (the expert with probability ``beta`` per step), the
     expert labels every visited state. The expert can label any state: it reads the plan and
-    the env's own observation, so its label leads back towards the plan."""
-    obs_list, act_list = [], []
+    the env's own observation, so its label leads back towards the plan.
+
+    Two guards keep the labels to states the expert can still save (in the manner of
+    human-gated DAgger): while the body lags the plan by more than ``TAKEOVER_LAG`` the expert
+    acts, and the last ``DROP_DISCARD`` labels before a drop are discarded (a falling body's
+    labels are the expert's flailing, not a way back)."""
+    obs_list, act_list, steps = [], [], 0
     for k in range(episodes):
         env = common.make_env(spec)
         obs, _ = env.reset(seed=seed + k)
-        expert = ScriptedPlanPolicy(env)
+        expert = expert_for(spec, env)
+        start = len(obs_list)
         while True:
             label = expert()
             obs_list.append(obs)
             act_list.append(label)
-            action = label if rng.random() < beta else model.predict(obs, deterministic=True)[0]
-            obs, _, terminated, truncated, _ = env.step(action)
+            takeover = abs(plan_lag(env)) > TAKEOVER_LAG or rng.random() < beta
+            action = label if takeover else model.predict(obs, deterministic=True)[0]
+            obs, _, terminated, truncated, info = env.step(action)
+            steps += 1
             if terminated or truncated:
                 break
+        if info["dropped"]:
+            del obs_list[max(start, len(obs_list) - DROP_DISCARD) :]
+            del act_list[max(start, len(act_list) - DROP_DISCARD) :]
         env.close()
-    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32)
+    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32), steps
 
 
 def clone(
@@ -124,7 +153,7 @@ def clone(
             opt.zero_grad()
             loss.backward()
             opt.step()
-            total += float(loss) * len(idx)
+            total += loss.item() * len(idx)
         losses.append(total / len(x))
     return losses
 
@@ -152,25 +181,64 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--dagger-episodes", type=int, default=10, help="learner episodes per DAgger round"
     )
+    parser.add_argument(
+        "--plan-reference",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the agent also sees the plan's reference (PlanReferenceObservation; default on)",
+    )
+    parser.add_argument(
+        "--train-perturbation",
+        choices=("none", "realistic"),
+        default="none",
+        help="collect the expert and DAgger episodes under this perturbation set",
+    )
+    parser.add_argument(
+        "--curve-episodes",
+        type=int,
+        default=5,
+        help="episodes of the learning-curve evaluation after cloning and each DAgger round",
+    )
     parser.add_argument("--residual-timesteps", type=int, default=20_000)
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument(
+        "--eval-perturbation",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also evaluate every agent under the realistic perturbation set (default on)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
     spec = common.check_args(
-        parser, args, ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes")
+        parser,
+        args,
+        ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes", "curve_episodes"),
     )
+    spec = common.with_options(spec, plan_reference=args.plan_reference)
+    train_spec = common.perturbed(spec) if args.train_perturbation == "realistic" else spec
     from stable_baselines3.common.env_util import make_vec_env
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(10_000 + args.seed, 10_000 + args.seed + args.eval_episodes))
-    result = {"env_id": spec["env_id"], "task": args.task, "eval_seeds": seeds, "seed": args.seed}
+    seeds = common.eval_seeds(args.seed, args.eval_episodes)
+    curve_seeds = list(range(20_000 + args.seed, 20_000 + args.seed + args.curve_episodes))
+    result = {
+        "env_id": spec["env_id"],
+        "task": args.task,
+        "eval_seeds": seeds,
+        "seed": args.seed,
+        "plan_reference": args.plan_reference,
+        "train_perturbation": args.train_perturbation,
+        "command": common.command("train_bc.py", argv),
+    }
+    agents: dict = {}  # name -> actor, evaluated at the end
 
+    t0 = time.perf_counter()
     if args.residual:
         venv = make_vec_env(
-            lambda: ResidualPolicyWrapper(common.make_env(spec)),
+            lambda: ResidualPolicyWrapper(common.make_env(train_spec)),
             n_envs=args.n_envs,
             seed=args.seed,
         )
@@ -182,56 +250,84 @@ def main(argv: list[str] | None = None) -> int:
             "residual PPO on the scripted plan",
             "residual_model.zip",
         )
-        residual_act = common.residual_actor(model, RESIDUAL_SCALE)
-        result["residual"] = common.evaluate(spec, residual_act, seeds)
+        agents["residual"] = common.residual_actor(model, RESIDUAL_SCALE)
         result["residual_timesteps"] = args.residual_timesteps
-        result["success_rate"] = result["residual"]["success_rate"]
     else:
-        t0 = time.perf_counter()
-        obs, actions = collect(spec, args.episodes, args.noise, args.seed)
+        obs, actions, steps = collect(train_spec, args.episodes, args.noise, args.seed)
         venv = make_vec_env(lambda: common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
         model = build_ppo(venv, args.seed, 256, args.batch_size, 3e-4)
         losses = clone(
             model, obs, actions, args.epochs, args.batch_size, args.learning_rate, args.seed
         )
         model.save(str(out / "bc_model.zip"))
-        result.update(
-            {
-                "transitions": int(len(obs)),
-                "bc_loss": losses,
-                "bc_seconds": time.perf_counter() - t0,
-            }
-        )
-        result["bc"] = common.evaluate(spec, common.sb3_actor(model), seeds)
-        result["success_rate"] = result["bc"]["success_rate"]
+        curve = [curve_point(spec, model, curve_seeds, steps, "behaviour cloning")]
+        agents["bc"] = common.sb3_actor(clone_of(model, out / "bc_model.zip"))
+        result["bc_transitions"] = int(len(obs))
         if args.dagger_iters > 0:
             rng = np.random.default_rng(args.seed)
             for it in range(args.dagger_iters):
                 beta = 0.5 * (1 - it / args.dagger_iters)
-                more = dagger_round(
-                    spec, model, args.dagger_episodes, beta, args.seed + 1000 * (it + 1), rng
+                more_obs, more_act, more_steps = dagger_round(
+                    train_spec, model, args.dagger_episodes, beta, args.seed + 1000 * (it + 1), rng
                 )
-                obs, actions = np.concatenate([obs, more[0]]), np.concatenate([actions, more[1]])
+                obs = np.concatenate([obs, more_obs])
+                actions = np.concatenate([actions, more_act])
+                steps += more_steps
                 epochs = max(1, args.epochs // 4)
                 losses += clone(
                     model, obs, actions, epochs, args.batch_size, args.learning_rate, args.seed + it
                 )
+                curve.append(curve_point(spec, model, curve_seeds, steps, f"DAgger round {it + 1}"))
             model.save(str(out / "dagger_model.zip"))
-            result["dagger"] = common.evaluate(spec, common.sb3_actor(model), seeds)
-            result.update(
-                {"dagger_iters": args.dagger_iters, "transitions": int(len(obs)), "bc_loss": losses}
-            )
-            result["success_rate"] = result["dagger"]["success_rate"]
+            agents["dagger"] = common.sb3_actor(model)
+            result["dagger_iters"] = args.dagger_iters
+        result.update(
+            {
+                "transitions": int(len(obs)),
+                "env_steps": int(steps),
+                "bc_loss": losses,
+                "curve": curve,
+                "curve_seeds": curve_seeds,
+            }
+        )
+        title = f"{'DAgger' if args.dagger_iters else 'behaviour cloning'} ({args.task})"
+        common.plot_curve(curve, out / "learning_curve.png", title)
         if args.finetune_timesteps > 0:
             common.learn(
                 model, out, args.finetune_timesteps, "PPO fine-tuning from BC", "bc_ppo_model.zip"
             )
-            result["bc_ppo"] = common.evaluate(spec, common.sb3_actor(model), seeds)
+            agents["bc_ppo"] = common.sb3_actor(model)
             result["finetune_timesteps"] = args.finetune_timesteps
-    result["scripted"] = common.evaluate(spec, common.scripted_actor(), seeds)
+    result["train_seconds"] = time.perf_counter() - t0
+    agents["scripted"] = common.scripted_actor()
+    for name, act in agents.items():
+        result[name] = common.evaluate(spec, act, seeds)
+        if args.eval_perturbation:
+            result[f"{name}_realistic"] = common.evaluate(common.perturbed(spec), act, seeds)
+    learned = [n for n in ("bc_ppo", "residual", "dagger", "bc") if n in agents]
+    result["agent"] = learned[0]
+    result["success_rate"] = result[learned[0]]["success_rate"]
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
-    common.report(result, ("bc", "dagger", "bc_ppo", "residual", "scripted"), out)
+    common.report(result, (*agents, *(f"{n}_realistic" for n in agents)), out)
     return 0
+
+
+def clone_of(model, path: Path):
+    """A frozen copy of ``model`` (as saved at ``path``), evaluated apart from its later
+    training."""
+    return type(model).load(str(path), device="cpu")
+
+
+def curve_point(spec: dict, model, seeds: list[int], steps: int, label: str) -> dict:
+    """One learning-curve point: the agent's success and return on ``seeds`` after ``steps``
+    env steps of data."""
+    r = common.evaluate(spec, common.sb3_actor(model), seeds, progress=False)
+    return {
+        "steps": int(steps),
+        "label": label,
+        "success_rate": r["success_rate"],
+        "mean_return": r["mean_return"],
+    }
 
 
 if __name__ == "__main__":

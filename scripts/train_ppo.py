@@ -50,6 +50,34 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--init", type=Path, help="start from this saved model (e.g. a BC policy)")
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument(
+        "--reward-type",
+        choices=("progress", "dense"),
+        default="progress",
+        help="the env's reward: progress (its default) or dense (with shaping terms)",
+    )
+    parser.add_argument(
+        "--plan-reference",
+        action="store_true",
+        help="the agent also sees the plan's reference (PlanReferenceObservation)",
+    )
+    parser.add_argument(
+        "--normalize",
+        action="store_true",
+        help="normalise observations with running statistics (SB3's VecNormalize)",
+    )
+    parser.add_argument(
+        "--log-std-init",
+        type=float,
+        default=-1.0,
+        help="initial log standard deviation of the Gaussian policy (exploration noise)",
+    )
+    parser.add_argument(
+        "--eval-perturbation",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also evaluate PPO and the scripted plan under the realistic perturbation set",
+    )
     args = parser.parse_args(argv)
     spec = common.check_args(
         parser,
@@ -63,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
             "checkpoint_every",
         ),
     )
+    spec = common.with_options(spec, args.reward_type, args.plan_reference)
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -71,6 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     venv = make_vec_env(lambda: common.make_env(spec), n_envs=args.n_envs, seed=args.seed)
+    if args.normalize:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
     if args.init:
         model = PPO.load(str(args.init), env=venv, device="cpu")
     else:
@@ -80,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
             min(args.n_steps, max(8, args.total_timesteps // args.n_envs)),
             args.batch_size,
             args.learning_rate,
+            log_std_init=args.log_std_init,
         )
     model.set_logger(configure(str(out), ["csv"]))
     callbacks = CallbackList(
@@ -96,11 +130,15 @@ def main(argv: list[str] | None = None) -> int:
     model.learn(total_timesteps=args.total_timesteps, callback=callbacks)
     train_s = time.perf_counter() - t0
     model.save(str(out / "model.zip"))
+    if args.normalize:
+        venv.training = False  # evaluate with the statistics frozen
+        venv.save(str(out / "vecnormalize.pkl"))
+    actor = common.sb3_actor(model, venv if args.normalize else None)
     common.learning_curve(
         out / "progress.csv", out / "learning_curve.png", f"PPO on {spec['env_id']} ({args.task})"
     )
 
-    seeds = list(range(10_000 + args.seed, 10_000 + args.seed + args.eval_episodes))
+    seeds = common.eval_seeds(args.seed, args.eval_episodes)
     result = {
         "env_id": spec["env_id"],
         "task": args.task,
@@ -108,10 +146,19 @@ def main(argv: list[str] | None = None) -> int:
         "train_seconds": train_s,
         "seed": args.seed,
         "eval_seeds": seeds,
-        "ppo": common.evaluate(spec, common.sb3_actor(model), seeds),
+        "command": common.command("train_ppo.py", argv),
+        "ppo": common.evaluate(spec, actor, seeds),
+        "reward_type": args.reward_type,
+        "plan_reference": args.plan_reference,
+        "normalize": args.normalize,
+        "log_std_init": args.log_std_init,
         "scripted": common.evaluate(spec, common.scripted_actor(), seeds),
         "random": common.evaluate(spec, common.random_actor(args.seed), seeds),
     }
+    if args.eval_perturbation:
+        for who, act in (("ppo", actor), ("scripted", common.scripted_actor())):
+            result[f"{who}_realistic"] = common.evaluate(common.perturbed(spec), act, seeds)
+    result["agent"] = "ppo"
     result["success_rate"] = result["ppo"]["success_rate"]
     (out / "evaluation.json").write_text(json.dumps(result, indent=1))
     if args.video:
@@ -120,12 +167,12 @@ def main(argv: list[str] | None = None) -> int:
         env = common.make_env(spec, render_mode="rgb_array")
         record_video(
             env,
-            lambda obs: model.predict(obs, deterministic=True)[0],
+            lambda obs: actor(env, obs),
             out / "agent.mp4",
             seed=seeds[0],
         )
         env.close()
-    common.report(result, ("ppo", "scripted", "random"), out)
+    common.report(result, ("ppo", "scripted", "random", "ppo_realistic", "scripted_realistic"), out)
     return 0
 
 
