@@ -12,22 +12,24 @@ and ``ScriptedPlanPolicy(estimate_support=False, time_warp=False, guarded=False)
 earlier executor, except that its final hold corrects up to 4 deg as the current one does,
 where it had 2 deg). Writes
 ``robustness.json`` into ``--out``; ``--record`` writes the table into docs/benchmarks.md and
-``--plots`` the envelope plot.
+``--plots`` the envelope plot. Every episode is a task of its own seed: ``--engine
+serial|process|ray`` runs them here, on the local cores (default) or on a Ray cluster, with
+the same results; ``--results FILE.jsonl`` streams them and ``--resume`` continues a stopped
+sweep (see scripts/_engines.py and docs/scaling.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _engines as engines  # noqa: E402
 from _common import REALISTIC, finish, header  # noqa: E402
 
 MARKER = "## Robustness envelope"
@@ -112,34 +114,22 @@ def summarise(rows: list[dict]) -> dict:
     }
 
 
-def run(
-    pts: list[dict], episodes: int, seed: int, baseline: bool, workers: int, finger_mode: str
-) -> dict:
-    from tqdm import tqdm
-
+def run(pts: list[dict], episodes: int, seed: int, baseline: bool, finger_mode: str, args) -> dict:
+    """Every point's episodes on the engine ``args`` names (``_engines``)."""
     configs = {"current": ({"finger_mode": finger_mode}, {})}
     if baseline:
         configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
     seeds = list(range(seed, seed + episodes))
-    jobs, keys = [], []
+    tasks, keys = [], []
     for k, pt in enumerate(pts):
         for name, (env_kwargs, policy_kwargs) in configs.items():
             for s in seeds:
-                jobs.append((s, pt["dr"], env_kwargs, policy_kwargs))
+                label = f"{pt['name']}={pt['value']!r}/{name}/{finger_mode}/seed={s}"
+                tasks.append((label, (s, pt["dr"], env_kwargs, policy_kwargs)))
                 keys.append((k, name))
     results: dict = {}
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        rows = list(
-            tqdm(
-                pool.map(episode, jobs, chunksize=4),
-                total=len(jobs),
-                desc="robustness",
-                unit="episode",
-                file=sys.stderr,
-                mininterval=2.0,
-            )
-        )
+    rows = engines.run(episode, tasks, args, desc="robustness")
     for (k, name), row in zip(keys, rows, strict=True):
         results.setdefault(k, {}).setdefault(name, []).append(row)
     out = []
@@ -237,24 +227,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--finger-mode", default="mocap", choices=["mocap", "servo", "weld"], help="finger model"
     )
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument("--plots", type=Path, help="write robustness.png into this directory")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
     )
+    engines.add_arguments(parser)
     args = parser.parse_args(argv)
-    for name in ("episodes", "workers"):
-        if getattr(args, name) < 1:
-            parser.error(f"argument --{name}: must be >= 1")
+    if args.episodes < 1:
+        parser.error("argument --episodes: must be >= 1")
+    engines.check_arguments(parser, args)
     unknown = [p for p in args.points if p not in ("nominal", "realistic", *SWEEPS)]
     if unknown:
         parser.error(
             f"argument --points: unknown {', '.join(unknown)}; choose from nominal, realistic, {', '.join(SWEEPS)}"
         )
     result = run(
-        points(args.points), args.episodes, args.seed, args.baseline, args.workers, args.finger_mode
+        points(args.points), args.episodes, args.seed, args.baseline, args.finger_mode, args
     )
     if args.out:
         import json

@@ -16,7 +16,9 @@ it can plan (rotations through single unsupportable orientations), reported apar
 
 Reported per variant: planned rate, executed success (|error| < 1 deg at rest, no drop), final
 angle error (median, 95th percentile, max), max tracking error against the plan, finger travel,
-hand-offs, wall time. ``--plots DIR`` writes PNG plots.
+hand-offs, wall time. ``--plots DIR`` writes PNG plots. Each (variant, task) runs from its own
+seed: ``--engine serial|process|ray`` (default process, the local cores), ``--results
+FILE.jsonl`` and ``--resume`` as in scripts/_engines.py.
 """
 
 from __future__ import annotations
@@ -29,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
-from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _engines as engines  # noqa: E402
 from _common import finish, header  # noqa: E402
 
 MARKER = "## Success: scripted plans executed in MuJoCo"
@@ -134,6 +136,12 @@ def run_task(task: dict, variant: dict, seed: int) -> dict:
     }
 
 
+def run_job(job: tuple) -> dict:
+    """One task of the suite under one variant, from the job alone: (task, variant, seed)."""
+    task, variant, seed = job
+    return run_task(task, VARIANTS[variant], seed)
+
+
 def summarise(rows: list[dict]) -> dict:
     planned = [r for r in rows if r["planned"]]
     done = [r for r in planned if r["success"]]
@@ -230,7 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
     )
+    engines.add_arguments(parser)
     args = parser.parse_args(argv)
+    engines.check_arguments(parser, args)
     names = list(VARIANTS) if args.variants == ["all"] else args.variants
     unknown = [v for v in names if v not in VARIANTS]
     if unknown:
@@ -243,24 +253,26 @@ def main(argv: list[str] | None = None) -> int:
     if not args.named:
         tasks = [t for t in tasks if t["polygon"] is None]
     result = {"tasks": tasks, "runs": {}, "summary": {}, "failures": []}
-    with tqdm(total=len(names) * len(tasks), desc="bench_success", file=sys.stderr) as bar:
-        for name in names:
-            rows = []
-            for k, task in enumerate(tasks):
-                row = run_task(task, VARIANTS[name], seed=args.seed + k)
-                rows.append(row)
-                if row["planned"] and not row["success"]:
-                    what = (
-                        "dropped"
-                        if row["dropped"]
-                        else f"final error {row['final_error_deg']:.2f} deg"
-                    )
-                    label = task["polygon"] or f"random #{k}"
-                    rot = math.degrees(task["goal"] - task["start"])
-                    result["failures"].append(f"{name}: {label}, {rot:+.0f} deg: {what}")
-                bar.update(1)
-            result["runs"][name] = rows
-            result["summary"][name] = summarise(rows)
+    jobs = [
+        (f"{name}/task={k}/seed={args.seed + k}", (task, name, args.seed + k))
+        for name in names
+        for k, task in enumerate(tasks)
+    ]
+    done = iter(engines.run(run_job, jobs, args, desc="bench_success"))
+    for name in names:
+        rows = []
+        for k, task in enumerate(tasks):
+            row = next(done)
+            rows.append(row)
+            if row["planned"] and not row["success"]:
+                what = (
+                    "dropped" if row["dropped"] else f"final error {row['final_error_deg']:.2f} deg"
+                )
+                label = task["polygon"] or f"random #{k}"
+                rot = math.degrees(task["goal"] - task["start"])
+                result["failures"].append(f"{name}: {label}, {rot:+.0f} deg: {what}")
+        result["runs"][name] = rows
+        result["summary"][name] = summarise(rows)
     if "include_boundaries" in names and "default" in names:
         only = [
             i

@@ -9,7 +9,9 @@ the body frame and kept where an equilibrium exists with both contacts on their 
 ``hold_test``: tips fixed at the eq. 17 contacts, a 0.05 rad/s kick, 5 s, held if the body stays
 within 3 deg and 1 cm. Foci near a boundary (``|r / r_max - 1| < 0.15`` on the stability circle,
 within 5 deg of the equilibrium cone's edge) are reported apart: near them an unstable
-equilibrium diverges too slowly for a finite simulation to call.
+equilibrium diverges too slowly for a finite simulation to call. Each focus is drawn from its
+own seed, ``(--seed, k)``, so ``--engine serial|process|ray`` give the same matrix; ``--results
+FILE.jsonl`` and ``--resume`` as in scripts/_engines.py.
 """
 
 from __future__ import annotations
@@ -21,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
-from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _engines as engines  # noqa: E402
 from _common import finish, header  # noqa: E402
 
 MARKER = "## Theory against physics: stability verdicts on random foci"
@@ -56,20 +58,33 @@ def draw_focus(rng, radius):
         return poly, edges, c, psi, near_cone or near_circle
 
 
-def run(n: int, seed: int, radii_mm: list[float]) -> dict:
+def verdict(job: tuple) -> dict:
+    """One focus, from its own seed: ``(seed, k, tip radius in mm)`` draws the k-th focus
+    (``numpy.random.default_rng((seed, k))``) and returns both verdicts."""
     from stable_support.envs.validation import hold_test
     from stable_support.planner import is_stable_support
 
+    seed, k, radius_mm = job
+    radius = radius_mm / 1000.0
+    poly, edges, c, psi, near = draw_focus(np.random.default_rng((seed, k)), radius)
+    theory = bool(is_stable_support(poly, edges, c, finger_radius=radius))
+    sim = bool(hold_test(poly, edges, c, finger_radius=radius, psi=psi).held)
+    return {"near": bool(near), "theory": theory, "sim": sim}
+
+
+def run(n: int, seed: int, radii_mm: list[float], args) -> dict:
+    tasks = [
+        (f"{radius_mm:g}mm/seed={seed}/focus={k}", (seed, k, radius_mm))
+        for radius_mm in radii_mm
+        for k in range(n)
+    ]
+    verdicts = iter(engines.run(verdict, tasks, args, desc="foci"))
     out = {}
     for radius_mm in radii_mm:
-        radius = radius_mm / 1000.0
-        rng = np.random.default_rng(seed)
         cells = {"clear": np.zeros((2, 2), int), "near": np.zeros((2, 2), int)}
-        for _ in tqdm(range(n), desc=f"foci, {radius_mm:g} mm tips", file=sys.stderr):
-            poly, edges, c, psi, near = draw_focus(rng, radius)
-            theory = bool(is_stable_support(poly, edges, c, finger_radius=radius))
-            sim = hold_test(poly, edges, c, finger_radius=radius, psi=psi).held
-            cells["near" if near else "clear"][int(not theory), int(not sim)] += 1
+        for _ in range(n):
+            v = next(verdicts)
+            cells["near" if v["near"] else "clear"][int(not v["theory"]), int(not v["sim"])] += 1
         out[f"{radius_mm:g}"] = {k: v.tolist() for k, v in cells.items()}
     return out
 
@@ -107,12 +122,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
     )
+    engines.add_arguments(parser)
     args = parser.parse_args(argv)
+    engines.check_arguments(parser, args)
     if args.foci < 1:
         parser.error("argument --foci: must be >= 1")
     if any(not (0 < r <= 20) for r in args.radii):
         parser.error("argument --radii: tip radii must be in (0, 20] mm")
-    result = run(args.foci, args.seed, args.radii)
+    result = run(args.foci, args.seed, args.radii, args)
     table = markdown(result, argv)
     return finish(table, result, args, MARKER)
 
