@@ -58,10 +58,10 @@ def header(title: str, script: str, argv: list[str] | None, *packages: str) -> l
     ]
 
 
-def record(section: str, marker: str) -> Path:
-    """Replace the section that starts with ``marker`` in docs/benchmarks.md (or append it)."""
+def record(section: str, marker: str, doc: str = "benchmarks.md") -> Path:
+    """Replace the section that starts with ``marker`` in docs/``doc`` (or append it)."""
     DOCS.mkdir(exist_ok=True)
-    path = DOCS / "benchmarks.md"
+    path = DOCS / doc
     text = path.read_text() if path.exists() else "# Benchmarks\n"
     start = text.find(marker)
     if start >= 0:
@@ -106,14 +106,14 @@ def env_step_us(repeats: int, steps: int = 1000) -> float:
     return 1e6 * best_time(run, repeats) / steps
 
 
-def finish(table: str, result: dict, args, marker: str) -> int:
+def finish(table: str, result: dict, args, marker: str, doc: str = "benchmarks.md") -> int:
     """The common ending of a benchmark: print the table, write ``--json``, and with
-    ``--record`` replace its section of docs/benchmarks.md."""
+    ``--record`` replace its section of docs/``doc``."""
     print(table)
     if getattr(args, "json", None):
         args.json.write_text(json.dumps(result, indent=1))
     if getattr(args, "record", False):
-        record(table, marker)
+        record(table, marker, doc)
     return 0
 
 

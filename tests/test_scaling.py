@@ -143,3 +143,32 @@ def test_tiny_rllib_run_writes_its_evaluation(tmp_path):
     assert data["total_timesteps"] >= 256 and data["cluster_cpus"] == 2.0
     assert data["scripted"]["success_rate"] == 1.0 and data["ppo"]["episodes"] == 1
     assert len(data["curve"]) == 1 and (out / "learning_curve.png").stat().st_size > 1000
+
+
+def test_bench_scaling_tiny_measures_every_engine(tmp_path):
+    out = tmp_path / "scaling.json"
+    _run(
+        [
+            str(SCRIPTS / "bench_scaling.py"),
+            "--episodes",
+            "2",
+            "--workers",
+            "2",
+            "--json",
+            str(out),
+        ],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    engines = {"serial", "process"} | ({"ray"} if _has("ray") else set())
+    assert set(data["engines"]) == engines
+    for name, r in data["engines"].items():
+        assert r["same_results"] is True, name
+        assert r["episodes_per_s"] == pytest.approx(2 / r["wall_s"])
+    assert data["success_rate"] == 1.0 and data["serial_s_per_episode"] > 0
+
+
+def _has(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
