@@ -185,6 +185,33 @@ def with_options(spec: dict, reward_type: str = "progress", plan_reference: bool
     return spec
 
 
+def add_learning_arguments(parser, plan_reference: bool, eval_perturbation: bool = True) -> None:
+    """The options every training script shares: the reward, the plan's reference in the
+    observation (default ``plan_reference``) and the evaluation under the realistic set."""
+    import argparse
+
+    parser.add_argument(
+        "--reward-type",
+        choices=("progress", "dense"),
+        default="progress",
+        help="the env's reward: progress (its default) or dense (with shaping terms)",
+    )
+    parser.add_argument(
+        "--plan-reference",
+        action=argparse.BooleanOptionalAction,
+        default=plan_reference,
+        help="the agent also sees the plan's reference (PlanReferenceObservation; default "
+        f"{'on' if plan_reference else 'off'})",
+    )
+    if eval_perturbation:
+        parser.add_argument(
+            "--eval-perturbation",
+            action=argparse.BooleanOptionalAction,
+            default=True,
+            help="also evaluate every agent under the realistic perturbation set (default on)",
+        )
+
+
 def perturbed(spec: dict, perturbation: dict | None = None) -> dict:
     """The task spec under a perturbation set (default the realistic one)."""
     dr = REALISTIC if perturbation is None else perturbation

@@ -181,12 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--dagger-episodes", type=int, default=10, help="learner episodes per DAgger round"
     )
-    parser.add_argument(
-        "--plan-reference",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="the agent also sees the plan's reference (PlanReferenceObservation; default on)",
-    )
+    common.add_learning_arguments(parser, plan_reference=True)
     parser.add_argument(
         "--train-perturbation",
         choices=("none", "realistic"),
@@ -202,12 +197,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--residual-timesteps", type=int, default=20_000)
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument("--eval-episodes", type=int, default=20)
-    parser.add_argument(
-        "--eval-perturbation",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="also evaluate every agent under the realistic perturbation set (default on)",
-    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
@@ -216,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         args,
         ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes", "curve_episodes"),
     )
-    spec = common.with_options(spec, plan_reference=args.plan_reference)
+    spec = common.with_options(spec, args.reward_type, args.plan_reference)
     train_spec = common.perturbed(spec) if args.train_perturbation == "realistic" else spec
     from stable_baselines3.common.env_util import make_vec_env
 

@@ -50,17 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--init", type=Path, help="start from this saved model (e.g. a BC policy)")
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
-    parser.add_argument(
-        "--reward-type",
-        choices=("progress", "dense"),
-        default="progress",
-        help="the env's reward: progress (its default) or dense (with shaping terms)",
-    )
-    parser.add_argument(
-        "--plan-reference",
-        action="store_true",
-        help="the agent also sees the plan's reference (PlanReferenceObservation)",
-    )
+    common.add_learning_arguments(parser, plan_reference=False)
     parser.add_argument(
         "--normalize",
         action="store_true",
@@ -71,12 +61,6 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         default=-1.0,
         help="initial log standard deviation of the Gaussian policy (exploration noise)",
-    )
-    parser.add_argument(
-        "--eval-perturbation",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="also evaluate PPO and the scripted plan under the realistic perturbation set",
     )
     args = parser.parse_args(argv)
     spec = common.check_args(

@@ -90,8 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--minibatch-size", type=int, default=256)
     parser.add_argument("--epochs", type=int, default=10, help="passes over each batch")
     parser.add_argument("--learning-rate", type=float, default=3e-4)
-    parser.add_argument("--reward-type", choices=("progress", "dense"), default="progress")
-    parser.add_argument("--plan-reference", action="store_true")
+    common.add_learning_arguments(parser, plan_reference=False, eval_perturbation=False)
     parser.add_argument("--ray-address", default=None, help='"auto" joins the running cluster')
     parser.add_argument(
         "--num-cpus", type=int, default=None, help="CPUs of the local Ray instance (default all)"

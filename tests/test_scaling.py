@@ -145,7 +145,7 @@ def test_tiny_rllib_run_writes_its_evaluation(tmp_path):
     assert len(data["curve"]) == 1 and (out / "learning_curve.png").stat().st_size > 1000
 
 
-def test_bench_scaling_tiny_measures_every_engine(tmp_path):
+def test_bench_scaling_tiny_measures_every_engine_ray_where_installed(tmp_path):
     out = tmp_path / "scaling.json"
     _run(
         [
