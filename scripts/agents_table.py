@@ -43,6 +43,13 @@ HEAD = (
 
 
 def budget(name: str, data: dict) -> str:
+    text = _budget(name, data)
+    if name in ("bc", "dagger") and data.get("train_perturbation") == "realistic":
+        text += "; expert and DAgger episodes under the realistic set"
+    return text
+
+
+def _budget(name: str, data: dict) -> str:
     if name == "ppo":
         extra = [data.get("reward_type", "progress") + " reward"]
         if data.get("normalize"):

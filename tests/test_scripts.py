@@ -113,15 +113,16 @@ def test_bench_success_tiny(tmp_path):
 def test_bench_theory_tiny(tmp_path):
     out = tmp_path / "theory.json"
     _run(
-        [str(SCRIPTS / "bench_theory.py"), "--foci", "4", "--radii", "3", "--json", str(out)],
+        [str(SCRIPTS / "bench_theory.py"), "--foci", "6", "--radii", "3", "--json", str(out)],
         tmp_path,
     )
     data = json.loads(out.read_text())
-    clear = np.array(data["3"]["clear"])
+    clear, near = np.array(data["3"]["clear"]), np.array(data["3"]["near"])
+    assert clear.sum() + near.sum() == 6
     # Rows: the theory's verdict (stable, unstable); columns: MuJoCo's (held, lost). Away from
-    # the constraint boundaries the two agree on every focus drawn.
+    # the constraint boundaries the two agree on every focus drawn (4 of them, both verdicts).
     assert clear[0, 1] == 0 and clear[1, 0] == 0
-    assert np.trace(clear) >= 3
+    assert clear[0, 0] >= 1 and clear[1, 1] >= 1 and np.trace(clear) >= 4
 
 
 def test_scripts_have_help():

@@ -101,5 +101,5 @@ def test_scripts_never_import_each_other():
             elif isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             for name in names:
-                if name in scripts:
-                    assert name == "_common", f"{path.name} imports the script {name}"
+                if name in scripts:  # the helper modules (_common, _engines) are shared
+                    assert name.startswith("_"), f"{path.name} imports the script {name}"
