@@ -392,13 +392,14 @@ def plot_curve(points: list[dict], png_path: Path, title: str) -> Path:
     import matplotlib.pyplot as plt
 
     x = [p["steps"] for p in points]
+    marker = {"marker": "o", "ms": 3} if len(x) <= 50 else {}
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(x, [100 * p["success_rate"] for p in points], marker="o", ms=3, color="tab:green")
+    ax.plot(x, [100 * p["success_rate"] for p in points], color="tab:green", **marker)
     ax.set_ylim(-5, 105)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success rate (%)", color="tab:green")
     ax2 = ax.twinx()
-    ax2.plot(x, [p["mean_return"] for p in points], marker=".", ms=3, color="tab:blue")
+    ax2.plot(x, [p["mean_return"] for p in points], color="tab:blue", **marker)
     ax2.set_ylabel("mean episode return", color="tab:blue")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()

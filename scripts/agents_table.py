@@ -120,7 +120,7 @@ def tables(runs: list[Path], img: Path | None) -> str:
         if agent == "dagger" and "bc" in data:
             names = ["bc", "dagger"]  # the run's cloning stage is its own row
         for name in names:
-            lines.append(row(name, data, curve if name == agent else "-", command))
+            lines.append(row(name, data, curve, command))
     out = []
     for task, lines in by_task.items():
         s = seeds[task]
