@@ -16,6 +16,15 @@ from .task import GoalTask, RandomPolygonTask
 
 __all__ = ["StableSupportRotateGoalEnv", "StableSupportRotateRandomEnv"]
 
+ROTATE_ONLY_REWARD = (
+    "progress_weight",
+    "success_bonus",
+    "effort_weight",
+    "alive_bonus",
+    "posture_weight",
+)
+"""Rotate-v0's reward weights, which the goal env's reward does not use (refused there)."""
+
 MIN_MARGIN = 0.0015
 """m: random tasks whose plan brings the focus closer than this to its region's boundary are
 drawn again (a 1 mm finger bias moves the focus by about that much)."""
@@ -124,6 +133,14 @@ class StableSupportRotateGoalEnv(StableSupportRotateEnv):
 
     def __init__(self, **kwargs: Any):
         name = type(self).__name__
+        unused = [k for k in ROTATE_ONLY_REWARD if k in kwargs]
+        if unused:
+            raise ValueError(
+                f"{', '.join(map(repr, unused))} {'does' if len(unused) == 1 else 'do'} not apply "
+                "to StableSupport/RotateGoal-v0: "
+                "its reward is compute_reward's (reward_type 'sparse' or 'dense', "
+                "distance_threshold) plus drop_penalty"
+            )
         base, task = split_kwargs(name, kwargs, GoalTaskConfig, ("goal",))
         task_config = GoalTaskConfig.create(**task)
         base.setdefault("drop_penalty", 0.0)  # the reward depends on the goals alone (HER)
@@ -166,5 +183,8 @@ StableSupportRotateRandomEnv.__init__.__signature__ = signature_of(  # type: ign
     defaults={"min_margin": MIN_MARGIN},
 )
 StableSupportRotateGoalEnv.__init__.__signature__ = signature_of(  # type: ignore[attr-defined]
-    RotateConfig, GoalTaskConfig, drop=("goal",), defaults={"drop_penalty": 0.0}
+    RotateConfig,
+    GoalTaskConfig,
+    drop=("goal", *ROTATE_ONLY_REWARD),
+    defaults={"drop_penalty": 0.0},
 )

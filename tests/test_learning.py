@@ -107,6 +107,12 @@ def test_dense_reward_adds_alive_and_posture_terms_to_the_progress_reward():
     assert info["dropped"] and float(info["reward_alive"]) == 0.0
     with pytest.raises(ValueError, match="reward_type must be one of 'progress', 'dense'"):
         gym.make("StableSupport/Rotate-v0", reward_type="shaped")
+    # The goal env's reward is compute_reward's: Rotate-v0's weights are refused there.
+    for name in ("alive_bonus", "progress_weight"):
+        with pytest.raises(
+            ValueError, match=f"'{name}' does not apply to StableSupport/RotateGoal"
+        ):
+            gym.make("StableSupport/RotateGoal-v0", **{name: 1.0})
 
 
 def test_scripted_policy_takes_a_zero_filter_time():
