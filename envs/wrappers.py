@@ -12,7 +12,7 @@ from stable_support.planner.checks import check_number
 __all__ = ["PlanReferenceObservation"]
 
 
-class PlanReferenceObservation(gym.ObservationWrapper):
+class PlanReferenceObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Append the plan's reference to a flat observation: what a tracking policy conditions on.
 
     The planner's finger trajectory is known at every reset (``env.unwrapped.trajectory``), so
@@ -39,7 +39,10 @@ class PlanReferenceObservation(gym.ObservationWrapper):
         clip: float = 10.0,
         angle_scale: float = math.radians(10.0),
     ):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, lookahead=lookahead, clip=clip, angle_scale=angle_scale
+        )
+        gym.ObservationWrapper.__init__(self, env)
         base = env.unwrapped
         space = env.observation_space
         if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:

@@ -205,3 +205,22 @@ def test_ppo_with_the_dense_reward_the_reference_and_normalisation_tiny(tmp_path
     assert data["ppo"]["episodes"] == 1 and (out / "vecnormalize.pkl").exists()
     image = iio.imread(out / "learning_curve.png")
     assert image.ndim == 3 and image.std() > 10
+
+
+def test_plan_reference_passes_gymnasiums_checker_and_vectorises():
+    from gymnasium.utils.env_checker import check_env
+
+    env = PlanReferenceObservation(gym.make("StableSupport/Rotate-v0").unwrapped)
+    check_env(env, skip_render_check=True)
+    vec = gym.make_vec(
+        "StableSupport/RotateRandom-v0",
+        num_envs=2,
+        vectorization_mode="sync",
+        wrappers=[PlanReferenceObservation],
+    )
+    obs, _ = vec.reset(seed=0)
+    single = PlanReferenceObservation(gym.make("StableSupport/RotateRandom-v0"))
+    assert obs.shape == (2, *single.observation_space.shape)
+    first, _ = single.reset(seed=0)  # make_vec seeds its first env with the given seed
+    np.testing.assert_array_equal(obs[0], first)
+    vec.close()
