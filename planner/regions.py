@@ -467,6 +467,60 @@ def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
     return pts
 
 
+def _clip_halfplanes(pts: np.ndarray, counts: np.ndarray, normals: np.ndarray):
+    """``_clip_halfplane`` (offset 0) of many convex polygons at once, value for value: polygon
+    r is ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= 0``. Returns the clipped
+    polygons the same way (one more vertex at most), with the same arithmetic in the same
+    order as the scalar version, so that the results are bit for bit its own."""
+    n, m = pts.shape[:2]
+    out = np.zeros((n, m + 1, 2))
+    new_counts = np.zeros(n, dtype=int)
+    for c in np.unique(counts):
+        if c == 0:
+            continue
+        rows = np.flatnonzero(counts == c)
+        p = pts[rows, :c]
+        nx, ny = normals[rows, 0][:, None], normals[rows, 1][:, None]
+        f = nx * p[..., 0] + ny * p[..., 1] - 0.0
+        pos = np.zeros(len(rows), dtype=int)
+        buf = np.zeros((len(rows), c + 1, 2))
+        at = np.arange(len(rows))
+        for idx in range(c):
+            jdx = (idx + 1) % c
+            fi, fj = f[:, idx], f[:, jdx]
+            keep = fi >= 0
+            buf[at[keep], pos[keep]] = p[keep, idx]
+            pos += keep
+            cross = keep != (fj >= 0)
+            if cross.any():
+                u = fi[cross] / (fi[cross] - fj[cross])
+                p0, p1 = p[cross, idx], p[cross, jdx]
+                buf[at[cross], pos[cross], 0] = p0[:, 0] + u * (p1[:, 0] - p0[:, 0])
+                buf[at[cross], pos[cross], 1] = p0[:, 1] + u * (p1[:, 1] - p0[:, 1])
+                pos += cross
+        out[rows, : c + 1] = buf
+        new_counts[rows] = pos
+    return out, new_counts
+
+
+def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
+    """``_contact_cone_polygon(geom, side)`` for every ``(geom, side)`` of ``items`` at once
+    (the two half-plane clips done for all of them together), value for value."""
+    if not items:
+        return []
+    corners = np.stack([geom.contact_parallelogram for geom, _ in items])
+    first = np.empty((len(items), 2))
+    second = np.empty((len(items), 2))
+    for r, (geom, side) in enumerate(items):
+        a, b = geom.window_psi
+        wa, wb = side * gravity_direction(a), side * gravity_direction(b)
+        first[r] = -wb[1], wb[0]
+        second[r] = wa[1], -wa[0]
+    pts, counts = _clip_halfplanes(corners, np.full(len(items), 4), first)
+    pts, counts = _clip_halfplanes(pts, counts, second)
+    return [pts[r, : counts[r]].copy() for r in range(len(items))]
+
+
 def _circle_params(p: np.ndarray, q: np.ndarray, centre: np.ndarray, radius: float) -> list[float]:
     """Parameters s in [0, 1] where the segment p + s (q - p) crosses a circle, ascending."""
     d = q - p
@@ -553,8 +607,11 @@ def _area(pts: np.ndarray) -> float:
     )
 
 
-def _region(geom: PairGeometry, side: int, closed: bool, scale: float) -> Region | None:
-    base = _contact_cone_polygon(geom, side)
+def _region(
+    geom: PairGeometry, side: int, closed: bool, scale: float, base: np.ndarray | None = None
+) -> Region | None:
+    if base is None:
+        base = _contact_cone_polygon(geom, side)
     if len(base) < 3 or _area(base) <= 1e-12 * scale * scale:
         return None
     if side == BELOW:
@@ -706,14 +763,16 @@ def _compute_regions(
     poly: ConvexPolygon, finger_radius: float, include_boundaries: bool, max_force_ratio
 ) -> list[Region]:
     scale = 2.0 * poly.circumradius
-    regions = []
+    items = []
     for full in _pair_geometries(poly, poly.independent_pairs(), finger_radius):
         for window in force_windows(full, max_force_ratio):
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
-            for side in (ABOVE, BELOW):
-                reg = _region(geom, side, include_boundaries, scale)
-                if reg is not None:
-                    regions.append(reg)
+            items += [(geom, ABOVE), (geom, BELOW)]
+    regions = []
+    for (geom, side), base in zip(items, _contact_cone_polygons(items), strict=True):
+        reg = _region(geom, side, include_boundaries, scale, base)
+        if reg is not None:
+            regions.append(reg)
     return regions
 
 

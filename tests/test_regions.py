@@ -319,3 +319,35 @@ def test_vectorised_chords_agree_with_the_scalar_ones():
     assert total > 5000
     assert mismatched <= total // 1000
     assert worst < 1e-9
+
+
+def test_batched_cone_clipping_is_the_scalar_clipping_bit_for_bit():
+    """Every pair's contact parallelogram is clipped to its equilibrium cone for all pairs at
+    once; each result is exactly the one-at-a-time Sutherland-Hodgman clip (empty ones too)."""
+    from dataclasses import replace
+
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.regions import (
+        ABOVE,
+        BELOW,
+        _contact_cone_polygon,
+        _contact_cone_polygons,
+        _pair_geometries,
+        force_windows,
+    )
+
+    rng = np.random.default_rng(5)
+    total = empty = 0
+    for k in range(40):
+        poly = random_convex_polygon(rng, (3, 16))
+        items = []
+        for full in _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2)):
+            for window in force_windows(full, (3.0, 8.0, None)[k % 3]):
+                geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
+                items += [(geom, ABOVE), (geom, BELOW)]
+        for (geom, side), batched in zip(items, _contact_cone_polygons(items), strict=True):
+            alone = _contact_cone_polygon(geom, side)
+            assert batched.shape == alone.shape and np.array_equal(batched, alone)
+            total += 1
+            empty += len(alone) == 0
+    assert total > 2000 and 0 < empty < total
