@@ -172,3 +172,21 @@ def _has(module: str) -> bool:
     import importlib.util
 
     return importlib.util.find_spec(module) is not None
+
+
+def test_bench_success_gives_the_same_tasks_serially_and_on_the_process_pool(tmp_path):
+    rows = {}
+    for engine in ("serial", "process"):
+        results = tmp_path / f"{engine}.jsonl"
+        args = [str(SCRIPTS / "bench_success.py"), "--random", "2", "--seed", "1", "--no-named"]
+        args += ["--variants", "default", "open_loop", "--engine", engine]
+        args += ["--workers", "2", "--results", str(results)]
+        _run(args, tmp_path)
+        rows[engine] = {e["key"]: e["result"] for e in _lines(results)}
+        for r in rows[engine].values():
+            r.pop("wall_s", None)  # the one field that is a time, not a result
+    assert rows["serial"] == rows["process"] and len(rows["serial"]) == 4
+    assert all(r["planned"] and r["success"] for r in rows["serial"].values())
+    assert set(rows["serial"]) == {
+        f"{v}/task={k}/seed={1 + k}" for v in ("default", "open_loop") for k in range(2)
+    }
