@@ -24,6 +24,7 @@ import csv
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,7 @@ import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backen
 ENV_NAME = "StableSupport/Rotate-v0"
 
 
-def rllib_actor(module) -> callable:
+def rllib_actor(module) -> Callable:
     """The RL module's deterministic action for one observation: the Gaussian's mean, clipped."""
     import torch
 
