@@ -171,10 +171,17 @@ def run(
 def _run_processes(fn, todo, workers: int, finished) -> None:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)))
+    try:
         futures = {pool.submit(fn, job): key for key, job in todo}
         for future in as_completed(futures):
             finished(futures[future], future.result())
+    except BaseException:
+        # Stopped (Ctrl-C) or a task failed: drop the queued tasks instead of running them all
+        # before exiting; what finished is in the results file already.
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 def _run_ray(fn, todo, args, finished) -> None:

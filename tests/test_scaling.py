@@ -190,3 +190,25 @@ def test_bench_success_gives_the_same_tasks_serially_and_on_the_process_pool(tmp
     assert set(rows["serial"]) == {
         f"{v}/task={k}/seed={1 + k}" for v in ("default", "open_loop") for k in range(2)
     }
+
+
+def test_ctrl_c_stops_a_process_pool_sweep_and_it_resumes(tmp_path):
+    results = tmp_path / "sweep.jsonl"
+    args = [*ROBUSTNESS, "--episodes", "3", "--engine", "process", "--workers", "2"]
+    args += ["--results", str(results)]
+    proc = subprocess.Popen(
+        [sys.executable, *args],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    while proc.poll() is None and not (results.exists() and results.read_text().count("\n") >= 1):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    if proc.returncode != 0:  # stopped before the end (it may have finished first)
+        assert b"KeyboardInterrupt" in err or proc.returncode == -signal.SIGINT
+    _run([*args, "--resume"], tmp_path)
+    keys = [e["key"] for e in _lines(results)]
+    assert len(keys) == 6 and len(set(keys)) == 6
