@@ -183,12 +183,20 @@ def test_train_bc_tiny_run_writes_its_evaluation(tmp_path):
             "1",
             "--eval-episodes",
             "1",
+            "--finetune-timesteps",
+            "256",
+            "--n-envs",
+            "2",
+            "--no-eval-perturbation",
             "--out",
             str(out),
         ],
         tmp_path,
     )
     data = json.loads((out / "evaluation.json").read_text())
+    # The last stage trained (PPO fine-tuning) is the agent the top level reports.
+    assert data["agent"] == "bc_ppo" and data["success_rate"] == data["bc_ppo"]["success_rate"]
+    assert data["finetune_timesteps"] == 256 and (out / "bc_ppo_model.zip").exists()
     # 4 epochs of cloning, then 1 DAgger round of 4 // 4 epochs on the grown data set.
     assert data["transitions"] > 100 and len(data["bc_loss"]) == 5
     assert data["bc_loss"][3] < data["bc_loss"][0]
