@@ -212,15 +212,15 @@ def add_learning_arguments(parser, plan_reference: bool, eval_perturbation: bool
         )
 
 
-def perturbed(spec: dict, perturbation: dict | None = None) -> dict:
-    """The task spec under a perturbation set (default the realistic one)."""
-    dr = REALISTIC if perturbation is None else perturbation
-    return {**spec, "kwargs": {**spec["kwargs"], "domain_randomization": dr}}
+def perturbed(spec: dict) -> dict:
+    """The task spec under the realistic perturbation set."""
+    return {**spec, "kwargs": {**spec["kwargs"], "domain_randomization": REALISTIC}}
 
 
-def eval_seeds(seed: int, episodes: int) -> list[int]:
-    """The evaluation seeds every learning script uses: 10000 + seed onwards."""
-    return list(range(10_000 + seed, 10_000 + seed + episodes))
+def eval_seeds(seed: int, episodes: int, first: int = 10_000) -> list[int]:
+    """The seeds every learning script evaluates on: ``first + seed`` onwards (10000 for the
+    evaluation, 20000 for the learning-curve points, so that the two never share a seed)."""
+    return list(range(first + seed, first + seed + episodes))
 
 
 def observation_scale(env) -> np.ndarray:

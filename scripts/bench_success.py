@@ -34,7 +34,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import finish, header  # noqa: E402
+from _common import REALISTIC, finish, header  # noqa: E402
 
 MARKER = "## Success: scripted plans executed in MuJoCo"
 
@@ -50,11 +50,7 @@ VARIANTS = {
     "domain_randomization": {
         "env": {
             "domain_randomization": {
-                "mass_scale": 0.2,
-                "com_offset": 0.003,
-                "finger_bias": 0.001,
-                "finger_jitter": 1e-4,
-                "tip_radius_mismatch": 5e-4,
+                **REALISTIC,
                 "pose_noise": 0.01,
                 "contact_timeconst": (0.002, 0.004),
             }

@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     seeds = common.eval_seeds(args.seed, args.eval_episodes)
-    curve_seeds = list(range(20_000 + args.seed, 20_000 + args.seed + args.curve_episodes))
+    curve_seeds = common.eval_seeds(args.seed, args.curve_episodes, first=20_000)
     result = {
         "env_id": spec["env_id"],
         "task": args.task,

@@ -102,10 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
-    for name in ("iterations", "env_runners", "batch_size", "minibatch_size", "epochs"):
-        if getattr(args, name) < 1:
-            parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
-    for name in ("eval_episodes", "curve_episodes", "curve_every"):
+    counts = ("iterations", "env_runners", "batch_size", "minibatch_size", "epochs")
+    for name in (*counts, "eval_episodes", "curve_episodes", "curve_every"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name.replace('_', '-')}: must be >= 1")
     if args.num_cpus is not None and args.ray_address is not None:
@@ -119,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     seeds = common.eval_seeds(args.seed, args.eval_episodes)
-    curve_seeds = list(range(20_000 + args.seed, 20_000 + args.seed + args.curve_episodes))
+    curve_seeds = common.eval_seeds(args.seed, args.curve_episodes, first=20_000)
 
     # Env runners import the scripts' helpers: put their directory on the workers' path.
     runtime_env = {"env_vars": {"PYTHONPATH": str(SCRIPTS)}}
