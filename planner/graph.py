@@ -20,14 +20,20 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-import shapely
 
 from .checks import check_bool, check_choice, check_number
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
 from .plan import STRATEGIES, NoPlanError, Plan, Segment
 from .polygon import ConvexPolygon
-from .regions import Region, clear_region_cache, permissible_regions, unsupportable_orientations
+from .regions import (
+    Region,
+    batch_transitions,
+    clear_region_cache,
+    intersection_corners,
+    permissible_regions,
+    unsupportable_orientations,
+)
 
 __all__ = [
     "FourFingerGraph",
@@ -109,27 +115,43 @@ class Transition:
 class ThreeFingerGraph:
     """The three-finger planning graph: nodes are regions, arcs are ``Transition``s.
 
-    Arcs are found on demand: ``transitions_from(a)`` (what the planner's search asks for the
-    regions it reaches) tests a's candidate partners only, regions on the same side sharing an
-    edge, each pair once; ``transitions`` lists every arc, in the order of a scan of all pairs
-    ``a < b`` (each pair's two directions together).
+    The arcs are computed on first use, for every candidate pair at once (regions on the same
+    side sharing exactly one edge, with overlapping psi intervals; ``batch_transitions``, the
+    exact intersections of the regions, array-wise); ``transitions_from(a)`` gives a's arcs,
+    ``transitions`` every arc, in the order of a scan of all pairs ``a < b`` (each pair's two
+    directions together).
     """
 
     regions: tuple[Region, ...]
     _partners: dict = field(repr=False, compare=False)
-    _pairs: dict = field(default_factory=dict, repr=False, compare=False)
     _out: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @cached_property
+    def _hand_offs(self) -> dict:
+        """``(a, b) -> (psi, focus, overlap, kept edge)`` for every pair of regions ``a < b``
+        that can hand off, all computed at once on first use (``batch_transitions``): the
+        candidates are the regions on the same side sharing exactly one edge whose psi
+        intervals overlap."""
+        regions = self.regions
+        pairs = _candidate_pairs(regions, self._partners)
+        if not len(pairs):
+            return {}
+        edges = np.array([r.edges for r in regions])
+        ea, eb = edges[pairs[:, 0]], edges[pairs[:, 1]]
+        kept = np.where((ea[:, 0] == eb[:, 0]) | (ea[:, 0] == eb[:, 1]), ea[:, 0], ea[:, 1])
+        hits, scalar = batch_transitions(list(regions), pairs, regions[0].closed)
+        for j in scalar:
+            hit = _transition(regions[pairs[j, 0]], regions[pairs[j, 1]], int(kept[j]))
+            hits[j] = None if hit is None else hit[:3]
+        return {
+            (int(a), int(b)): (*hit, int(k))
+            for (a, b), k, hit in zip(pairs, kept, hits, strict=True)
+            if hit is not None
+        }
 
     def _pair(self, a: int, b: int):
         """The transition data of regions ``a < b`` (None where they cannot hand off)."""
-        if (a, b) not in self._pairs:
-            ra, rb = self.regions[a], self.regions[b]
-            shared = set(ra.edges) & set(rb.edges)
-            hit = None
-            if len(shared) == 1 and circular_overlap(ra.psi, rb.psi) > ANGLE_TOL:
-                hit = _transition(ra, rb, shared.pop())
-            self._pairs[(a, b)] = hit
-        return self._pairs[(a, b)]
+        return self._hand_offs.get((a, b))
 
     def _arc(self, source: int, target: int) -> Transition | None:
         hit = self._pair(min(source, target), max(source, target))
@@ -155,6 +177,29 @@ class ThreeFingerGraph:
                 if self._pair(a, b) is not None:
                     out += [self._arc(a, b), self._arc(b, a)]
         return tuple(out)
+
+
+def _candidate_pairs(regions: tuple[Region, ...], partners: dict) -> np.ndarray:
+    """(P, 2) region pairs ``a < b`` that may hand off (sec. 4.2): partners (same side, an edge
+    in common) sharing exactly one edge, whose psi intervals overlap (mod 2 pi)."""
+    pairs = np.array(
+        sorted((a, b) for a, bs in partners.items() for b in bs if b > a), dtype=int
+    ).reshape(-1, 2)
+    if not len(pairs):
+        return pairs
+    edges = np.array([r.edges for r in regions])
+    psi = np.array([r.psi for r in regions])
+    ea, eb = edges[pairs[:, 0]], edges[pairs[:, 1]]
+    shared = (ea[:, :, None] == eb[:, None, :]).sum(axis=(1, 2))
+    pa, pb = psi[pairs[:, 0]], psi[pairs[:, 1]]
+    overlap = np.max(
+        [
+            np.minimum(pa[:, 1], pb[:, 1] + shift) - np.maximum(pa[:, 0], pb[:, 0] + shift)
+            for shift in (-TWO_PI, 0.0, TWO_PI)
+        ],
+        axis=0,
+    )
+    return pairs[(shared == 1) & (overlap > ANGLE_TOL)]
 
 
 def four_finger_graph(
@@ -210,15 +255,31 @@ def three_finger_graph(
     return ThreeFingerGraph(regions, partners)
 
 
-def _transition(ra: Region, rb: Region, kept: int):
-    """The hand-off psi and focus in the planar intersection of two regions, or None."""
+def _drawn_intersection_corners(ra: Region, rb: Region) -> np.ndarray | None:
+    """The vertices of the drawn shapes' intersection (its largest piece), or None."""
     inter = ra.shape.intersection(rb.shape)
     if inter.is_empty or inter.area <= 1e-14:
         return None
     if inter.geom_type != "Polygon":
         inter = max(inter.geoms, key=lambda g: g.area)
-    pts = np.asarray(inter.exterior.coords[:-1])
+    return np.asarray(inter.exterior.coords[:-1])
+
+
+def _transition(ra: Region, rb: Region, kept: int):
+    """The hand-off psi and focus in the planar intersection of two regions, or None.
+
+    The intersection's psi range comes from its exact corners (``intersection_corners``);
+    above the centre of mass, where a stability disk cuts a region (no convex body containing
+    its centre of mass has one), from the drawn shapes instead.
+    """
+    pts = intersection_corners(ra, rb)
+    if pts is None:
+        pts = _drawn_intersection_corners(ra, rb)
+    if pts is None or not len(pts):
+        return None
     pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 1e-12]
+    if not len(pts):
+        return None
     psis = ra.orientations(pts)
     lo, hi = float(psis.min()), float(psis.max())
     if hi - lo <= ANGLE_TOL:
@@ -387,14 +448,14 @@ _HAND_OFF_SAMPLES = 15
 
 def _margins_at(node: Node, psis: np.ndarray) -> np.ndarray:
     """At each psi, the largest distance (m) from a chord midpoint of the node's regions to
-    that region's boundary (0 where no region of the node supports psi)."""
+    that region's exact boundary (``Region.margins``; 0 where no region of the node supports
+    psi)."""
     best = np.zeros(len(psis))
     for r in node.regions:
         foci, have = r.foci_at(psis)
         if not have.any():
             continue
-        points = shapely.points(foci[have])
-        best[have] = np.maximum(best[have], shapely.distance(r.shape.exterior, points))
+        best[have] = np.maximum(best[have], r.margins(foci[have]))
     return best
 
 
@@ -448,13 +509,25 @@ def _four_finger_plan(
     return _make_plan(poly, segments, start, goal, "four_finger", finger_radius, closed, width)
 
 
+_WIDTH_QUANTUM = 1e-9
+"""Overlap widths (rad) the three-finger search treats as equal: below this they differ only
+by rounding (the exact corners of two regions' intersection are found to about 1e-13 rad)."""
+
+
+def _quantized(width: float) -> float:
+    """``width`` rounded down to a whole number of ``_WIDTH_QUANTUM`` (rad)."""
+    return math.floor(width / _WIDTH_QUANTUM) * _WIDTH_QUANTUM
+
+
 def _three_finger_plan(
     poly, graph: ThreeFingerGraph, start, goal, finger_radius, closed
 ) -> Plan | None:
     """Widest chain of three-finger hand-offs; segments may rotate either way (sec. 4.2).
 
     States are lifted regions ``(index, m)``. The search allows one extra turn beyond the range
-    between start and goal, and prefers (widest overlap, fewest hand-offs, least rotation).
+    between start and goal, and prefers (widest overlap, fewest hand-offs, least rotation),
+    overlaps compared in whole nanoradians (``_quantized``) so that chains of equal width up to
+    rounding are told apart by their hand-offs and rotation, not by the last bits.
     """
     regions = graph.regions
     lo_w, hi_w = min(start, goal) - TWO_PI, max(start, goal) + TWO_PI
@@ -488,8 +561,10 @@ def _three_finger_plan(
                 chain.append(cur)
                 cur = parent[cur][0] if parent[cur] else None
             chain.reverse()
+            # The chain's true bottleneck (its key holds the quantized one).
+            width = min((parent[c][1].overlap for c in chain[1:]), default=math.inf)
             return _three_finger_segments(
-                poly, graph, chain, parent, start, goal, finger_radius, closed, -key[0]
+                poly, graph, chain, parent, start, goal, finger_radius, closed, width
             )
         for t in graph.transitions_from(idx):
             psi_t = t.psi + TWO_PI * m
@@ -502,7 +577,7 @@ def _three_finger_plan(
             nxt = (t.target, m2)
             if nxt in done:
                 continue
-            w = min(-key[0], t.overlap)
+            w = min(-key[0], _quantized(t.overlap))
             cand = (-w, key[1] + 1, key[2] + abs(psi_t - psi_in))
             if nxt not in best or cand < best[nxt]:
                 best[nxt] = cand

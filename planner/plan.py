@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import shapely
 
 from .checks import check_bool
 from .geometry import cross2, gravity_direction
@@ -421,14 +420,14 @@ class Plan:
         the plan's own pairs' regions are computed."""
         from .regions import region_of
 
-        shapes: dict = {}
+        found: dict = {}
         if regions is not None:
             for r in regions:
-                shapes.setdefault((r.edges, r.side), []).append(r.shape)
+                found.setdefault((r.edges, r.side), []).append(r)
         out = []
         for seg in self.segments:
             key = (tuple(seg.edges), seg.side)
-            if key not in shapes:
+            if key not in found:
                 r = (
                     region_of(
                         self.polygon,
@@ -440,15 +439,14 @@ class Plan:
                     if regions is None
                     else None
                 )
-                shapes[key] = [r.shape] if r is not None else []
-            if not shapes[key]:
+                found[key] = [r] if r is not None else []
+            if not found[key]:
                 out.append(0.0)
                 continue
-            path = [seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)]
-            mid = shapely.Point(*path[samples // 2])
-            shape = min(shapes[key], key=lambda sh: sh.distance(mid))
-            points = shapely.points(np.array(path))
-            out.append(float(shapely.distance(shape.exterior, points).min()))
+            path = np.array([seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)])
+            mid = path[samples // 2][None, :]
+            region = max(found[key], key=lambda r: float(r.depth(mid)[0]))
+            out.append(float(region.margins(path).min()))
         return tuple(out)
 
     # -- display -------------------------------------------------------------------------------

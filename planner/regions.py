@@ -369,6 +369,46 @@ class Region:
         """Width of the psi interval (rad)."""
         return self.psi[1] - self.psi[0]
 
+    @cached_property
+    def _edge_lines(self) -> tuple[np.ndarray, np.ndarray]:
+        """The base polygon's edges as ``(points, inward unit normals)``, each (k, 2)."""
+        base = self.base
+        edge = np.roll(base, -1, axis=0) - base
+        length = np.hypot(edge[:, 0], edge[:, 1])
+        keep = length > 0.0  # clipping may repeat a vertex
+        inward = np.column_stack([-edge[keep, 1], edge[keep, 0]]) / length[keep, None]
+        return base[keep], inward
+
+    def depth(self, foci: np.ndarray) -> np.ndarray:
+        """Signed depth (m) of (N, 2) foci: for a focus inside the region its exact distance to
+        the region's boundary, negative or zero outside (then not a distance).
+
+        The region is the base polygon (contact strips and equilibrium cone, exact) intersected
+        with the stability disk of eq. 16 below the centre of mass (centre ``V / 4``, radius
+        ``l / 4``), or less that disk above it. For an inner point the distance to the boundary
+        of an intersection is the smaller of the distances to each part's complement: the
+        distance to the nearest edge line of the base (convex), and ``l/4 - |c - V/4|`` (below)
+        or ``|c - V/4| - l/4`` (above, where the disk reaches the cone). No polygon
+        approximation of the circle enters.
+        """
+        p = np.asarray(foci, dtype=float).reshape(-1, 2)
+        points, inward = self._edge_lines
+        d = (
+            (p[:, None, 0] - points[None, :, 0]) * inward[None, :, 0]
+            + (p[:, None, 1] - points[None, :, 1]) * inward[None, :, 1]
+        ).min(axis=1)
+        geom = self.geometry
+        if self.side == BELOW or _above_needs_cut(geom):
+            cx, cy = 0.25 * geom.virtual_vertex
+            off = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - 0.25 * geom.l
+            d = np.minimum(d, -off if self.side == BELOW else off)
+        return d
+
+    def margins(self, foci: np.ndarray) -> np.ndarray:
+        """Exact distance (m) from each of (N, 2) foci to the region's boundary, 0 for foci on
+        or outside it (see ``depth``)."""
+        return np.maximum(self.depth(foci), 0.0)
+
     def contains(self, focus: np.ndarray) -> bool | np.ndarray:
         """Exact strict membership of a focus (or an ``(N, 2)`` array of foci)."""
         c = np.asarray(focus, dtype=float)
@@ -467,13 +507,17 @@ def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
     return pts
 
 
-def _clip_halfplanes(pts: np.ndarray, counts: np.ndarray, normals: np.ndarray):
-    """``_clip_halfplane`` (offset 0) of many convex polygons at once, value for value: polygon
-    r is ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= 0``. Returns the clipped
-    polygons the same way (one more vertex at most), with the same arithmetic in the same
-    order as the scalar version, so that the results are bit for bit its own."""
+def _clip_halfplanes(
+    pts: np.ndarray, counts: np.ndarray, normals: np.ndarray, offsets: np.ndarray | None = None
+):
+    """``_clip_halfplane`` of many convex polygons at once, value for value: polygon r is
+    ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= offsets[r]`` (0 by default). Returns the clipped
+    polygons the same way (one more vertex for a convex polygon; where rounding makes a nearly
+    straight run of vertices cross the line more than twice, one more per extra crossing), with
+    the same arithmetic in the same order as the scalar version, so that the results are bit
+    for bit its own."""
     n, m = pts.shape[:2]
-    out = np.zeros((n, m + 1, 2))
+    out = np.zeros((n, 2 * m, 2))
     new_counts = np.zeros(n, dtype=int)
     for c in np.unique(counts):
         if c == 0:
@@ -481,9 +525,10 @@ def _clip_halfplanes(pts: np.ndarray, counts: np.ndarray, normals: np.ndarray):
         rows = np.flatnonzero(counts == c)
         p = pts[rows, :c]
         nx, ny = normals[rows, 0][:, None], normals[rows, 1][:, None]
-        f = nx * p[..., 0] + ny * p[..., 1] - 0.0
+        off = 0.0 if offsets is None else offsets[rows][:, None]
+        f = nx * p[..., 0] + ny * p[..., 1] - off
         pos = np.zeros(len(rows), dtype=int)
-        buf = np.zeros((len(rows), c + 1, 2))
+        buf = np.zeros((len(rows), 2 * c, 2))
         at = np.arange(len(rows))
         for idx in range(c):
             jdx = (idx + 1) % c
@@ -498,9 +543,9 @@ def _clip_halfplanes(pts: np.ndarray, counts: np.ndarray, normals: np.ndarray):
                 buf[at[cross], pos[cross], 0] = p0[:, 0] + u * (p1[:, 0] - p0[:, 0])
                 buf[at[cross], pos[cross], 1] = p0[:, 1] + u * (p1[:, 1] - p0[:, 1])
                 pos += cross
-        out[rows, : c + 1] = buf
+        out[rows, : 2 * c] = buf
         new_counts[rows] = pos
-    return out, new_counts
+    return out[:, : max(int(new_counts.max(initial=0)), 1)], new_counts
 
 
 def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
@@ -574,6 +619,69 @@ def _disk_outline(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.nda
     if hull.geom_type != "Polygon":
         return np.empty((0, 2))
     return np.asarray(shapely.orient_polygons(hull).exterior.coords[:-1])
+
+
+def _clip_convex(pts: np.ndarray, clip: np.ndarray) -> np.ndarray:
+    """The part of convex polygon ``pts`` inside convex CCW polygon ``clip`` (Sutherland-Hodgman
+    against each of its edges' lines)."""
+    m = len(clip)
+    for idx in range(m):
+        p, q = clip[idx], clip[(idx + 1) % m]
+        normal = np.array([p[1] - q[1], q[0] - p[0]])
+        if not normal.any() or not len(pts):
+            continue
+        pts = _clip_halfplane(pts, normal, float(normal @ p))
+    return pts
+
+
+def intersection_corners(ra: Region, rb: Region) -> np.ndarray | None:
+    """Exact corners of the planar intersection of two regions on the same side (the three-
+    finger hand-off's, sec. 4.2): its extreme lines of force pass through them, as for one
+    region. Below the centre of mass the intersection is the two base polygons' intersection
+    within both stability disks, whose corners are the polygon's vertices inside both disks,
+    its crossings of either circle inside the other disk, and the circles' second common point
+    (both pass through the centre of mass) inside the polygon. Above it, the base polygons'
+    intersection. (0, 2) when the regions meet in no area; None above the centre of mass where
+    a disk cuts a region (see ``_above_needs_cut``), which this does not handle."""
+    if ra.side != rb.side:
+        raise ValueError(f"regions on different sides: {ra.side} and {rb.side}")
+    if ra.side == ABOVE and (_above_needs_cut(ra.geometry) or _above_needs_cut(rb.geometry)):
+        return None
+    poly = _clip_convex(ra.base, rb.base)
+    if len(poly) < 3 or _area(poly) <= 1e-14:
+        return np.empty((0, 2))
+    if ra.side == ABOVE:
+        return poly
+    circles = [(0.25 * r.geometry.virtual_vertex, 0.25 * r.geometry.l) for r in (ra, rb)]
+    eps = 1e-12 * (circles[0][1] + circles[1][1])
+
+    def in_disk(x: np.ndarray, k: int) -> np.ndarray:
+        c, radius = circles[k]
+        d = x - c
+        return np.sum(d * d, axis=-1) <= (radius + eps) ** 2
+
+    out = [poly[in_disk(poly, 0) & in_disk(poly, 1)]]
+    m = len(poly)
+    for idx in range(m):
+        p, q = poly[idx], poly[(idx + 1) % m]
+        for k in (0, 1):
+            for s in _circle_params(p, q, *circles[k]):
+                x = p + s * (q - p)
+                if in_disk(x, 1 - k):
+                    out.append(x[None, :])
+    # |x - c|^2 = |c|^2 on both circles: (c_a - c_b) . x = 0, so x = t u with u normal to
+    # c_a - c_b and t = 2 c_a . u / |u|^2 (t = 0 is the centre of mass).
+    d = circles[0][0] - circles[1][0]
+    u = np.array([-d[1], d[0]])
+    uu = float(u @ u)
+    if uu > 0.0:
+        x = 2.0 * float(circles[0][0] @ u) / uu * u
+        edge = np.roll(poly, -1, axis=0) - poly
+        rel = x - poly
+        cross = edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0]
+        if (cross >= -eps * np.hypot(edge[:, 0], edge[:, 1])).all():
+            out.append(x[None, :])
+    return np.concatenate(out)
 
 
 def _above_needs_cut(geom: PairGeometry) -> bool:
@@ -924,3 +1032,242 @@ def unsupportable_orientations(
             nxt_lo -= TWO_PI
         gaps.append((lo, max(lo, nxt_lo)))
     return sorted(gaps)
+
+
+# -- three-finger hand-offs of many region pairs at once ------------------------------------------
+
+_TRANSITION_FRACTIONS = (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8)
+
+
+def _padded_bases(regions: list[Region]) -> tuple[np.ndarray, np.ndarray]:
+    """The regions' base polygons as one (n, m, 2) array (rows padded) and their counts."""
+    counts = np.array([len(r.base) for r in regions])
+    pts = np.zeros((len(regions), max(int(counts.max()), 1), 2))
+    for j, r in enumerate(regions):
+        pts[j, : counts[j]] = r.base
+    return pts, counts
+
+
+def _clip_rows(pts: np.ndarray, counts: np.ndarray, clip: np.ndarray, clip_counts: np.ndarray):
+    """Polygon r of ``pts`` (``counts[r]`` vertices) clipped to convex CCW polygon r of
+    ``clip``, for all rows at once (Sutherland-Hodgman, one clip line per pass; rows whose clip
+    polygon has fewer edges keep everything in the extra passes)."""
+    rows = np.arange(len(pts))
+    for j in range(int(clip_counts.max(initial=0))):
+        p = clip[:, j]
+        q = clip[rows, np.where(j + 1 < clip_counts, j + 1, 0)]
+        normal = np.stack([p[:, 1] - q[:, 1], q[:, 0] - p[:, 0]], axis=1)
+        offset = normal[:, 0] * p[:, 0] + normal[:, 1] * p[:, 1]
+        skip = (j >= clip_counts) | ~normal.any(axis=1)
+        normal[skip], offset[skip] = 0.0, -1.0  # 0 >= -1: every point kept, no crossing
+        pts, counts = _clip_halfplanes(pts, counts, normal, offset)
+    return pts, counts
+
+
+def _rows_chords(g: dict, psis: np.ndarray, closed: bool):
+    """``PairGeometry.chords`` of one orientation per row, each row its own pair (``g``: the
+    rows' stacked ``tangents``, ``extents``, ``vertex``, window ``lo``/``hi`` and ``side``)."""
+    lo_w, hi_w = g["lo"], g["hi"]
+    d = np.mod(psis - lo_w, TWO_PI)
+    d = np.where(d > math.pi + (hi_w - lo_w) / 2, d - TWO_PI, d)
+    if closed:
+        valid = (d >= -ANGLE_TOL) & (d <= hi_w - lo_w + ANGLE_TOL)
+    else:
+        valid = (d > 0.0) & (d < hi_w - lo_w)
+    g0, g1 = -np.sin(psis), -np.cos(psis)
+    side = g["side"]
+    w0, w1 = side * g0, side * g1
+    lo = np.zeros_like(psis)
+    hi = np.full_like(psis, math.inf)
+    t, ext = g["tangents"], g["extents"]
+    for j in range(2):
+        tau = t[:, j, 0] * w0 + t[:, j, 1] * w1
+        a, b = ext[:, j, 0], ext[:, j, 1]
+        flat = np.abs(tau) < 1e-15
+        valid &= ~(flat & ~((a < 0.0) & (b > 0.0)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r1, r2 = a / tau, b / tau
+        lo = np.where(flat, lo, np.maximum(lo, np.minimum(r1, r2)))
+        hi = np.where(flat, hi, np.minimum(hi, np.maximum(r1, r2)))
+    q = 0.5 * (g["vertex"][:, 0] * g0 + g["vertex"][:, 1] * g1)
+    hi = np.where(side > 0, np.minimum(hi, q), hi)
+    lo = np.where(side > 0, lo, np.maximum(lo, -q))
+    return lo, hi, valid & (lo < hi)
+
+
+def _rows_contain(g: dict, c: np.ndarray) -> np.ndarray:
+    """``Region.contains`` of one focus per row (row r's focus ``c[r]`` in row r's region)."""
+    n = g["normals"]  # rows' (n_i, n_k): c = lam n_i + mu n_k
+    det = n[:, 0, 0] * n[:, 1, 1] - n[:, 1, 0] * n[:, 0, 1]
+    lam = (c[:, 0] * n[:, 1, 1] - n[:, 1, 0] * c[:, 1]) / det
+    mu = (n[:, 0, 0] * c[:, 1] - c[:, 0] * n[:, 0, 1]) / det
+    side = g["side"]
+    cone = np.where(side > 0, (lam < 0) & (mu < 0), (lam > 0) & (mu > 0))
+    t, ext = g["tangents"], g["extents"]
+    tc = t[:, :, 0] * c[:, None, 0] + t[:, :, 1] * c[:, None, 1]
+    contact = ((tc > ext[:, :, 0]) & (tc < ext[:, :, 1])).all(axis=1)
+    v = g["vertex"]
+    excess = c[:, 0] ** 2 + c[:, 1] ** 2 - 0.5 * (c[:, 0] * v[:, 0] + c[:, 1] * v[:, 1])
+    ok = cone & contact & np.where(side > 0, excess < 0, excess > 0)
+    psi = np.arctan2(-side * c[:, 0], -side * c[:, 1])
+    psi = g["psi_lo"] + wrap_pi(psi - g["psi_lo"])
+    d = psi - g["lo"]
+    return ok & (~g["windowed"] | ((d > 0) & (d < g["hi"] - g["lo"])))
+
+
+def _stack_geometry(regions: list[Region]) -> dict:
+    """The regions' geometry stacked into arrays (one row per region), as the ``_rows_*``
+    functions read it, with their base polygons padded (``base``, ``count``), their stability
+    disks (``centre``, ``radius``) and psi midpoints (``mid``)."""
+    geoms = [r.geometry for r in regions]
+    window = np.array([g.window_psi for g in geoms])
+    vertex = np.stack([g.virtual_vertex for g in geoms])
+    base, count = _padded_bases(regions)
+    return {
+        "tangents": np.stack([g.tangents for g in geoms]),
+        "extents": np.stack([g.extents for g in geoms]),
+        "normals": np.stack([g.normals for g in geoms]),
+        "vertex": vertex,
+        "psi_lo": np.array([g.psi_lo for g in geoms]),
+        "lo": window[:, 0],
+        "hi": window[:, 1],
+        "windowed": np.array([g.window != (0.0, math.pi) for g in geoms]),
+        "side": np.array([float(r.side) for r in regions]),
+        "cut": np.array(
+            [r.side == ABOVE and _above_needs_cut(g) for r, g in zip(regions, geoms, strict=True)]
+        ),
+        "mid": np.array([0.5 * (r.psi[0] + r.psi[1]) for r in regions]),
+        "centre": 0.25 * vertex,
+        "radius": 0.25 * np.hypot(vertex[:, 0], vertex[:, 1]),
+        "base": base,
+        "count": count,
+    }
+
+
+def batch_transitions(
+    regions: list[Region], pairs: np.ndarray, closed: bool
+) -> tuple[list, np.ndarray]:
+    """The three-finger hand-off of each region pair ``pairs[j] = (a, b)`` (same side, one
+    shared edge), all at once: a list of ``(psi, focus, overlap)`` or None (see
+    ``graph._transition``), and the rows left to the scalar path (above the centre of mass,
+    where a disk cuts a region: never for a convex body containing its centre of mass).
+
+    The pair's planar intersection is clipped exactly (base polygons, then the stability disks
+    below the centre of mass); its psi range is the range of its exact corners, seen from
+    region a; the focus is the middle of the two chords' common part at the range's bisector
+    (or at 0.4, 0.6, 0.3, 0.7, 0.2, 0.8 of it), kept where both exact tests accept it.
+    """
+    pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    if not len(pairs):
+        return [], np.zeros(0, dtype=int)
+    every = _stack_geometry(regions)
+    ga = {k: v[pairs[:, 0]] for k, v in every.items()}
+    gb = {k: v[pairs[:, 1]] for k, v in every.items()}
+    corners, mask = _rows_intersection_corners(ga, gb)
+    # Orientations of the corners seen from region a (Region.orientations).
+    mid = ga["mid"]
+    sgn = ga["side"][:, None]
+    psi = np.arctan2(-sgn * corners[..., 0], -sgn * corners[..., 1])
+    psi = ga["psi_lo"][:, None] + wrap_pi(psi - ga["psi_lo"][:, None])
+    psi = mid[:, None] + wrap_pi(psi - mid[:, None])
+    lo = np.where(mask, psi, np.inf).min(axis=1)
+    hi = np.where(mask, psi, -np.inf).max(axis=1)
+    todo = mask.any(axis=1) & (hi - lo > ANGLE_TOL)
+    out: list = [None] * len(pairs)
+    cut = np.flatnonzero(ga["cut"] | gb["cut"])
+    todo[cut] = False
+    for frac in _TRANSITION_FRACTIONS:
+        live = np.flatnonzero(todo)
+        if not len(live):
+            break
+        sub_a = {k: v[live] for k, v in ga.items()}
+        sub_b = {k: v[live] for k, v in gb.items()}
+        at = lo[live] + frac * (hi[live] - lo[live])
+        lo_a, hi_a, ok_a = _rows_chords(sub_a, at, closed)
+        lo_b, hi_b, ok_b = _rows_chords(sub_b, at, closed)
+        r0, r1 = np.maximum(lo_a, lo_b), np.minimum(hi_a, hi_b)
+        ok = ok_a & ok_b & (r1 > r0)
+        w = sub_a["side"][:, None] * np.stack([-np.sin(at), -np.cos(at)], axis=1)
+        focus = 0.5 * (r0 + r1)[:, None] * w
+        focus = np.where(ok[:, None], focus, 0.0)
+        ok &= _rows_contain(sub_a, focus) & _rows_contain(sub_b, focus)
+        for j in np.flatnonzero(ok):
+            row = int(live[j])
+            out[row] = (
+                float(at[j]),
+                (float(focus[j, 0]), float(focus[j, 1])),
+                float(hi[row] - lo[row]),
+            )
+            todo[row] = False
+    return out, cut
+
+
+def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``intersection_corners`` of region pairs (rows of ``ga`` and ``gb``, same side, not cut
+    by a disk above the centre of mass): (rows, k, 2) candidate points and a (rows, k) mask of
+    the corners among them (none where the intersection has no area; the centre of mass left
+    out)."""
+    pts, counts = _clip_rows(gb["base"], gb["count"], ga["base"], ga["count"])
+    n_rows, m = pts.shape[:2]
+    rows = np.arange(n_rows)
+    index = np.arange(m)
+    vert_ok = index[None, :] < counts[:, None]
+    below = ga["side"] > 0
+    # (2, rows, 2) and (2, rows): the stability disks' centres and radii, of a and of b.
+    circ = np.stack([ga["centre"], gb["centre"]])
+    radius = np.stack([ga["radius"], gb["radius"]])
+    eps = 1e-12 * (radius[0] + radius[1])
+
+    def in_disk(x, k):  # x (rows, m, 2)
+        d0 = x[..., 0] - circ[k][:, None, 0]
+        d1 = x[..., 1] - circ[k][:, None, 1]
+        return d0 * d0 + d1 * d1 <= (radius[k] + eps)[:, None] ** 2
+
+    corners = [pts]
+    masks = [vert_ok & (~below[:, None] | (in_disk(pts, 0) & in_disk(pts, 1)))]
+    nxt = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
+    p, q = pts, pts[rows[:, None], nxt]
+    dvec = q - p
+    aa = dvec[..., 0] ** 2 + dvec[..., 1] ** 2
+    for k in (0, 1):
+        f = p - circ[k][:, None, :]
+        bb = 2.0 * (f[..., 0] * dvec[..., 0] + f[..., 1] * dvec[..., 1])
+        cc = f[..., 0] ** 2 + f[..., 1] ** 2 - radius[k][:, None] ** 2
+        disc = bb * bb - 4 * aa * cc
+        good = vert_ok & below[:, None] & (aa > 0) & (disc > 0)
+        sq = np.sqrt(np.where(good, disc, 0.0))
+        for sign in (-1.0, 1.0):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = (-bb + sign * sq) / (2 * aa)
+            x = p + np.where(good, s, 0.0)[..., None] * dvec
+            corners.append(x)
+            masks.append(good & (s >= 0.0) & (s <= 1.0) & in_disk(x, 1 - k))
+    # The circles' second common point (both pass through the centre of mass).
+    dc = circ[0] - circ[1]
+    u = np.stack([-dc[:, 1], dc[:, 0]], axis=1)
+    uu = u[:, 0] ** 2 + u[:, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = 2.0 * (circ[0][:, 0] * u[:, 0] + circ[0][:, 1] * u[:, 1]) / uu
+    x = np.where(uu[:, None] > 0, t[:, None] * u, 0.0)
+    rel = x[:, None, :] - p
+    cross = dvec[..., 0] * rel[..., 1] - dvec[..., 1] * rel[..., 0]
+    inside = ((cross >= -eps[:, None] * np.sqrt(aa)) | ~vert_ok).all(axis=1)
+    corners.append(x[:, None, :])
+    masks.append((below & (uu > 0) & inside & (counts >= 3))[:, None])
+    corners = np.concatenate(corners, axis=1)
+    mask = np.concatenate(masks, axis=1)
+    mask &= np.hypot(corners[..., 0], corners[..., 1]) > 1e-12
+    # Empty or degenerate polygon intersections have no area: no hand-off.
+    area = _rows_area(pts, counts)
+    mask &= ((counts >= 3) & (area > 1e-14))[:, None]
+    return corners, mask
+
+
+def _rows_area(pts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Signed areas of padded polygons (rows of ``pts``, ``counts`` vertices each)."""
+    rows = np.arange(len(pts))
+    index = np.arange(pts.shape[1])
+    nxt = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
+    q = pts[rows[:, None], nxt]
+    term = pts[..., 0] * q[..., 1] - pts[..., 1] * q[..., 0]
+    return 0.5 * np.where(index[None, :] < counts[:, None], term, 0.0).sum(axis=1)

@@ -218,3 +218,67 @@ def test_random_three_finger_plans_are_valid(poly, start, rotation):
         assert "deg" in str(exc)
         return
     plan.validate()
+
+
+def test_batched_three_finger_hand_offs_equal_the_scalar_ones():
+    """The three-finger graph's hand-offs, computed for all region pairs at once, are the
+    one-pair-at-a-time ``_transition`` (exact intersection corners) to rounding: the same pairs
+    hand off, psi, focus and overlap within 1e-11."""
+    from stable_support.planner import random_convex_polygon, three_finger_graph
+    from stable_support.planner.graph import _candidate_pairs, _transition
+
+    rng = np.random.default_rng(21)
+    total = hits = 0
+    for k in range(12):
+        poly = random_convex_polygon(rng, (3, 12))
+        closed = k % 3 == 2
+        regions = permissible_regions(poly, 0.003 * (k % 2), closed, (None, 8.0)[k % 2])
+        graph = three_finger_graph(poly, 0.003 * (k % 2), closed, regions)
+        for a, b in _candidate_pairs(tuple(regions), graph._partners):
+            ra, rb = regions[a], regions[b]
+            want = _transition(ra, rb, (set(ra.edges) & set(rb.edges)).pop())
+            got = graph._pair(int(a), int(b))
+            total += 1
+            assert (want is None) == (got is None), (k, a, b)
+            if want is not None:
+                hits += 1
+                assert got[3] == want[3]
+                np.testing.assert_allclose(
+                    got[:1] + got[1] + got[2:3], want[:1] + want[1] + want[2:3], rtol=0, atol=1e-11
+                )
+    assert total > 300 and 0 < hits < total
+
+
+def test_exact_intersection_corners_bound_the_drawn_intersection():
+    """The exact corners of two regions' intersection lie in both (closed) regions, and their
+    psi range holds the drawn shapes' one, wider by no more than the circle's polygon error."""
+    from stable_support.planner import random_convex_polygon, three_finger_graph
+    from stable_support.planner.graph import _candidate_pairs, _drawn_intersection_corners
+    from stable_support.planner.regions import intersection_corners
+
+    rng = np.random.default_rng(8)
+    checked = 0
+    for _ in range(10):
+        poly = random_convex_polygon(rng, (4, 10))
+        regions = permissible_regions(poly, 0.003)
+        graph = three_finger_graph(poly, 0.003, False, regions)
+        for a, b in _candidate_pairs(tuple(regions), graph._partners):
+            ra, rb = regions[a], regions[b]
+            exact = intersection_corners(ra, rb)
+            drawn = _drawn_intersection_corners(ra, rb)
+            if drawn is None or not len(exact):
+                continue
+            scale = poly.circumradius
+            assert (ra.depth(exact) > -1e-12 * scale).all() and (
+                rb.depth(exact) > -1e-12 * scale
+            ).all()
+            off = [pts[np.hypot(pts[:, 0], pts[:, 1]) > 1e-12] for pts in (exact, drawn)]
+            psi_exact, psi_drawn = ra.orientations(off[0]), ra.orientations(off[1])
+            assert psi_exact.min() <= psi_drawn.min() + 1e-12
+            assert psi_exact.max() >= psi_drawn.max() - 1e-12
+            assert (
+                psi_drawn.min() - psi_exact.min() < 1e-5
+                and psi_exact.max() - psi_drawn.max() < 1e-5
+            )
+            checked += 1
+    assert checked > 100

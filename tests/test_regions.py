@@ -351,3 +351,27 @@ def test_batched_cone_clipping_is_the_scalar_clipping_bit_for_bit():
             total += 1
             empty += len(alone) == 0
     assert total > 2000 and 0 < empty < total
+
+
+@given(convex_polygons(), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
+def test_exact_margins_are_the_distance_to_the_region_boundary(poly, radius, seed):
+    """``Region.margins`` (closed form) is the distance from a focus to the region's boundary:
+    within the inscribed 1024-gon's sagitta of the distance to the drawn shape's boundary, 0
+    outside, and its depth is positive exactly where the exact membership test holds."""
+    rng = np.random.default_rng(seed)
+    pts = _sample_points(poly, rng, 300)
+    for reg in permissible_regions(
+        poly, finger_radius=radius, max_force_ratio=(None, 6.0)[seed % 2]
+    ):
+        sagitta = reg.geometry.l / 4 * (1 - math.cos(math.pi / 1024))
+        depth = reg.depth(pts)
+        inside = reg.contains(pts)
+        clear = np.abs(depth) > 1e-12 * poly.circumradius
+        np.testing.assert_array_equal((depth > 0)[clear], inside[clear])
+        margins = reg.margins(pts)
+        assert (margins[~inside & clear] == 0).all()
+        lo, hi = reg.psi
+        foci = np.array([reg.focus_at(p) for p in lo + (hi - lo) * rng.uniform(0.02, 0.98, 20)])
+        drawn = shapely.distance(reg.shape.exterior, shapely.points(foci))
+        np.testing.assert_allclose(reg.margins(foci), drawn, rtol=0, atol=1.01 * sagitta + 1e-15)
+        assert (reg.margins(foci) > 0).all()
