@@ -63,6 +63,7 @@ import numpy as np
 from stable_support.assets import scene_path
 from stable_support.planner import ConvexPolygon
 from stable_support.planner.checks import (
+    check_bool,
     check_choice,
     check_integer,
     check_number,
@@ -106,9 +107,24 @@ def _plate_inertia(poly: ConvexPolygon, thickness: float) -> np.ndarray:
 
 
 @functools.cache
-def _scene_spec() -> mujoco.MjSpec:
-    """The parsed scene (``scene_path()``), once per process; ``build_spec`` copies it."""
-    return mujoco.MjSpec.from_file(scene_path())
+def _scene_spec(baked: bool = False) -> mujoco.MjSpec:
+    """The parsed scene (``scene_path()``), once per process; ``build_spec`` copies it.
+
+    ``baked``: its builtin textures (the floor's checker, the sky's gradient) replaced by the
+    pixels MuJoCo generates for them, so that a compile copies them instead of generating them
+    again (a third of a compile's time); the compiled textures are byte for byte the same.
+    """
+    spec = mujoco.MjSpec.from_file(scene_path())
+    if baked:
+        model = spec.compile()
+        for tex in spec.textures:
+            k = model.texture(tex.name).id
+            w, h, c = (int(x[k]) for x in (model.tex_width, model.tex_height, model.tex_nchannel))
+            adr = int(model.tex_adr[k])
+            tex.builtin = mujoco.mjtBuiltin.mjBUILTIN_NONE
+            tex.width, tex.height, tex.nchannel = w, h, c
+            tex.data = model.tex_data[adr : adr + w * h * c].tobytes()
+    return spec
 
 
 def build_spec(
@@ -120,6 +136,7 @@ def build_spec(
     solref: tuple[float, float] = (0.002, 1.0),
     timestep: float = 0.001,
     joint_damping: float = 1e-3,
+    baked_textures: bool = False,
 ) -> mujoco.MjSpec:
     """The model as an ``MjSpec`` (see the module docstring); ``build_model`` compiles it.
 
@@ -132,6 +149,9 @@ def build_spec(
         solref: contact ``(timeconst, dampratio)`` of object and tips.
         timestep: simulation timestep (s).
         joint_damping: viscous damping on the object's joints (N s/m, N m s/rad), air drag.
+        baked_textures: the scene's textures as pixel data instead of MuJoCo's builtin ones:
+            the same pixels, compiled faster (``build_model`` uses it); such a spec cannot be
+            written to MJCF (MuJoCo writes no texture buffers), so ``model_xml`` leaves it off.
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
@@ -150,7 +170,8 @@ def build_spec(
             f"solref must be two positive numbers (timeconst, dampratio), got {solref!r}"
         )
 
-    spec = _scene_spec().copy()
+    check_bool("baked_textures", baked_textures)
+    spec = _scene_spec(bool(baked_textures)).copy()
     spec.modelname = f"stable_support_{poly.name or 'polygon'}"
     spec.option.timestep = timestep
     spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
@@ -270,7 +291,8 @@ def _servo_tip(spec: mujoco.MjSpec, j: int) -> mujoco.MjsBody:
 def build_model(
     poly: ConvexPolygon, n_fingers: int = 4, finger_radius: float = 0.003, **kwargs
 ) -> mujoco.MjModel:
-    """Compile the model (see ``build_spec`` for the arguments)."""
+    """Compile the model (see ``build_spec`` for the arguments; textures baked by default)."""
+    kwargs.setdefault("baked_textures", True)
     return build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
 
 

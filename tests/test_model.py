@@ -166,3 +166,16 @@ def test_the_exported_model_starts_held(tmp_path, n_fingers):
     assert (d.sensordata[:n_fingers] > 0).sum() == 2
     plain = mujoco.MjModel.from_xml_string(model_xml(poly))  # no held pose: theta 0
     assert plain.qpos0[2] == 0.0 and plain.nkey == 0
+
+
+def test_baked_textures_compile_to_the_same_model():
+    """build_model compiles the scene's textures from baked pixels; every array of the model
+    (textures included) equals the one compiled from the scene's builtin textures."""
+    from stable_support.envs.model import build_spec
+
+    poly = ConvexPolygon.from_name("hexagon")
+    baked, builtin = build_model(poly), build_spec(poly).compile()
+    arrays = [n for n in dir(builtin) if isinstance(getattr(builtin, n, None), np.ndarray)]
+    assert "tex_data" in arrays and builtin.tex_data.size > 500_000 and len(arrays) > 100
+    for name in arrays:
+        np.testing.assert_array_equal(getattr(baked, name), getattr(builtin, name), err_msg=name)
