@@ -734,11 +734,19 @@ def _region(
     corners = corners[np.hypot(corners[:, 0], corners[:, 1]) > 1e-12 * scale]
     if not len(corners):
         return None
+    psis = geom.orientation_of(corners, side) - geom.psi_lo
+    return _region_from_extent(geom, side, closed, base, psis.min(), psis.max())
+
+
+def _region_from_extent(
+    geom: PairGeometry, side: int, closed: bool, base: np.ndarray, low: float, high: float
+) -> Region | None:
+    """The region whose corners' orientations span ``[low, high]`` (offsets from
+    ``psi_lo``), clipped and snapped to the usable range; None where nothing is left."""
     w_lo, w_hi = geom.window_psi
     w_lo, w_hi = w_lo - geom.psi_lo, w_hi - geom.psi_lo
-    psis = geom.orientation_of(corners, side) - geom.psi_lo
-    lo = float(np.clip(psis.min(), w_lo, w_hi))
-    hi = float(np.clip(psis.max(), w_lo, w_hi))
+    lo = min(max(float(low), w_lo), w_hi)  # np.clip's value, without its call overhead
+    hi = min(max(float(high), w_lo), w_hi)
     # Snap end points that lie on the boundary of the usable range to its exact value.
     if lo < w_lo + ANGLE_TOL:
         lo = w_lo
@@ -876,12 +884,71 @@ def _compute_regions(
         for window in force_windows(full, max_force_ratio):
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             items += [(geom, ABOVE), (geom, BELOW)]
-    regions = []
-    for (geom, side), base in zip(items, _contact_cone_polygons(items), strict=True):
-        reg = _region(geom, side, include_boundaries, scale, base)
-        if reg is not None:
-            regions.append(reg)
-    return regions
+    return _regions_at_once(items, _contact_cone_polygons(items), include_boundaries, scale)
+
+
+def _regions_at_once(
+    items: list[tuple[PairGeometry, int]], bases: list[np.ndarray], closed: bool, scale: float
+) -> list[Region]:
+    """``_region`` of every ``(geom, side)`` with its base polygon, the corners and their
+    orientations computed for all at once, value for value (``np.vecdot`` is the 2-vector
+    ``@`` of ``_circle_params``, the rest element-wise as there). Regions above the centre of
+    mass cut by their disk take the scalar path."""
+    keep, alone = [], {}
+    for j, ((geom, side), base) in enumerate(zip(items, bases, strict=True)):
+        if len(base) < 3 or _area(base) <= 1e-12 * scale * scale:
+            continue
+        if side == ABOVE and _above_needs_cut(geom):
+            alone[j] = _region(geom, side, closed, scale, base)
+        else:
+            keep.append(j)
+    out: dict[int, Region | None] = dict(alone)
+    if keep:
+        m = max(len(bases[j]) for j in keep)
+        pts = np.zeros((len(keep), m, 2))
+        counts = np.array([len(bases[j]) for j in keep])
+        for r, j in enumerate(keep):
+            pts[r, : counts[r]] = bases[j]
+        geoms = [items[j][0] for j in keep]
+        side = np.array([float(items[j][1]) for j in keep])
+        below = side > 0
+        centre = 0.25 * np.array([g.virtual_vertex for g in geoms])
+        radius = 0.25 * np.array([g.l for g in geoms])
+        valid = np.arange(m)[None, :] < counts[:, None]
+        d = pts - centre[:, None, :]
+        inside = np.sum(d * d, axis=2) <= (radius * radius)[:, None]
+        corners, masks = [pts], [valid & (~below[:, None] | inside)]
+        q = pts[
+            np.arange(len(keep))[:, None],
+            np.where(np.arange(m) + 1 < counts[:, None], np.arange(m) + 1, 0),
+        ]
+        dv = q - pts
+        f = pts - centre[:, None, :]
+        a = np.vecdot(dv, dv)
+        b = 2.0 * np.vecdot(f, dv)
+        c = np.vecdot(f, f) - (radius * radius)[:, None]
+        disc = b * b - 4 * a * c
+        good = valid & below[:, None] & (a != 0.0) & (disc > 0)
+        sq = np.sqrt(np.where(good, disc, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for s in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)):
+                ok = good & (s >= 0.0) & (s <= 1.0)
+                corners.append(pts + np.where(ok, s, 0.0)[..., None] * dv)
+                masks.append(ok)
+        corners = np.concatenate(corners, axis=1)
+        mask = np.concatenate(masks, axis=1)
+        mask &= np.hypot(corners[..., 0], corners[..., 1]) > 1e-12 * scale
+        psi_lo = np.array([g.psi_lo for g in geoms])[:, None]
+        psi = np.arctan2(-side[:, None] * corners[..., 0], -side[:, None] * corners[..., 1])
+        psis = psi_lo + wrap_pi(psi - psi_lo) - psi_lo
+        lows = np.where(mask, psis, np.inf).min(axis=1)
+        highs = np.where(mask, psis, -np.inf).max(axis=1)
+        for r, j in enumerate(keep):
+            if mask[r].any():
+                out[j] = _region_from_extent(
+                    geoms[r], items[j][1], closed, bases[j], lows[r], highs[r]
+                )
+    return [out[j] for j in sorted(out) if out[j] is not None]
 
 
 def _two_edges(edges: object) -> tuple:

@@ -375,3 +375,39 @@ def test_exact_margins_are_the_distance_to_the_region_boundary(poly, radius, see
         drawn = shapely.distance(reg.shape.exterior, shapely.points(foci))
         np.testing.assert_allclose(reg.margins(foci), drawn, rtol=0, atol=1.01 * sagitta + 1e-15)
         assert (reg.margins(foci) > 0).all()
+
+
+def test_regions_computed_at_once_are_the_scalar_ones_bit_for_bit():
+    """``permissible_regions`` finds every pair's corners and psi extent for all pairs at once;
+    each region equals the one-at-a-time ``_region`` exactly (psi bits, sides, bases)."""
+    from dataclasses import replace
+
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.regions import (
+        _contact_cone_polygons,
+        _pair_geometries,
+        _region,
+        _regions_at_once,
+        force_windows,
+    )
+
+    rng = np.random.default_rng(13)
+    total = 0
+    for k in range(40):
+        poly = random_convex_polygon(rng, (3, 16))
+        scale, closed = 2.0 * poly.circumradius, k % 4 == 3
+        items = []
+        for full in _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2)):
+            for window in force_windows(full, (3.0, 8.0, None)[k % 3]):
+                geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
+                items += [(geom, ABOVE), (geom, BELOW)]
+        bases = _contact_cone_polygons(items)
+        alone = [_region(g, s, closed, scale, b) for (g, s), b in zip(items, bases, strict=True)]
+        alone = [r for r in alone if r is not None]
+        together = _regions_at_once(items, bases, closed, scale)
+        assert len(together) == len(alone)
+        for a, b in zip(together, alone, strict=True):
+            assert (a.edges, a.side, a.psi, a.closed) == (b.edges, b.side, b.psi, b.closed)
+            assert np.array_equal(a.base, b.base)
+        total += len(alone)
+    assert total > 2000
