@@ -208,13 +208,7 @@ class PairGeometry:
         (m,), with ``valid`` False where ``chord`` gives None. The arithmetic is element-wise
         where ``chord`` uses dot products, so values may differ from it in the last bit."""
         psis = np.asarray(psis, dtype=float)
-        lo_w, hi_w = self.window_psi
-        d = np.mod(psis - lo_w, TWO_PI)
-        d = np.where(d > math.pi + (hi_w - lo_w) / 2, d - TWO_PI, d)
-        if closed:
-            valid = (d >= -ANGLE_TOL) & (d <= hi_w - lo_w + ANGLE_TOL)
-        else:
-            valid = (d > 0.0) & (d < hi_w - lo_w)
+        valid = _in_window(psis, *self.window_psi, closed)
         g0, g1 = -np.sin(psis), -np.cos(psis)
         w0, w1 = side * g0, side * g1
         lo = np.zeros_like(psis)
@@ -258,6 +252,16 @@ class PairGeometry:
         else:
             ok = ok_below | ok_above
         return ok & contact
+
+
+def _in_window(psis: np.ndarray, lo_w, hi_w, closed: bool) -> np.ndarray:
+    """Whether each psi (any representative mod 2 pi) lies in its window ``(lo_w, hi_w)``
+    (arrays or floats), the end points admitted when ``closed`` (``in_psi_range``, array-wise)."""
+    d = np.mod(psis - lo_w, TWO_PI)
+    d = np.where(d > math.pi + (hi_w - lo_w) / 2, d - TWO_PI, d)
+    if closed:
+        return (d >= -ANGLE_TOL) & (d <= hi_w - lo_w + ANGLE_TOL)
+    return (d > 0.0) & (d < hi_w - lo_w)
 
 
 def pair_geometry(
@@ -1134,13 +1138,7 @@ def _clip_rows(pts: np.ndarray, counts: np.ndarray, clip: np.ndarray, clip_count
 def _rows_chords(g: dict, psis: np.ndarray, closed: bool):
     """``PairGeometry.chords`` of one orientation per row, each row its own pair (``g``: the
     rows' stacked ``tangents``, ``extents``, ``vertex``, window ``lo``/``hi`` and ``side``)."""
-    lo_w, hi_w = g["lo"], g["hi"]
-    d = np.mod(psis - lo_w, TWO_PI)
-    d = np.where(d > math.pi + (hi_w - lo_w) / 2, d - TWO_PI, d)
-    if closed:
-        valid = (d >= -ANGLE_TOL) & (d <= hi_w - lo_w + ANGLE_TOL)
-    else:
-        valid = (d > 0.0) & (d < hi_w - lo_w)
+    valid = _in_window(psis, g["lo"], g["hi"], closed)
     g0, g1 = -np.sin(psis), -np.cos(psis)
     side = g["side"]
     w0, w1 = side * g0, side * g1
