@@ -133,12 +133,9 @@ class ThreeFingerGraph:
         candidates are the regions on the same side sharing exactly one edge whose psi
         intervals overlap."""
         regions = self.regions
-        pairs = _candidate_pairs(regions, self._partners)
+        pairs, kept = _candidate_pairs(regions, self._partners)
         if not len(pairs):
             return {}
-        edges = np.array([r.edges for r in regions])
-        ea, eb = edges[pairs[:, 0]], edges[pairs[:, 1]]
-        kept = np.where((ea[:, 0] == eb[:, 0]) | (ea[:, 0] == eb[:, 1]), ea[:, 0], ea[:, 1])
         hits, scalar = batch_transitions(list(regions), pairs, regions[0].closed)
         for j in scalar:
             hit = _transition(regions[pairs[j, 0]], regions[pairs[j, 1]], int(kept[j]))
@@ -179,14 +176,15 @@ class ThreeFingerGraph:
         return tuple(out)
 
 
-def _candidate_pairs(regions: tuple[Region, ...], partners: dict) -> np.ndarray:
+def _candidate_pairs(regions: tuple[Region, ...], partners: dict) -> tuple[np.ndarray, np.ndarray]:
     """(P, 2) region pairs ``a < b`` that may hand off (sec. 4.2): partners (same side, an edge
-    in common) sharing exactly one edge, whose psi intervals overlap (mod 2 pi)."""
+    in common) sharing exactly one edge, whose psi intervals overlap (mod 2 pi); and (P,) that
+    shared edge of each."""
     pairs = np.array(
         sorted((a, b) for a, bs in partners.items() for b in bs if b > a), dtype=int
     ).reshape(-1, 2)
     if not len(pairs):
-        return pairs
+        return pairs, np.zeros(0, dtype=int)
     edges = np.array([r.edges for r in regions])
     psi = np.array([r.psi for r in regions])
     ea, eb = edges[pairs[:, 0]], edges[pairs[:, 1]]
@@ -199,7 +197,9 @@ def _candidate_pairs(regions: tuple[Region, ...], partners: dict) -> np.ndarray:
         ],
         axis=0,
     )
-    return pairs[(shared == 1) & (overlap > ANGLE_TOL)]
+    ok = (shared == 1) & (overlap > ANGLE_TOL)
+    kept = np.where((ea[:, 0] == eb[:, 0]) | (ea[:, 0] == eb[:, 1]), ea[:, 0], ea[:, 1])
+    return pairs[ok], kept[ok]
 
 
 def four_finger_graph(

@@ -207,28 +207,16 @@ class PairGeometry:
         """``chord`` for an array of orientations at once: ``(rho_lo, rho_hi, valid)``, each
         (m,), with ``valid`` False where ``chord`` gives None. The arithmetic is element-wise
         where ``chord`` uses dot products, so values may differ from it in the last bit."""
-        psis = np.asarray(psis, dtype=float)
-        valid = _in_window(psis, *self.window_psi, closed)
-        g0, g1 = -np.sin(psis), -np.cos(psis)
-        w0, w1 = side * g0, side * g1
-        lo = np.zeros_like(psis)
-        hi = np.full_like(psis, math.inf)
-        for j in range(2):
-            tau = self.tangents[j, 0] * w0 + self.tangents[j, 1] * w1
-            a, b = self.extents[j]
-            flat = np.abs(tau) < 1e-15
-            if flat.any() and not a < 0.0 < b:
-                valid &= ~flat
-            with np.errstate(divide="ignore", invalid="ignore"):
-                r1, r2 = a / tau, b / tau
-            lo = np.where(flat, lo, np.maximum(lo, np.minimum(r1, r2)))
-            hi = np.where(flat, hi, np.minimum(hi, np.maximum(r1, r2)))
-        q = 0.5 * (self.virtual_vertex[0] * g0 + self.virtual_vertex[1] * g1)
-        if side == BELOW:
-            hi = np.minimum(hi, q)
-        else:
-            lo = np.maximum(lo, -q)
-        return lo, hi, valid & (lo < hi)
+        lo_w, hi_w = self.window_psi
+        one = {
+            "tangents": self.tangents[None],
+            "extents": self.extents[None],
+            "vertex": self.virtual_vertex[None],
+            "lo": lo_w,
+            "hi": hi_w,
+            "side": float(side),
+        }
+        return _rows_chords(one, np.asarray(psis, dtype=float), closed)
 
     def stable_mask(self, focus: np.ndarray, side: int | None = None) -> np.ndarray:
         """Exact strict permissibility of foci (``(..., 2)`` array) for this pair.
@@ -515,11 +503,11 @@ def _clip_halfplanes(
     pts: np.ndarray, counts: np.ndarray, normals: np.ndarray, offsets: np.ndarray | None = None
 ):
     """``_clip_halfplane`` of many convex polygons at once, value for value: polygon r is
-    ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= offsets[r]`` (0 by default). Returns the clipped
-    polygons the same way (one more vertex for a convex polygon; where rounding makes a nearly
-    straight run of vertices cross the line more than twice, one more per extra crossing), with
-    the same arithmetic in the same order as the scalar version, so that the results are bit
-    for bit its own."""
+    ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= offsets[r]`` (0 by default).
+    Returns the clipped polygons the same way (one more vertex for a convex polygon; where
+    rounding makes a nearly straight run of vertices cross the line more than twice, one more
+    per extra crossing), with the same arithmetic in the same order as the scalar version, so
+    that the results are bit for bit its own."""
     n, m = pts.shape[:2]
     out = np.zeros((n, 2 * m, 2))
     new_counts = np.zeros(n, dtype=int)
@@ -908,37 +896,19 @@ def _regions_at_once(
             keep.append(j)
     out: dict[int, Region | None] = dict(alone)
     if keep:
-        m = max(len(bases[j]) for j in keep)
-        pts = np.zeros((len(keep), m, 2))
-        counts = np.array([len(bases[j]) for j in keep])
-        for r, j in enumerate(keep):
-            pts[r, : counts[r]] = bases[j]
+        pts, counts = _padded([bases[j] for j in keep])
         geoms = [items[j][0] for j in keep]
         side = np.array([float(items[j][1]) for j in keep])
         below = side > 0
         centre = 0.25 * np.array([g.virtual_vertex for g in geoms])
         radius = 0.25 * np.array([g.l for g in geoms])
-        valid = np.arange(m)[None, :] < counts[:, None]
+        q, valid = _next_vertices(pts, counts)
         d = pts - centre[:, None, :]
         inside = np.sum(d * d, axis=2) <= (radius * radius)[:, None]
         corners, masks = [pts], [valid & (~below[:, None] | inside)]
-        q = pts[
-            np.arange(len(keep))[:, None],
-            np.where(np.arange(m) + 1 < counts[:, None], np.arange(m) + 1, 0),
-        ]
-        dv = q - pts
-        f = pts - centre[:, None, :]
-        a = np.vecdot(dv, dv)
-        b = 2.0 * np.vecdot(f, dv)
-        c = np.vecdot(f, f) - (radius * radius)[:, None]
-        disc = b * b - 4 * a * c
-        good = valid & below[:, None] & (a != 0.0) & (disc > 0)
-        sq = np.sqrt(np.where(good, disc, 0.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for s in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)):
-                ok = good & (s >= 0.0) & (s <= 1.0)
-                corners.append(pts + np.where(ok, s, 0.0)[..., None] * dv)
-                masks.append(ok)
+        for x, ok in _circle_crossings(pts, q, valid & below[:, None], centre, radius):
+            corners.append(x)
+            masks.append(ok)
         corners = np.concatenate(corners, axis=1)
         mask = np.concatenate(masks, axis=1)
         mask &= np.hypot(corners[..., 0], corners[..., 1]) > 1e-12 * scale
@@ -1110,23 +1080,52 @@ def unsupportable_orientations(
 _TRANSITION_FRACTIONS = (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8)
 
 
-def _padded_bases(regions: list[Region]) -> tuple[np.ndarray, np.ndarray]:
-    """The regions' base polygons as one (n, m, 2) array (rows padded) and their counts."""
-    counts = np.array([len(r.base) for r in regions])
-    pts = np.zeros((len(regions), max(int(counts.max()), 1), 2))
-    for j, r in enumerate(regions):
-        pts[j, : counts[j]] = r.base
+def _padded(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Polygons as one (n, m, 2) array, rows padded with zeros, and their vertex counts."""
+    counts = np.array([len(p) for p in polygons], dtype=int)
+    pts = np.zeros((len(polygons), max(int(counts.max(initial=0)), 1), 2))
+    for j, p in enumerate(polygons):
+        pts[j, : counts[j]] = p
     return pts, counts
+
+
+def _next_vertices(pts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Of padded polygons: each vertex's successor (wrapping at the row's count) and the mask
+    of the real vertices."""
+    index = np.arange(pts.shape[1])
+    nxt = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
+    return pts[np.arange(len(pts))[:, None], nxt], index[None, :] < counts[:, None]
+
+
+def _circle_crossings(
+    pts: np.ndarray, q: np.ndarray, valid: np.ndarray, centre: np.ndarray, radius: np.ndarray
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Where the edges ``pts -> q`` (rows of padded polygons, ``valid`` ones) cross their row's
+    circle: for each of the two roots, the points and where they are crossings. Value for value
+    ``_circle_params`` array-wise (``np.vecdot`` is exactly its 2-vector ``@``)."""
+    dv = q - pts
+    f = pts - centre[:, None, :]
+    a = np.vecdot(dv, dv)
+    b = 2.0 * np.vecdot(f, dv)
+    c = np.vecdot(f, f) - (radius * radius)[:, None]
+    disc = b * b - 4 * a * c
+    good = valid & (a != 0.0) & (disc > 0)
+    sq = np.sqrt(np.where(good, disc, 0.0))
+    out = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for s in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)):
+            ok = good & (s >= 0.0) & (s <= 1.0)
+            out.append((pts + np.where(ok, s, 0.0)[..., None] * dv, ok))
+    return out
 
 
 def _clip_rows(pts: np.ndarray, counts: np.ndarray, clip: np.ndarray, clip_counts: np.ndarray):
     """Polygon r of ``pts`` (``counts[r]`` vertices) clipped to convex CCW polygon r of
     ``clip``, for all rows at once (Sutherland-Hodgman, one clip line per pass; rows whose clip
     polygon has fewer edges keep everything in the extra passes)."""
-    rows = np.arange(len(pts))
+    successors = _next_vertices(clip, clip_counts)[0]
     for j in range(int(clip_counts.max(initial=0))):
-        p = clip[:, j]
-        q = clip[rows, np.where(j + 1 < clip_counts, j + 1, 0)]
+        p, q = clip[:, j], successors[:, j]
         normal = np.stack([p[:, 1] - q[:, 1], q[:, 0] - p[:, 0]], axis=1)
         offset = normal[:, 0] * p[:, 0] + normal[:, 1] * p[:, 1]
         skip = (j >= clip_counts) | ~normal.any(axis=1)
@@ -1187,7 +1186,7 @@ def _stack_geometry(regions: list[Region]) -> dict:
     geoms = [r.geometry for r in regions]
     window = np.array([g.window_psi for g in geoms])
     vertex = np.stack([g.virtual_vertex for g in geoms])
-    base, count = _padded_bases(regions)
+    base, count = _padded([r.base for r in regions])
     return {
         "tangents": np.stack([g.tangents for g in geoms]),
         "extents": np.stack([g.extents for g in geoms]),
@@ -1273,10 +1272,7 @@ def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarr
     the corners among them (none where the intersection has no area; the centre of mass left
     out)."""
     pts, counts = _clip_rows(gb["base"], gb["count"], ga["base"], ga["count"])
-    n_rows, m = pts.shape[:2]
-    rows = np.arange(n_rows)
-    index = np.arange(m)
-    vert_ok = index[None, :] < counts[:, None]
+    q, vert_ok = _next_vertices(pts, counts)
     below = ga["side"] > 0
     # (2, rows, 2) and (2, rows): the stability disks' centres and radii, of a and of b.
     circ = np.stack([ga["centre"], gb["centre"]])
@@ -1290,23 +1286,10 @@ def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarr
 
     corners = [pts]
     masks = [vert_ok & (~below[:, None] | (in_disk(pts, 0) & in_disk(pts, 1)))]
-    nxt = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
-    p, q = pts, pts[rows[:, None], nxt]
-    dvec = q - p
-    aa = dvec[..., 0] ** 2 + dvec[..., 1] ** 2
     for k in (0, 1):
-        f = p - circ[k][:, None, :]
-        bb = 2.0 * (f[..., 0] * dvec[..., 0] + f[..., 1] * dvec[..., 1])
-        cc = f[..., 0] ** 2 + f[..., 1] ** 2 - radius[k][:, None] ** 2
-        disc = bb * bb - 4 * aa * cc
-        good = vert_ok & below[:, None] & (aa > 0) & (disc > 0)
-        sq = np.sqrt(np.where(good, disc, 0.0))
-        for sign in (-1.0, 1.0):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                s = (-bb + sign * sq) / (2 * aa)
-            x = p + np.where(good, s, 0.0)[..., None] * dvec
+        for x, ok in _circle_crossings(pts, q, vert_ok & below[:, None], circ[k], radius[k]):
             corners.append(x)
-            masks.append(good & (s >= 0.0) & (s <= 1.0) & in_disk(x, 1 - k))
+            masks.append(ok & in_disk(x, 1 - k))
     # The circles' second common point (both pass through the centre of mass).
     dc = circ[0] - circ[1]
     u = np.stack([-dc[:, 1], dc[:, 0]], axis=1)
@@ -1314,9 +1297,10 @@ def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarr
     with np.errstate(divide="ignore", invalid="ignore"):
         t = 2.0 * (circ[0][:, 0] * u[:, 0] + circ[0][:, 1] * u[:, 1]) / uu
     x = np.where(uu[:, None] > 0, t[:, None] * u, 0.0)
-    rel = x[:, None, :] - p
+    dvec, rel = q - pts, x[:, None, :] - pts
     cross = dvec[..., 0] * rel[..., 1] - dvec[..., 1] * rel[..., 0]
-    inside = ((cross >= -eps[:, None] * np.sqrt(aa)) | ~vert_ok).all(axis=1)
+    length = np.hypot(dvec[..., 0], dvec[..., 1])
+    inside = ((cross >= -eps[:, None] * length) | ~vert_ok).all(axis=1)
     corners.append(x[:, None, :])
     masks.append((below & (uu > 0) & inside & (counts >= 3))[:, None])
     corners = np.concatenate(corners, axis=1)
@@ -1330,9 +1314,6 @@ def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarr
 
 def _rows_area(pts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Signed areas of padded polygons (rows of ``pts``, ``counts`` vertices each)."""
-    rows = np.arange(len(pts))
-    index = np.arange(pts.shape[1])
-    nxt = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
-    q = pts[rows[:, None], nxt]
+    q, valid = _next_vertices(pts, counts)
     term = pts[..., 0] * q[..., 1] - pts[..., 1] * q[..., 0]
-    return 0.5 * np.where(index[None, :] < counts[:, None], term, 0.0).sum(axis=1)
+    return 0.5 * np.where(valid, term, 0.0).sum(axis=1)

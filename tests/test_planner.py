@@ -234,7 +234,7 @@ def test_batched_three_finger_hand_offs_equal_the_scalar_ones():
         closed = k % 3 == 2
         regions = permissible_regions(poly, 0.003 * (k % 2), closed, (None, 8.0)[k % 2])
         graph = three_finger_graph(poly, 0.003 * (k % 2), closed, regions)
-        for a, b in _candidate_pairs(tuple(regions), graph._partners):
+        for a, b in _candidate_pairs(tuple(regions), graph._partners)[0]:
             ra, rb = regions[a], regions[b]
             want = _transition(ra, rb, (set(ra.edges) & set(rb.edges)).pop())
             got = graph._pair(int(a), int(b))
@@ -262,7 +262,7 @@ def test_exact_intersection_corners_bound_the_drawn_intersection():
         poly = random_convex_polygon(rng, (4, 10))
         regions = permissible_regions(poly, 0.003)
         graph = three_finger_graph(poly, 0.003, False, regions)
-        for a, b in _candidate_pairs(tuple(regions), graph._partners):
+        for a, b in _candidate_pairs(tuple(regions), graph._partners)[0]:
             ra, rb = regions[a], regions[b]
             exact = intersection_corners(ra, rb)
             drawn = _drawn_intersection_corners(ra, rb)
