@@ -63,14 +63,22 @@ import numpy as np
 from stable_support.assets import scene_path
 from stable_support.planner import ConvexPolygon
 from stable_support.planner.checks import (
-    check_bool,
     check_choice,
     check_integer,
     check_number,
     check_output_file,
 )
 
-__all__ = ["FINGER_MODES", "build_model", "build_spec", "hold_at", "model_xml", "write_model_xml"]
+__all__ = [
+    "FINGER_MODES",
+    "TEXTURES",
+    "build_model",
+    "build_spec",
+    "hold_at",
+    "model_xml",
+    "update_model",
+    "write_model_xml",
+]
 
 FINGER_MODES = ("mocap", "weld", "servo")
 SERVO_STIFFNESS = 2.0e4
@@ -106,16 +114,19 @@ def _plate_inertia(poly: ConvexPolygon, thickness: float) -> np.ndarray:
     return np.array([poly.density * syy + ext, poly.inertia, poly.density * sxx + ext])
 
 
-@functools.cache
-def _scene_spec(baked: bool = False) -> mujoco.MjSpec:
-    """The parsed scene (``scene_path()``), once per process; ``build_spec`` copies it.
+TEXTURES = ("builtin", "baked", "none")
+"""How ``build_spec`` gives the scene's textures: MuJoCo's builtin definitions (as the scene
+file has them), ``baked`` into the pixels MuJoCo generates for them (the same compiled model,
+compiled a third faster, but not writable to MJCF), or ``none`` (no textures: the physics and
+the geometry only, for ``update_model``)."""
 
-    ``baked``: its builtin textures (the floor's checker, the sky's gradient) replaced by the
-    pixels MuJoCo generates for them, so that a compile copies them instead of generating them
-    again (a third of a compile's time); the compiled textures are byte for byte the same.
-    """
+
+@functools.cache
+def _scene_spec(textures: str = "builtin") -> mujoco.MjSpec:
+    """The parsed scene (``scene_path()``) with its textures as ``textures`` says (see
+    ``TEXTURES``), once per process; ``build_spec`` copies it."""
     spec = mujoco.MjSpec.from_file(scene_path())
-    if baked:
+    if textures == "baked":
         model = spec.compile()
         for tex in spec.textures:
             k = model.texture(tex.name).id
@@ -124,6 +135,11 @@ def _scene_spec(baked: bool = False) -> mujoco.MjSpec:
             tex.builtin = mujoco.mjtBuiltin.mjBUILTIN_NONE
             tex.width, tex.height, tex.nchannel = w, h, c
             tex.data = model.tex_data[adr : adr + w * h * c].tobytes()
+    elif textures == "none":
+        for tex in list(spec.textures):
+            spec.delete(tex)
+        for material in spec.materials:
+            material.textures = [""] * len(material.textures)
     return spec
 
 
@@ -136,7 +152,7 @@ def build_spec(
     solref: tuple[float, float] = (0.002, 1.0),
     timestep: float = 0.001,
     joint_damping: float = 1e-3,
-    baked_textures: bool = False,
+    textures: str = "builtin",
 ) -> mujoco.MjSpec:
     """The model as an ``MjSpec`` (see the module docstring); ``build_model`` compiles it.
 
@@ -149,9 +165,9 @@ def build_spec(
         solref: contact ``(timeconst, dampratio)`` of object and tips.
         timestep: simulation timestep (s).
         joint_damping: viscous damping on the object's joints (N s/m, N m s/rad), air drag.
-        baked_textures: the scene's textures as pixel data instead of MuJoCo's builtin ones:
-            the same pixels, compiled faster (``build_model`` uses it); such a spec cannot be
-            written to MJCF (MuJoCo writes no texture buffers), so ``model_xml`` leaves it off.
+        textures: ``"builtin"``, ``"baked"`` or ``"none"`` (see ``TEXTURES``): ``build_model``
+            bakes them, ``model_xml`` keeps the builtin ones (MuJoCo writes no texture buffers
+            to MJCF).
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
@@ -170,8 +186,8 @@ def build_spec(
             f"solref must be two positive numbers (timeconst, dampratio), got {solref!r}"
         )
 
-    check_bool("baked_textures", baked_textures)
-    spec = _scene_spec(bool(baked_textures)).copy()
+    check_choice("textures", textures, TEXTURES)
+    spec = _scene_spec(textures).copy()
     spec.modelname = f"stable_support_{poly.name or 'polygon'}"
     spec.option.timestep = timestep
     spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
@@ -292,8 +308,58 @@ def build_model(
     poly: ConvexPolygon, n_fingers: int = 4, finger_radius: float = 0.003, **kwargs
 ) -> mujoco.MjModel:
     """Compile the model (see ``build_spec`` for the arguments; textures baked by default)."""
-    kwargs.setdefault("baked_textures", True)
+    kwargs.setdefault("textures", "baked")
     return build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
+
+
+_SCENE_ONLY_SIZES = ("nbuffer", "nnames", "nnames_map", "ntex", "ntexdata", "npaths")
+"""Model sizes that the textures change (``update_model`` compares all the others)."""
+
+
+@functools.cache
+def _polygon_fields() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The ``MjModel`` array fields ``update_model`` copies (every one but the textures', the
+    materials' texture ids and the names', which a scene without textures lacks and a new
+    polygon does not change) and the size fields it compares."""
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    arrays, sizes = [], []
+    for name in dir(model):
+        if name.startswith("_"):
+            continue
+        value = getattr(model, name, None)
+        if isinstance(value, np.ndarray):
+            if not name.startswith(("tex_", "name_", "names", "paths")) and name != "mat_texid":
+                arrays.append(name)
+        elif isinstance(value, int) and name.startswith("n") and name not in _SCENE_ONLY_SIZES:
+            sizes.append(name)
+    return tuple(arrays), tuple(sizes)
+
+
+def update_model(
+    model: mujoco.MjModel,
+    poly: ConvexPolygon,
+    n_fingers: int = 4,
+    finger_radius: float = 0.003,
+    **kwargs,
+) -> bool:
+    """Make ``model``, compiled by ``build_model`` with the same arguments for another
+    polygon, the model of ``poly`` in place: the same arrays as ``build_model(poly, ...)``
+    would compile, value for value, without compiling the scene's textures again nor making a
+    new ``MjData`` (``tests/test_model.py`` compares every array with a fresh compile). Only
+    the geometry is compiled (a scene without textures) and copied over. False, with ``model``
+    untouched, where the sizes differ (another vertex count, or a hull MuJoCo triangulates
+    differently): then build a new model. Reset the data (``mj_resetData``, ``mj_setConst``)
+    after it."""
+    kwargs["textures"] = "none"
+    fresh = build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
+    arrays, sizes = _polygon_fields()
+    if any(getattr(model, n) != getattr(fresh, n) for n in sizes):
+        return False
+    for name in arrays:
+        getattr(model, name)[...] = getattr(fresh, name)
+    for name in ("center", "extent", "meaninertia", "meanmass", "meansize"):
+        setattr(model.stat, name, getattr(fresh.stat, name))
+    return True
 
 
 def model_xml(poly: ConvexPolygon, held: float | None = None, **kwargs) -> str:

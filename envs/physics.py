@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 from stable_support.planner import ConvexPolygon
 
-from .model import build_model
+from .model import build_model, update_model
 from .randomization import DomainRandomization, ModelRandomizer
 
 __all__ = ["WORKSPACE", "Physics"]
@@ -86,6 +86,24 @@ class Physics:
                     for j in range(n_fingers)
                 ]
             )
+
+    def set_polygon(self, polygon: ConvexPolygon) -> bool:
+        """Make this the physics of ``polygon``, in place: the same ``model`` and ``data``
+        objects, their arrays those a new ``Physics`` would compile (``update_model``), the
+        data reset. False, with nothing changed, where the compiled sizes differ (another
+        vertex count): then make a new ``Physics``."""
+        if not update_model(
+            self.model,
+            polygon,
+            n_fingers=self.n_fingers,
+            finger_radius=self.finger_radius,
+            finger_mode=self.finger_mode,
+        ):
+            return False
+        self.polygon = polygon
+        self.randomizer = ModelRandomizer(self.model, self.finger_radius, self.n_fingers)
+        mujoco.mj_resetData(self.model, self.data)
+        return True
 
     # -- readers ---------------------------------------------------------------------------------
 

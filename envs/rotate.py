@@ -192,10 +192,9 @@ class StableSupportRotateEnv(gym.Env):
         self._writer.set_episode(task.goal, self.config.max_finger_speed, self.dt, task.polygon)
 
     def _build_physics(self) -> None:
-        """A new model for the task's polygon; the renderer moves to it (only the object's
-        mesh is uploaded again), or is closed where it cannot."""
-        cfg = self.config
-        self.physics = Physics(self.task.polygon, cfg.n_fingers, cfg.finger_radius, cfg.finger_mode)
+        """The task polygon's physics (``_physics_for``); the renderer follows or is closed."""
+        cache = self.__dict__.setdefault("_physics_by_vertices", {})
+        self.physics = _physics_for(cache, self.task.polygon, self.config)
         renderer = getattr(self, "_renderer", None)
         if renderer is not None and not renderer.set_model(self.physics.model):
             self.close()
@@ -325,6 +324,7 @@ class StableSupportRotateEnv(gym.Env):
         state = self.__dict__.copy()
         state.pop("_renderer", None)
         physics = state.pop("physics")
+        state.pop("_physics_by_vertices", None)
         state.pop("_writer")
         state["_physics_state"] = physics.get_state()
         return state
@@ -337,6 +337,17 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self._set_episode_constants()
         self.physics.set_state(physics_state)
+
+
+def _physics_for(cache: dict, poly, cfg: RotateConfig) -> Physics:
+    """The physics of ``poly``: ``cache`` keeps one per vertex count, updated in place for a new
+    polygon of that count (``Physics.set_polygon``: the arrays of a fresh compile, without
+    compiling the textures again or making an ``MjData``); a new one where there is none or
+    the sizes differ."""
+    physics = cache.get(poly.n)
+    if physics is None or not (physics.polygon is poly or physics.set_polygon(poly)):
+        physics = cache[poly.n] = Physics(poly, cfg.n_fingers, cfg.finger_radius, cfg.finger_mode)
+    return physics
 
 
 def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) -> dict:

@@ -45,9 +45,11 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
       ``min_margin`` (default 1.5 mm) from its region's boundary: tasks a finger servo can
       hold, with room for a calibration error.
 
-    The MuJoCo model is rebuilt for every polygon (the old model and data are released; the
-    renderer, if any, is rebuilt on the next ``render()``). ``env.unwrapped.polygon`` is the
-    current ``ConvexPolygon``.
+    The env keeps one MuJoCo model and data per vertex count and turns them into each new
+    polygon's in place (every array as a fresh compile would give it, ``update_model``), so
+    ``env.unwrapped.model`` is the same object for polygons of equal vertex count; the
+    renderer, if any, moves to it and uploads only the new mesh. ``env.unwrapped.polygon`` is
+    the current ``ConvexPolygon``.
 
     ## Observation space
 

@@ -168,6 +168,17 @@ def test_the_exported_model_starts_held(tmp_path, n_fingers):
     assert plain.qpos0[2] == 0.0 and plain.nkey == 0
 
 
+def _arrays(model) -> list[str]:
+    return [n for n in dir(model) if isinstance(getattr(model, n, None), np.ndarray)]
+
+
+def _assert_same_model(got, want) -> None:
+    for name in _arrays(want):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
+    for name in ("center", "extent", "meaninertia", "meanmass", "meansize"):
+        np.testing.assert_array_equal(getattr(got.stat, name), getattr(want.stat, name))
+
+
 def test_baked_textures_compile_to_the_same_model():
     """build_model compiles the scene's textures from baked pixels; every array of the model
     (textures included) equals the one compiled from the scene's builtin textures."""
@@ -175,7 +186,53 @@ def test_baked_textures_compile_to_the_same_model():
 
     poly = ConvexPolygon.from_name("hexagon")
     baked, builtin = build_model(poly), build_spec(poly).compile()
-    arrays = [n for n in dir(builtin) if isinstance(getattr(builtin, n, None), np.ndarray)]
-    assert "tex_data" in arrays and builtin.tex_data.size > 500_000 and len(arrays) > 100
-    for name in arrays:
-        np.testing.assert_array_equal(getattr(baked, name), getattr(builtin, name), err_msg=name)
+    assert "tex_data" in _arrays(builtin) and builtin.tex_data.size > 500_000
+    assert len(_arrays(builtin)) > 100
+    _assert_same_model(baked, builtin)
+    with pytest.raises(ValueError, match="textures must be one of"):
+        build_spec(poly, textures="pixels")
+
+
+@pytest.mark.parametrize("finger_mode", ["mocap", "servo"])
+def test_a_model_updated_in_place_is_the_compiled_one(finger_mode):
+    """update_model turns a compiled model into another polygon's, every array and statistic
+    equal to a fresh build_model of it; where the sizes differ it refuses and changes nothing."""
+    from stable_support.envs.model import update_model
+    from stable_support.planner import random_convex_polygon
+
+    rng = np.random.default_rng(17)
+    kwargs = {"n_fingers": 3, "finger_radius": 0.004, "finger_mode": finger_mode}
+    models, updated = {}, 0
+    for _ in range(60):
+        poly = random_convex_polygon(rng, (3, 8))
+        model = models.get(poly.n)
+        if model is None:
+            models[poly.n] = build_model(poly, **kwargs)
+            continue
+        assert update_model(model, poly, **kwargs)
+        _assert_same_model(model, build_model(poly, **kwargs))
+        updated += 1
+    assert updated > 40
+    square, hexagon = ConvexPolygon.from_name("square"), ConvexPolygon.from_name("hexagon")
+    model = build_model(square, **kwargs)
+    assert not update_model(model, hexagon, **kwargs)
+    _assert_same_model(model, build_model(square, **kwargs))
+
+
+def test_random_polygon_env_reuses_a_model_per_vertex_count():
+    """RotateRandom-v0 keeps one model per vertex count, updated in place for each new polygon:
+    after every reset the model is exactly the one compiled for the episode's polygon."""
+    import gymnasium as gym
+
+    env = gym.make("StableSupport/RotateRandom-v0")
+    u = env.unwrapped
+    env.reset(seed=0)
+    seen: dict[int, object] = {}
+    reused = 0
+    for seed in range(1, 25):
+        env.reset(seed=seed)
+        reused += seen.get(u.polygon.n) is u.model
+        seen[u.polygon.n] = u.model
+        _assert_same_model(u.model, build_model(u.polygon, n_fingers=u.n_fingers))
+    assert reused > 10 and len(seen) >= 3
+    env.close()
