@@ -193,7 +193,7 @@ def test_baked_textures_compile_to_the_same_model():
         build_spec(poly, textures="pixels")
 
 
-@pytest.mark.parametrize("finger_mode", ["mocap", "servo"])
+@pytest.mark.parametrize("finger_mode", ["mocap", "servo", "weld"])
 def test_a_model_updated_in_place_is_the_compiled_one(finger_mode):
     """update_model turns a compiled model into another polygon's, every array and statistic
     equal to a fresh build_model of it; where the sizes differ it refuses and changes nothing."""
