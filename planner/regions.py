@@ -121,14 +121,7 @@ class PairGeometry:
     def contact_parallelogram(self) -> np.ndarray:
         """(4, 2) CCW corners of the contact strips' intersection (both tips on their edges),
         computed once for both sides' regions."""
-        t, ext = self.tangents, self.extents
-        corners = np.array(
-            [
-                _solve2(t, np.array([ext[0, ai], ext[1, ak]]))
-                for ai, ak in ((0, 0), (1, 0), (1, 1), (0, 1))
-            ]
-        )
-        return corners[::-1] if _area(corners) < 0 else corners
+        return _parallelograms(self.tangents[None], self.extents[None])[0]
 
     def force_ratio(self, psi: float | np.ndarray) -> np.ndarray:
         """(f_i + f_k) / (m g): the contact forces balancing gravity at psi (eq. 2), over the
@@ -476,12 +469,22 @@ def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.nd
     return np.array(out, dtype=float).reshape(-1, 2)
 
 
-def _solve2(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve the 2x2 system ``m x = rhs`` (m invertible) by Cramer's rule."""
-    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
-    return (
-        np.array([rhs[0] * m[1, 1] - m[0, 1] * rhs[1], m[0, 0] * rhs[1] - rhs[0] * m[1, 0]]) / det
-    )
+def _parallelograms(t: np.ndarray, ext: np.ndarray) -> np.ndarray:
+    """(n, 4, 2) CCW corners of n pairs' contact parallelograms from their (n, 2, 2) unit
+    tangents and tangent extents: each corner solves ``t_j . c = ext[j, end_j]`` for both
+    edges by Cramer's rule."""
+    det = t[:, 0, 0] * t[:, 1, 1] - t[:, 0, 1] * t[:, 1, 0]
+    corners = np.empty((len(t), 4, 2))
+    for c, (ai, ak) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+        r0, r1 = ext[:, 0, ai], ext[:, 1, ak]
+        corners[:, c, 0] = (r0 * t[:, 1, 1] - t[:, 0, 1] * r1) / det
+        corners[:, c, 1] = (t[:, 0, 0] * r1 - r0 * t[:, 1, 0]) / det
+    x, y = corners[..., 0], corners[..., 1]
+    xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
+    term = x * yn - y * xn
+    clockwise = term[:, 0] + term[:, 1] + term[:, 2] + term[:, 3] < 0
+    corners[clockwise] = corners[clockwise, ::-1]
+    return corners
 
 
 def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
@@ -509,35 +512,26 @@ def _clip_halfplanes(
     per extra crossing), with the same arithmetic in the same order as the scalar version, so
     that the results are bit for bit its own."""
     n, m = pts.shape[:2]
+    at = np.arange(n)
+    off = 0.0 if offsets is None else offsets[:, None]
+    f = normals[:, 0][:, None] * pts[..., 0] + normals[:, 1][:, None] * pts[..., 1] - off
     out = np.zeros((n, 2 * m, 2))
-    new_counts = np.zeros(n, dtype=int)
-    for c in np.unique(counts):
-        if c == 0:
-            continue
-        rows = np.flatnonzero(counts == c)
-        p = pts[rows, :c]
-        nx, ny = normals[rows, 0][:, None], normals[rows, 1][:, None]
-        off = 0.0 if offsets is None else offsets[rows][:, None]
-        f = nx * p[..., 0] + ny * p[..., 1] - off
-        pos = np.zeros(len(rows), dtype=int)
-        buf = np.zeros((len(rows), 2 * c, 2))
-        at = np.arange(len(rows))
-        for idx in range(c):
-            jdx = (idx + 1) % c
-            fi, fj = f[:, idx], f[:, jdx]
-            keep = fi >= 0
-            buf[at[keep], pos[keep]] = p[keep, idx]
-            pos += keep
-            cross = keep != (fj >= 0)
-            if cross.any():
-                u = fi[cross] / (fi[cross] - fj[cross])
-                p0, p1 = p[cross, idx], p[cross, jdx]
-                buf[at[cross], pos[cross], 0] = p0[:, 0] + u * (p1[:, 0] - p0[:, 0])
-                buf[at[cross], pos[cross], 1] = p0[:, 1] + u * (p1[:, 1] - p0[:, 1])
-                pos += cross
-        out[rows, : 2 * c] = buf
-        new_counts[rows] = pos
-    return out[:, : max(int(new_counts.max(initial=0)), 1)], new_counts
+    pos = np.zeros(n, dtype=int)
+    for idx in range(m):
+        live = idx < counts
+        jdx = np.where(idx + 1 < counts, idx + 1, 0)
+        fi, fj = f[:, idx], f[at, jdx]
+        keep = live & (fi >= 0)
+        out[at[keep], pos[keep]] = pts[keep, idx]
+        pos += keep
+        cross = live & (keep != (fj >= 0))
+        if cross.any():
+            u = fi[cross] / (fi[cross] - fj[cross])
+            p0, p1 = pts[cross, idx], pts[at[cross], jdx[cross]]
+            out[at[cross], pos[cross], 0] = p0[:, 0] + u * (p1[:, 0] - p0[:, 0])
+            out[at[cross], pos[cross], 1] = p0[:, 1] + u * (p1[:, 1] - p0[:, 1])
+            pos += cross
+    return out[:, : max(int(pos.max(initial=0)), 1)], pos
 
 
 def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
@@ -545,14 +539,17 @@ def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.nda
     (the two half-plane clips done for all of them together), value for value."""
     if not items:
         return []
-    corners = np.stack([geom.contact_parallelogram for geom, _ in items])
-    first = np.empty((len(items), 2))
-    second = np.empty((len(items), 2))
-    for r, (geom, side) in enumerate(items):
-        a, b = geom.window_psi
-        wa, wb = side * gravity_direction(a), side * gravity_direction(b)
-        first[r] = -wb[1], wb[0]
-        second[r] = wa[1], -wa[0]
+    geoms = [geom for geom, _ in items]
+    corners = _parallelograms(
+        np.stack([g.tangents for g in geoms]), np.stack([g.extents for g in geoms])
+    )
+    window = np.array([g.window_psi for g in geoms])
+    side = np.array([float(s) for _, s in items])
+    # w(psi) = side * gravity_direction(psi) at the window's ends a and b, element-wise.
+    wa0, wa1 = side * -np.sin(window[:, 0]), side * -np.cos(window[:, 0])
+    wb0, wb1 = side * -np.sin(window[:, 1]), side * -np.cos(window[:, 1])
+    first = np.stack([-wb1, wb0], axis=1)
+    second = np.stack([wa1, -wa0], axis=1)
     pts, counts = _clip_halfplanes(corners, np.full(len(items), 4), first)
     pts, counts = _clip_halfplanes(pts, counts, second)
     return [pts[r, : counts[r]].copy() for r in range(len(items))]
