@@ -31,6 +31,7 @@ from .regions import (
     batch_transitions,
     clear_region_cache,
     intersection_corners,
+    margins_at,
     permissible_regions,
     unsupportable_orientations,
 )
@@ -446,35 +447,43 @@ def _segment(
 _HAND_OFF_SAMPLES = 15
 
 
-def _margins_at(node: Node, psis: np.ndarray) -> np.ndarray:
-    """At each psi, the largest distance (m) from a chord midpoint of the node's regions to
-    that region's exact boundary (``Region.margins``; 0 where no region of the node supports
-    psi)."""
-    best = np.zeros(len(psis))
-    for r in node.regions:
-        foci, have = r.foci_at(psis)
-        if not have.any():
+def _hand_off_psis(links: list[tuple[Node, Node, float, float]]) -> list[float]:
+    """The hand-off orientation of each link ``(a, b, lo, hi)``: in the overlap ``[lo, hi]``
+    of two nodes, where the smaller of the two pairs' focus margins is largest (the releasing
+    pair must still hold with margin and the receiving pair already), ties going to the
+    bisector. A pair's margin at psi is the largest over its node's regions of the chord
+    midpoint's (``margins_at``, all links' regions and orientations at once). Since the
+    distance to the boundary of a convex region is concave, a straight focus path between two
+    foci with margin keeps at least the smaller of them all along."""
+    grids, rows = [], []
+    for a, b, lo, hi in links:
+        mid = 0.5 * (lo + hi)
+        grid = None
+        if hi - lo > 1e-9:
+            grid = np.concatenate([[mid], np.linspace(lo, hi, _HAND_OFF_SAMPLES + 2)[1:-1]])
+            rows += [(r, grid) for node in (a, b) for r in node.regions]
+        grids.append((mid, grid))
+    margins = (
+        iter(margins_at([r for r, _ in rows], np.array([g for _, g in rows]))) if rows else None
+    )
+    out = []
+    for (a, b, _, _), (mid, psis) in zip(links, grids, strict=True):
+        if psis is None:
+            out.append(mid)
             continue
-        best[have] = np.maximum(best[have], r.margins(foci[have]))
-    return best
-
-
-def _hand_off_psi(a: Node, b: Node, lo: float, hi: float) -> float:
-    """The hand-off orientation in the overlap ``[lo, hi]`` of two nodes: where the smaller of
-    the two pairs' focus margins is largest (the releasing pair must still hold with margin and
-    the receiving pair already), ties going to the bisector. Since the distance to the boundary
-    of a convex region is concave, a straight focus path between two foci with margin keeps at
-    least the smaller of them all along."""
-    mid = 0.5 * (lo + hi)
-    if hi - lo <= 1e-9:
-        return mid
-    psis = np.concatenate([[mid], np.linspace(lo, hi, _HAND_OFF_SAMPLES + 2)[1:-1]])
-    scores = np.minimum(_margins_at(a, psis), _margins_at(b, psis))
-    best, best_score = mid, scores[0]
-    for psi, score in zip(psis[1:], scores[1:], strict=True):
-        if score > best_score + 1e-6:
-            best, best_score = float(psi), score
-    return best
+        best_a = np.zeros(len(psis))
+        for _ in a.regions:
+            best_a = np.maximum(best_a, next(margins))
+        best_b = np.zeros(len(psis))
+        for _ in b.regions:
+            best_b = np.maximum(best_b, next(margins))
+        scores = np.minimum(best_a, best_b)
+        best, best_score = mid, scores[0]
+        for psi, score in zip(psis[1:], scores[1:], strict=True):
+            if score > best_score + 1e-6:
+                best, best_score = float(psi), score
+        out.append(best)
+    return out
 
 
 def _four_finger_plan(
@@ -494,11 +503,11 @@ def _four_finger_plan(
     # Hand-offs inside the (start/goal clipped) overlaps where both pairs keep the most margin,
     # mapped back.
     s0, g0 = (start, goal) if sign > 0 else (-start, -goal)
-    cuts = [start]
+    links = []
     for (_, hi_i, i), (lo_j, _, j) in zip(chain, chain[1:], strict=False):
         lo, hi = sorted((sign * max(lo_j, s0), sign * min(hi_i, g0)))
-        cuts.append(_hand_off_psi(graph.nodes[i], graph.nodes[j], lo, hi))
-    cuts.append(goal)
+        links.append((graph.nodes[i], graph.nodes[j], lo, hi))
+    cuts = [start, *_hand_off_psis(links), goal]
     segments = []
     for j, (_, _, idx) in enumerate(chain):
         node = graph.nodes[idx]

@@ -1156,6 +1156,45 @@ def _rows_chords(g: dict, psis: np.ndarray, closed: bool):
     return lo, hi, valid & (lo < hi)
 
 
+def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
+    """For region r and each of its orientations ``psis[r]`` ((R, K) in all), the margin of
+    the chord midpoint there (``Region.margins`` of ``Region.foci_at``; 0 where the line of
+    force misses the region), for all regions at once, value for value."""
+    psis = np.asarray(psis, dtype=float)
+    n_rows, k = psis.shape
+    every = _stack_geometry(regions)
+    flat = psis.reshape(-1)
+    g = {
+        name: np.repeat(every[name], k, axis=0)
+        for name in ("tangents", "extents", "vertex", "lo", "hi", "side")
+    }
+    lo, hi, valid = _rows_chords(g, flat, bool(regions) and regions[0].closed)
+    side = g["side"][:, None]
+    w = side * np.stack([-np.sin(flat), -np.cos(flat)], axis=-1)
+    with np.errstate(invalid="ignore"):
+        foci = (1.0 - 0.5) * (lo[:, None] * w) + 0.5 * (hi[:, None] * w)
+    lines = [r._edge_lines for r in regions]
+    points, count = _padded([p for p, _ in lines])
+    inward, _ = _padded([n for _, n in lines])
+    real = np.arange(points.shape[1])[None, :] < count[:, None]
+    p = foci.reshape(n_rows, k, 2)
+    with np.errstate(invalid="ignore"):
+        d = (p[:, :, None, 0] - points[:, None, :, 0]) * inward[:, None, :, 0] + (
+            p[:, :, None, 1] - points[:, None, :, 1]
+        ) * inward[:, None, :, 1]
+        d = np.where(real[:, None, :], d, np.inf).min(axis=2)
+        off = (
+            np.hypot(
+                p[..., 0] - every["centre"][:, None, 0], p[..., 1] - every["centre"][:, None, 1]
+            )
+            - every["radius"][:, None]
+        )
+    below = every["side"][:, None] > 0
+    disk = below | np.array([_above_needs_cut(r.geometry) for r in regions])[:, None]
+    d = np.where(disk, np.minimum(d, np.where(below, -off, off)), d)
+    return np.where(valid.reshape(n_rows, k), np.maximum(d, 0.0), 0.0)
+
+
 def _rows_contain(g: dict, c: np.ndarray) -> np.ndarray:
     """``Region.contains`` of one focus per row (row r's focus ``c[r]`` in row r's region)."""
     n = g["normals"]  # rows' (n_i, n_k): c = lam n_i + mu n_k

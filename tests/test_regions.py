@@ -411,3 +411,27 @@ def test_regions_computed_at_once_are_the_scalar_ones_bit_for_bit():
             assert np.array_equal(a.base, b.base)
         total += len(alone)
     assert total > 2000
+
+
+def test_margins_of_many_regions_at_once_are_the_ones_of_each():
+    """``margins_at`` (the hand-off choice's margins, all regions and orientations at once)
+    equals each region's ``margins`` of its chord midpoints bit for bit, 0 where the line of
+    force misses the region."""
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.regions import margins_at
+
+    rng = np.random.default_rng(4)
+    hit = total = 0
+    for k in range(15):
+        poly = random_convex_polygon(rng, (3, 10))
+        regions = permissible_regions(poly, 0.003 * (k % 2), k % 3 == 2, (None, 8.0)[k % 2])
+        psis = np.array([r.psi[0] - 0.2 + (r.span + 0.4) * rng.uniform(size=12) for r in regions])
+        got = margins_at(regions, psis)
+        for r, row, want_row in zip(regions, psis, got, strict=True):
+            foci, have = r.foci_at(row)
+            want = np.zeros(len(row))
+            want[have] = r.margins(foci[have])
+            np.testing.assert_array_equal(want_row, want)
+            hit += int(have.sum())
+            total += len(row)
+    assert 0 < hit < total
