@@ -418,28 +418,20 @@ class Plan:
         COM off the centroid) before the support is lost. ``regions``: precomputed
         ``permissible_regions`` of the plan's settings (without a force bound); by default only
         the plan's own pairs' regions are computed."""
-        from .regions import region_of
+        from .regions import regions_of
 
-        found: dict = {}
+        keys = list(dict.fromkeys((tuple(seg.edges), seg.side) for seg in self.segments))
+        found: dict = {key: [] for key in keys}
         if regions is not None:
             for r in regions:
                 found.setdefault((r.edges, r.side), []).append(r)
+        else:
+            own = regions_of(self.polygon, keys, self.finger_radius, self.include_boundaries)
+            for key, r in zip(keys, own, strict=True):
+                found[key] = [r] if r is not None else []
         out = []
         for seg in self.segments:
             key = (tuple(seg.edges), seg.side)
-            if key not in found:
-                r = (
-                    region_of(
-                        self.polygon,
-                        seg.edges,
-                        seg.side,
-                        self.finger_radius,
-                        self.include_boundaries,
-                    )
-                    if regions is None
-                    else None
-                )
-                found[key] = [r] if r is not None else []
             if not found[key]:
                 out.append(0.0)
                 continue

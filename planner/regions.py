@@ -52,6 +52,7 @@ __all__ = [
     "clear_region_cache",
     "permissible_regions",
     "region_of",
+    "regions_of",
     "supportable_orientations",
     "unsupportable_orientations",
 ]
@@ -873,13 +874,21 @@ def _compute_regions(
         for window in force_windows(full, max_force_ratio):
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             items += [(geom, ABOVE), (geom, BELOW)]
-    return _regions_at_once(items, _contact_cone_polygons(items), include_boundaries, scale)
+    found = _regions_at_once(items, _contact_cone_polygons(items), include_boundaries, scale)
+    # A pair that the force bound leaves whole has region_of's regions: cache them for it.
+    name, radius, closed = poly.vertices.tobytes(), float(finger_radius), bool(include_boundaries)
+    for (geom, side), region in zip(items, found, strict=True):
+        if geom.window == (0.0, math.pi):
+            _PAIR_CACHE[(name, geom.edges, int(side), radius, closed)] = region
+    while len(_PAIR_CACHE) > 16 * _REGION_CACHE_SIZE:
+        _PAIR_CACHE.popitem(last=False)
+    return [r for r in found if r is not None]
 
 
 def _regions_at_once(
     items: list[tuple[PairGeometry, int]], bases: list[np.ndarray], closed: bool, scale: float
-) -> list[Region]:
-    """``_region`` of every ``(geom, side)`` with its base polygon, the corners and their
+) -> list[Region | None]:
+    """``_region`` of every ``(geom, side)`` (None where there is none), with its base polygon, the corners and their
     orientations computed for all at once, value for value (``np.vecdot`` is the 2-vector
     ``@`` of ``_circle_params``, the rest element-wise as there). Regions above the centre of
     mass cut by their disk take the scalar path."""
@@ -919,7 +928,7 @@ def _regions_at_once(
                 out[j] = _region_from_extent(
                     geoms[r], items[j][1], closed, bases[j], lows[r], highs[r]
                 )
-    return [out[j] for j in sorted(out) if out[j] is not None]
+    return [out.get(j) for j in range(len(items))]
 
 
 def _two_edges(edges: object) -> tuple:
@@ -941,22 +950,39 @@ def region_of(
     """The permissible region of one edge pair on one side, without a force bound: the region
     ``permissible_regions`` lists for them (None where there is none). Cached by value, as
     the regions are."""
-    key = (
-        poly.vertices.tobytes(),
-        tuple(edges),
-        int(side),
-        float(finger_radius),
-        bool(include_boundaries),
-    )
-    if key in _PAIR_CACHE:
-        _PAIR_CACHE.move_to_end(key)
-        return _PAIR_CACHE[key]
-    geom = pair_geometry(poly, edges, finger_radius)
-    region = _region(geom, side, bool(include_boundaries), 2.0 * poly.circumradius)
-    _PAIR_CACHE[key] = region
-    if len(_PAIR_CACHE) > 16 * _REGION_CACHE_SIZE:
+    return regions_of(poly, [(edges, side)], finger_radius, include_boundaries)[0]
+
+
+def regions_of(
+    poly: ConvexPolygon,
+    keys: list[tuple[tuple[int, int], int]],
+    finger_radius: float = 0.0,
+    include_boundaries: bool = False,
+) -> list[Region | None]:
+    """``region_of`` of each ``(edges, side)`` of ``keys``, those not cached computed together
+    (``_regions_at_once``, value for value the one-at-a-time ``_region``)."""
+    closed = bool(include_boundaries)
+    base = (poly.vertices.tobytes(), float(finger_radius), closed)
+    cache_keys = [(base[0], tuple(e), int(s), base[1], closed) for e, s in keys]
+    todo = list(dict.fromkeys(k for k in cache_keys if k not in _PAIR_CACHE))
+    if todo:
+        pairs = [poly.edge_pair(*_two_edges(k[1])) for k in todo]
+        geoms = _pair_geometries(
+            poly, pairs, check_number("finger_radius", finger_radius, lo=0.0, unit="m")
+        )
+        items = [(g, k[2]) for g, k in zip(geoms, todo, strict=True)]
+        found = _regions_at_once(
+            items, _contact_cone_polygons(items), closed, 2.0 * poly.circumradius
+        )
+        for k, region in zip(todo, found, strict=True):
+            _PAIR_CACHE[k] = region
+    out = []
+    for k in cache_keys:
+        _PAIR_CACHE.move_to_end(k)
+        out.append(_PAIR_CACHE[k])
+    while len(_PAIR_CACHE) > 16 * _REGION_CACHE_SIZE:
         _PAIR_CACHE.popitem(last=False)
-    return region
+    return out
 
 
 def _as_focus(focus: object) -> np.ndarray:

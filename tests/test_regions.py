@@ -404,7 +404,7 @@ def test_regions_computed_at_once_are_the_scalar_ones_bit_for_bit():
         bases = _contact_cone_polygons(items)
         alone = [_region(g, s, closed, scale, b) for (g, s), b in zip(items, bases, strict=True)]
         alone = [r for r in alone if r is not None]
-        together = _regions_at_once(items, bases, closed, scale)
+        together = [r for r in _regions_at_once(items, bases, closed, scale) if r is not None]
         assert len(together) == len(alone)
         for a, b in zip(together, alone, strict=True):
             assert (a.edges, a.side, a.psi, a.closed) == (b.edges, b.side, b.psi, b.closed)
@@ -435,3 +435,36 @@ def test_margins_of_many_regions_at_once_are_the_ones_of_each():
             hit += int(have.sum())
             total += len(row)
     assert 0 < hit < total
+
+
+def test_region_of_is_the_scalar_region_however_it_is_found():
+    """``region_of`` gives the one-pair ``_region`` of ``pair_geometry`` bit for bit, whether
+    computed with other pairs (``regions_of``) or taken from ``permissible_regions``'s pass
+    over a force-bounded polygon (pairs the bound leaves whole)."""
+    from stable_support.planner import clear_planning_caches, random_convex_polygon
+    from stable_support.planner.regions import _PAIR_CACHE, _region, region_of, regions_of
+
+    def same(a, b):
+        if a is None or b is None:
+            return a is None and b is None
+        return (a.edges, a.side, a.psi, a.closed) == (b.edges, b.side, b.psi, b.closed) and (
+            np.array_equal(a.base, b.base)
+        )
+
+    rng = np.random.default_rng(9)
+    checked = filled = 0
+    for k in range(20):
+        poly = random_convex_polygon(rng, (3, 10))
+        radius, closed = 0.003 * (k % 2), k % 3 == 2
+        keys = [(e, s) for e in poly.independent_pairs() for s in (ABOVE, BELOW)]
+        scale = 2.0 * poly.circumradius
+        want = [_region(pair_geometry(poly, e, radius), s, closed, scale) for e, s in keys]
+        clear_planning_caches()
+        assert all(map(same, regions_of(poly, keys, radius, closed), want))
+        clear_planning_caches()
+        permissible_regions(poly, radius, closed, (None, 4.0)[k % 2])
+        filled += len(_PAIR_CACHE)
+        found = [region_of(poly, e, s, radius, closed) for e, s in keys]
+        assert all(map(same, found, want))
+        checked += sum(w is not None for w in want)
+    assert checked > 300 and filled > 300
