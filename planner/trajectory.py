@@ -222,16 +222,15 @@ def _contacts_along(
     foci = (1.0 - s)[:, None] * np.asarray(seg.focus_start) + s[:, None] * np.asarray(seg.focus_end)
     lin = seg.psi_start + s * seg.rotation
     side = -seg.side
-    psis = np.array(
-        [
-            b + math.remainder(math.atan2(side * x, side * y) - b, TWO_PI)
-            for x, y, b in zip(foci[:, 0].tolist(), foci[:, 1].tolist(), lin.tolist(), strict=True)
-        ]
-    )
+    psis, cos, sin = [], [], []
+    for x, y, b in zip(foci[:, 0].tolist(), foci[:, 1].tolist(), lin.tolist(), strict=True):
+        psi = b + math.remainder(math.atan2(side * x, side * y) - b, TWO_PI)
+        psis.append(psi)
+        cos.append(math.cos(psi))
+        sin.append(math.sin(psi))
     body = contact_points(poly, seg.edges, foci, radius)  # (m, 2, 2)
-    cos = np.array([math.cos(p) for p in psis.tolist()])[:, None]
-    sin = np.array([math.sin(p) for p in psis.tolist()])[:, None]
-    return _to_world(body, cos, sin, com), psis
+    world = _to_world(body, np.array(cos)[:, None], np.array(sin)[:, None], com)
+    return world, np.array(psis)
 
 
 def _world_normal(plan: Plan, edge: int, psi: float) -> np.ndarray:
@@ -375,7 +374,14 @@ class _Builder:
             k = np.arange(len(starts)) - np.repeat(np.cumsum(sub) - sub, sub)
             widths = fractions[1:] - fractions[:-1]
             fractions = np.append(fractions[starts] + widths[starts] * k / sub[starts], 1.0)
-            pts, psis = self._contacts_along(seg, fractions)
+            # The table's own fractions (k = 0, and the end) come back exactly: keep their
+            # contacts and compute only the new ones (each fraction's arithmetic is its own).
+            old = np.append(k == 0, True)
+            fresh_pts, fresh_psis = self._contacts_along(seg, fractions[~old])
+            all_pts, all_psis = np.empty((len(fractions), *pts.shape[1:])), np.empty(len(fractions))
+            all_pts[old], all_pts[~old] = pts, fresh_pts
+            all_psis[old], all_psis[~old] = psis, fresh_psis
+            pts, psis = all_pts, all_psis
         dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
         dt = np.maximum(np.abs(np.diff(psis)) / self.omega, dmove / (0.98 * self.vmax))
         times = t0 + np.concatenate([[0.0], np.cumsum(dt)])
