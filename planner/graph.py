@@ -410,8 +410,9 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
     return None
 
 
-def _region_for(node: Node, a: float, b: float, closed: bool) -> Region:
-    """The node's region covering [a, b] whose chords are longest at both ends."""
+def _region_for(node: Node, a: float, b: float, closed: bool):
+    """The node's region covering [a, b] whose chords are longest at both ends, and the
+    midpoints of its chords there (``Region.focus_at`` of a and b)."""
     best, score = None, -1.0
     for r in node.regions:
         ca, cb = r.chord(a), r.chord(b)
@@ -419,13 +420,14 @@ def _region_for(node: Node, a: float, b: float, closed: bool) -> Region:
             continue
         s = min(float(np.linalg.norm(ca[1] - ca[0])), float(np.linalg.norm(cb[1] - cb[0])))
         if s > score:
-            best, score = r, s
+            best, score = (r, ca, cb), s
     if best is None:
         raise NoPlanError(
             f"no single region of edge pair {node.edges} covers "
             f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}] deg"
         )
-    return best
+    region, ca, cb = best
+    return region, 0.5 * ca[0] + 0.5 * ca[1], 0.5 * cb[0] + 0.5 * cb[1]
 
 
 def _segment(
@@ -512,9 +514,9 @@ def _four_finger_plan(
     for j, (_, _, idx) in enumerate(chain):
         node = graph.nodes[idx]
         a, b = cuts[j], cuts[j + 1]
-        region = _region_for(node, a, b, closed)
+        region, fa, fb = _region_for(node, a, b, closed)
         kind = "start" if j == 0 else "four_finger"
-        segments.append(_segment(region, region.focus_at(a), region.focus_at(b), a, b, kind))
+        segments.append(_segment(region, fa, fb, a, b, kind))
     return _make_plan(poly, segments, start, goal, "four_finger", finger_radius, closed, width)
 
 

@@ -1188,7 +1188,19 @@ def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
     force misses the region), for all regions at once, value for value."""
     psis = np.asarray(psis, dtype=float)
     n_rows, k = psis.shape
-    every = _stack_geometry(regions)
+    geoms = [r.geometry for r in regions]
+    window = np.array([g.window_psi for g in geoms])
+    vertex = np.stack([g.virtual_vertex for g in geoms])
+    every = {
+        "tangents": np.stack([g.tangents for g in geoms]),
+        "extents": np.stack([g.extents for g in geoms]),
+        "vertex": vertex,
+        "lo": window[:, 0],
+        "hi": window[:, 1],
+        "side": np.array([float(r.side) for r in regions]),
+        "centre": 0.25 * vertex,
+        "radius": 0.25 * np.hypot(vertex[:, 0], vertex[:, 1]),
+    }
     flat = psis.reshape(-1)
     g = {
         name: np.repeat(every[name], k, axis=0)

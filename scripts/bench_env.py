@@ -6,8 +6,9 @@
   data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
   in MuJoCo);
 * the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0);
-* the reset of each id and the first frame after a reset against a steady one, in ms and in
-  units of one Rotate-v0 env.step measured in the same run;
+* the reset of each id (mean over ``--episodes`` seeds, best of ``--repeats`` new envs with
+  the planning caches cleared) and the first frame after a reset against a steady one, in ms
+  and in units of one Rotate-v0 env.step measured in the same run;
 * ``gym.make_vec`` sync and async with 1, 2 and 4 envs (total env steps per second);
 * render frames per second at 640x480 and 320x240 (plain, with overlays and caption, and
   without shadows), and render + H.264 encoding.
@@ -16,6 +17,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
@@ -89,17 +91,22 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
     """Reset costs of the three ids and the first frame after a reset against a steady frame,
     each also in units of one Rotate-v0 env.step measured here."""
     import gymnasium as gym
+    from stable_support.planner import clear_planning_caches
 
     step_us = env_step_us(repeats)
     out = {"env_step_us": step_us}
     for env_id in ("Rotate", "RotateRandom", "RotateGoal"):
-        env = gym.make(f"StableSupport/{env_id}-v0")
-        env.reset(seed=SEED)
-        t0 = time.perf_counter()
-        for seed in range(SEED + 1, SEED + 1 + episodes):
-            env.reset(seed=seed)
-        out[f"{env_id}_reset_ms"] = 1e3 * (time.perf_counter() - t0) / episodes
-        env.close()
+        best = math.inf
+        for _ in range(repeats):  # each time a new env, the planning caches cleared
+            clear_planning_caches()
+            env = gym.make(f"StableSupport/{env_id}-v0")
+            env.reset(seed=SEED)
+            t0 = time.perf_counter()
+            for seed in range(SEED + 1, SEED + 1 + episodes):
+                env.reset(seed=seed)
+            best = min(best, (time.perf_counter() - t0) / episodes)
+            env.close()
+        out[f"{env_id}_reset_ms"] = 1e3 * best
     for env_id in ("Rotate", "RotateRandom"):
         env = gym.make(f"StableSupport/{env_id}-v0", render_mode="rgb_array")
         env.reset(seed=SEED)
@@ -217,7 +224,8 @@ def markdown(r: dict, argv) -> str:
         u = f["env_step_us"] / 1e3
         lines += [
             f"Resets and first frames, in ms and in env steps (one Rotate-v0 env.step took "
-            f"{f['env_step_us']:.0f} us in the same run; resets are means over seeded episodes, "
+            f"{f['env_step_us']:.0f} us in the same run; resets are means over the episodes' "
+            "seeds, best of the repeats, each with a new env and cleared planning caches; "
             "frames medians at 640x480):",
             "",
             "| operation | ms | env steps |",
