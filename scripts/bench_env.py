@@ -5,7 +5,8 @@
 * env.step against raw ``mujoco.mj_step(model, data, nstep=frame_skip)`` on the same model and
   data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
   in MuJoCo);
-* the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0);
+* the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0), and where a
+  RotateRandom-v0 reset's time goes (plan attempts, margins, trajectory, model, polygon draws);
 * the reset of each id (mean over ``--episodes`` seeds, best of ``--repeats`` new envs with
   the planning caches cleared) and the first frame after a reset against a steady one, in ms
   and in units of one Rotate-v0 env.step measured in the same run;
@@ -128,6 +129,66 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
     return out
 
 
+_RESET_PARTS = (
+    ("stable_support.envs.task", None, "random_convex_polygon", "polygon draws"),
+    ("stable_support.envs.task", None, "plan_rotation", "plan attempts"),
+    ("stable_support.planner.plan", "Plan", "margins", "plan margins (min_margin)"),
+    ("stable_support.envs.task", None, "finger_trajectory", "trajectory"),
+    ("stable_support.envs.rotate", "StableSupportRotateEnv", "_build_physics", "model"),
+)
+"""The parts of a RotateRandom-v0 reset ``reset_breakdown`` times: (module, class or None,
+attribute, label); none calls another."""
+
+
+def reset_breakdown(episodes: int) -> dict:
+    """Where a RotateRandom-v0 reset's time goes: each part of ``_RESET_PARTS`` wrapped in a
+    timer (restored afterwards), mean ms and calls per reset over ``episodes`` seeds of a new
+    env with the planning caches cleared; the rest is what no part covers."""
+    import functools
+    import importlib
+
+    import gymnasium as gym
+    from stable_support.planner import clear_planning_caches
+
+    spent = {label: 0.0 for *_, label in _RESET_PARTS}
+    calls = dict.fromkeys(spent, 0)
+
+    def timed(fn, label):
+        @functools.wraps(fn)
+        def run(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += time.perf_counter() - t0
+                calls[label] += 1
+
+        return run
+
+    saved = []
+    for module, cls, attr, label in _RESET_PARTS:
+        owner = importlib.import_module(module)
+        owner = getattr(owner, cls) if cls else owner
+        saved.append((owner, attr, getattr(owner, attr)))
+        setattr(owner, attr, timed(getattr(owner, attr), label))
+    try:
+        clear_planning_caches()
+        env = gym.make("StableSupport/RotateRandom-v0")
+        env.reset(seed=SEED)
+        for label in spent:
+            spent[label], calls[label] = 0.0, 0
+        t0 = time.perf_counter()
+        for seed in range(SEED + 1, SEED + 1 + episodes):
+            env.reset(seed=seed)
+        total = time.perf_counter() - t0
+        env.close()
+    finally:
+        for owner, attr, fn in saved:
+            setattr(owner, attr, fn)
+    parts = {k: {"ms": 1e3 * v / episodes, "calls": calls[k] / episodes} for k, v in spent.items()}
+    return {"reset_ms": 1e3 * total / episodes, "parts": parts}
+
+
 def vector_scaling(steps: int) -> list[dict]:
     import gymnasium as gym
 
@@ -245,6 +306,20 @@ def markdown(r: dict, argv) -> str:
                 f"| ratio **{a / b:.2f}** |"
             )
         lines.append("")
+    b = r.get("breakdown")
+    if b:
+        total = b["reset_ms"]
+        parts = ", ".join(
+            f"{label} {v['ms']:.2f} ms ({100 * v['ms'] / total:.0f} %, {v['calls']:.2f} per reset)"
+            for label, v in b["parts"].items()
+        )
+        rest = total - sum(v["ms"] for v in b["parts"].values())
+        lines += [
+            f"Where a RotateRandom-v0 reset's time goes ({total:.2f} ms, the mean over the "
+            f"episodes' seeds, each part timed by a wrapper): {parts}; the rest {rest:.2f} ms "
+            f"({100 * rest / total:.0f} %).",
+            "",
+        ]
     lines += [
         "| vectorisation | 1 env | 2 envs | 4 envs |",
         "|---|---:|---:|---:|",
@@ -330,7 +405,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("steps", "repeats", "frames", "episodes"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
-    tasks = ["step", "policy", "vector"] + ([] if args.skip_render else ["first", "render"])
+    tasks = ["step", "policy", "breakdown", "vector"]
+    tasks += [] if args.skip_render else ["first", "render"]
     result: dict = {}
     for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
         if task == "step":
@@ -338,6 +414,8 @@ def main(argv: list[str] | None = None) -> int:
             result["step"] = result["steps"][0]
         elif task == "policy":
             result["policy"] = policy_and_reset(args.steps, args.repeats)
+        elif task == "breakdown":
+            result["breakdown"] = reset_breakdown(args.episodes)
         elif task == "vector":
             result["vector"] = vector_scaling(args.steps)
         elif task == "first":

@@ -79,6 +79,17 @@ def test_bench_env_tiny(tmp_path):
     assert {r["num_envs"] for r in data["vector"]} == {1, 2, 4}
     assert [r["size"] for r in data["render"]] == ["640x480", "320x240"]
     assert all(r["render_fps"] > 0 for r in data["render"])
+    # The reset breakdown: every part ran, and the parts (none inside another) fit the reset.
+    b = data["breakdown"]
+    assert set(b["parts"]) == {
+        "polygon draws",
+        "plan attempts",
+        "plan margins (min_margin)",
+        "trajectory",
+        "model",
+    }
+    assert all(v["ms"] > 0 and v["calls"] >= 1 for v in b["parts"].values())
+    assert sum(v["ms"] for v in b["parts"].values()) < b["reset_ms"]
 
 
 def test_bench_success_tiny(tmp_path):
