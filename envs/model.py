@@ -84,6 +84,8 @@ FINGER_MODES = ("mocap", "weld", "servo")
 SERVO_STIFFNESS = 2.0e4
 """Position-servo stiffness of a ``"servo"`` finger per axis (N/m)."""
 SERVO_TIP_MASS = 0.05  # kg
+THICKNESS = 0.02
+"""The prism's default extrusion along y (m)."""
 SERVO_DAMPING = 2.0 * math.sqrt(SERVO_STIFFNESS * SERVO_TIP_MASS)  # critical (N s/m)
 # Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
 _FLOOR_BIT, _FINGER_BIT = 2, 4
@@ -147,7 +149,7 @@ def build_spec(
     poly: ConvexPolygon,
     n_fingers: int = 4,
     finger_radius: float = 0.003,
-    thickness: float = 0.02,
+    thickness: float = THICKNESS,
     finger_mode: str = "mocap",
     solref: tuple[float, float] = (0.002, 1.0),
     timestep: float = 0.001,
@@ -188,16 +190,13 @@ def build_spec(
 
     check_choice("textures", textures, TEXTURES)
     spec = _scene_spec(textures).copy()
-    spec.modelname = f"stable_support_{poly.name or 'polygon'}"
     spec.option.timestep = timestep
-    spec.add_mesh(name="object_prism", uservert=_prism_vertices(poly, thickness).ravel().tolist())
+    spec.add_mesh(name="object_prism")
 
     obj = spec.worldbody.add_body(name="object", pos=[0, 0, 0])
     obj.simple = 0  # domain randomisation may move the COM off the body frame at run time
     obj.explicitinertial = True
-    obj.mass = poly.mass
     obj.ipos = [0, 0, 0]
-    obj.inertia = _plate_inertia(poly, thickness).tolist()
     for name, jtype, axis in (
         ("object_x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0]),
         ("object_z", mujoco.mjtJoint.mjJNT_SLIDE, [0, 0, 1]),
@@ -219,8 +218,21 @@ def build_spec(
 
     for j in range(int(n_fingers)):
         _add_finger(spec, j, finger_radius, finger_mode, solref)
-    _frame_camera(spec.camera("front"), poly.circumradius + finger_radius)
+    _set_polygon(spec, poly, thickness, finger_radius)
     return spec
+
+
+def _set_polygon(
+    spec: mujoco.MjSpec, poly: ConvexPolygon, thickness: float, finger_radius: float
+) -> None:
+    """Everything of ``build_spec``'s spec that depends on the polygon: the model's name, the
+    prism mesh, the object's mass and inertia, and the camera framing it."""
+    spec.modelname = f"stable_support_{poly.name or 'polygon'}"
+    spec.mesh("object_prism").uservert = _prism_vertices(poly, thickness).ravel().tolist()
+    obj = spec.body("object")
+    obj.mass = poly.mass
+    obj.inertia = _plate_inertia(poly, thickness).tolist()
+    _frame_camera(spec.camera("front"), poly.circumradius + finger_radius)
 
 
 def _frame_camera(camera, reach: float) -> None:
@@ -335,6 +347,29 @@ def _polygon_fields() -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(arrays), tuple(sizes)
 
 
+_NONEMPTY_FIELDS: dict[tuple[int, ...], tuple[str, ...]] = {}
+"""The fields of ``_polygon_fields`` that hold any value, by the model's sizes: the others are
+empty arrays in every model of those sizes."""
+
+_GEOMETRY_SPECS: dict[tuple, mujoco.MjSpec] = {}
+"""``update_model``'s spec without textures, one per vertex count and build settings, turned
+into each new polygon's by ``_set_polygon`` and compiled again."""
+
+
+def _geometry_spec(poly: ConvexPolygon, n_fingers, finger_radius, kwargs) -> mujoco.MjSpec:
+    key = (poly.n, n_fingers, finger_radius, tuple(sorted(kwargs.items())))
+    spec = _GEOMETRY_SPECS.get(key)
+    if spec is None:
+        kwargs = {**kwargs, "textures": "none"}
+        spec = build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs)
+        if len(_GEOMETRY_SPECS) >= 64:
+            _GEOMETRY_SPECS.clear()
+        _GEOMETRY_SPECS[key] = spec
+    else:
+        _set_polygon(spec, poly, kwargs.get("thickness", THICKNESS), finger_radius)
+    return spec
+
+
 def update_model(
     model: mujoco.MjModel,
     poly: ConvexPolygon,
@@ -346,16 +381,21 @@ def update_model(
     polygon, the model of ``poly`` in place: the same arrays as ``build_model(poly, ...)``
     would compile, value for value, without compiling the scene's textures again nor making a
     new ``MjData`` (``tests/test_model.py`` compares every array with a fresh compile). Only
-    the geometry is compiled (a scene without textures) and copied over. False, with ``model``
-    untouched, where the sizes differ (another vertex count, or a hull MuJoCo triangulates
-    differently): then build a new model. Reset the data (``mj_resetData``, ``mj_setConst``)
-    after it."""
-    kwargs["textures"] = "none"
-    fresh = build_spec(poly, n_fingers=n_fingers, finger_radius=finger_radius, **kwargs).compile()
+    the geometry is compiled (a scene without textures, its spec kept per vertex count and
+    settings with the polygon's parts replaced) and its non-empty arrays copied over. False,
+    with ``model`` untouched, where the sizes differ (another vertex count, or a hull MuJoCo
+    triangulates differently): then build a new model. Reset the data (``mj_resetData``,
+    ``mj_setConst``) after it."""
+    kwargs.pop("textures", None)
+    fresh = _geometry_spec(poly, n_fingers, finger_radius, kwargs).compile()
     arrays, sizes = _polygon_fields()
-    if any(getattr(model, n) != getattr(fresh, n) for n in sizes):
+    shape = tuple(getattr(fresh, n) for n in sizes)
+    if any(getattr(model, n) != k for n, k in zip(sizes, shape, strict=True)):
         return False
-    for name in arrays:
+    names = _NONEMPTY_FIELDS.get(shape)
+    if names is None:
+        names = _NONEMPTY_FIELDS[shape] = tuple(n for n in arrays if getattr(fresh, n).size)
+    for name in names:
         getattr(model, name)[...] = getattr(fresh, name)
     for name in ("center", "extent", "meaninertia", "meanmass", "meansize"):
         setattr(model.stat, name, getattr(fresh.stat, name))

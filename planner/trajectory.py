@@ -222,15 +222,21 @@ def _contacts_along(
     foci = (1.0 - s)[:, None] * np.asarray(seg.focus_start) + s[:, None] * np.asarray(seg.focus_end)
     lin = seg.psi_start + s * seg.rotation
     side = -seg.side
-    psis, cos, sin = [], [], []
-    for x, y, b in zip(foci[:, 0].tolist(), foci[:, 1].tolist(), lin.tolist(), strict=True):
-        psi = b + math.remainder(math.atan2(side * x, side * y) - b, TWO_PI)
-        psis.append(psi)
-        cos.append(math.cos(psi))
-        sin.append(math.sin(psi))
+    # eq. 12 as Segment.psi_at_fraction has it, with its bits: math.atan2 (numpy's differs in
+    # the last bit), then math.remainder element-wise. IEEE's remainder d - n 2 pi is exact,
+    # and so is n * TWO_PI for |n| < 8 (TWO_PI ends in three zero bits); further turns away
+    # (a start of many turns) take math.remainder itself.
+    xs, ys = (side * foci[:, 0]).tolist(), (side * foci[:, 1]).tolist()
+    d = np.fromiter(map(math.atan2, xs, ys), float, len(xs)) - lin
+    n = np.rint(d / TWO_PI)
+    rem = d - n * TWO_PI
+    far = np.flatnonzero(np.abs(n) >= 8)
+    if far.size:
+        rem[far] = [math.remainder(v, TWO_PI) for v in d[far].tolist()]
+    psis = lin + rem
     body = contact_points(poly, seg.edges, foci, radius)  # (m, 2, 2)
-    world = _to_world(body, np.array(cos)[:, None], np.array(sin)[:, None], com)
-    return world, np.array(psis)
+    world = _to_world(body, np.cos(psis)[:, None], np.sin(psis)[:, None], com)
+    return world, psis
 
 
 def _world_normal(plan: Plan, edge: int, psi: float) -> np.ndarray:

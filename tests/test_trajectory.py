@@ -122,3 +122,29 @@ def test_random_trajectories(poly, start, rotation, ccw, strategy):
     except NoPlanError:
         assume(False)
     _check(finger_trajectory(plan, com=(0.0, 0.1)), dt=0.01)
+
+
+@pytest.mark.parametrize("turns", [0, 3, 1000])
+def test_contacts_along_is_the_scalar_maths_bit_for_bit(turns):
+    """The trajectory's table takes eq. 12's orientation and eq. 17's contacts for all path
+    fractions at once; each is, bit for bit, ``Segment.psi_at_fraction`` and
+    ``contact_points`` of that fraction alone, also for a start many turns away (where the
+    remainder falls back to ``math.remainder``)."""
+    from stable_support.planner import contact_points
+    from stable_support.planner.trajectory import _contacts_along
+
+    start = -45 * DEG + turns * 2 * math.pi
+    plan = plan_rotation(FIG12, start, start + 250 * DEG, finger_radius=0.003)
+    com = np.array([0.01, 0.3])
+    fractions = np.linspace(0.0, 1.0, 97)
+    for seg in plan.segments:
+        world, psis = _contacts_along(FIG12, seg, fractions, com, 0.003)
+        for s, got_psi, got in zip(fractions, psis, world, strict=True):
+            psi = seg.psi_at_fraction(float(s))
+            assert got_psi == psi
+            body = contact_points(FIG12, seg.edges, seg.focus_at_fraction(float(s)), 0.003)
+            c, sn = math.cos(psi), math.sin(psi)
+            want = com + np.column_stack(
+                [body[:, 0] * c - body[:, 1] * sn, body[:, 0] * sn + body[:, 1] * c]
+            )
+            np.testing.assert_array_equal(got, want)
