@@ -20,6 +20,7 @@ WORKSPACE = (np.array([-0.5, -0.19]), np.array([0.5, 0.5]))
 """The fingers' reach in the world plane, (x, z) low and high corners (m): above the floor."""
 
 _TIP_HEIGHT = 0.5  # the dynamic tip bodies' frames start this high (m)
+_TIP_OFFSET = np.array([0.0, _TIP_HEIGHT])  # a servo's set point: (x, z - _TIP_HEIGHT)
 
 _FAULTS = tuple(
     (int(w), w.name.removeprefix("mjWARN_"))
@@ -74,8 +75,8 @@ class Physics:
         self._finger_of_geom = {int(g): j for j, g in enumerate(tips)}
         self._tips = slice(int(tips[0]), int(tips[-1]) + 1)
         self.qpos, self.qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
-        self._mocap_x = d.mocap_pos[:n_fingers, 0]  # views the finger commands write
-        self._mocap_z = d.mocap_pos[:n_fingers, 2]
+        self._mocap_xz = d.mocap_pos[:n_fingers, ::2]  # a view the finger commands write
+        self._ctrl = d.ctrl.reshape(n_fingers, 2) if finger_mode == "servo" else None
         self._piece_plans: dict = {}
         self._warnings = d.warning.number  # a view: take_faults reads and clears it
         self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
@@ -183,12 +184,9 @@ class Physics:
     def set_fingers(self, positions: np.ndarray) -> None:
         """Command the fingers to world-plane positions (n, 2) (m): the mocap bodies, and in
         servo mode the position actuators' set points too."""
-        self._mocap_x[:] = positions[:, 0]
-        self._mocap_z[:] = positions[:, 1]
-        if self.finger_mode == "servo":
-            ctrl = self.data.ctrl.reshape(self.n_fingers, 2)
-            ctrl[:, 0] = positions[:, 0]
-            ctrl[:, 1] = positions[:, 1] - _TIP_HEIGHT
+        self._mocap_xz[...] = positions
+        if self._ctrl is not None:
+            np.subtract(positions, _TIP_OFFSET, out=self._ctrl)
 
     def place_tips(self, positions: np.ndarray) -> None:
         """Put the dynamic tip bodies (weld and servo modes; else a no-op) at world-plane
@@ -221,10 +219,13 @@ class Physics:
             plan = self._piece_plans[key] = (np.diff(bounds).tolist(), fractions)
         counts, fractions = plan
         points = start + (end - start) * fractions
+        mocap, ctrl, step = self._mocap_xz, self._ctrl, mujoco.mj_step
         for k, count in enumerate(counts):
-            self.set_fingers(points[k])
+            mocap[...] = points[k]  # set_fingers, inlined: this runs every piece
+            if ctrl is not None:
+                np.subtract(points[k], _TIP_OFFSET, out=ctrl)
             if count > 0:
-                mujoco.mj_step(m, d, nstep=count)
+                step(m, d, count)
 
     # -- state -----------------------------------------------------------------------------------
 

@@ -18,7 +18,7 @@ from .config import MAX_EPISODE_STEPS, RENDER_MODES, RotateConfig, signature_of,
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
-from .task import RotationTask, StepEvaluation, Termination
+from .task import RotationTask, StepEvaluation, termination_of
 
 __all__ = ["ROTATE_MAX_FORCE_RATIO", "ROTATE_RESET_NOISE", "WORKSPACE", "StableSupportRotateEnv"]
 
@@ -353,18 +353,24 @@ def _physics_for(cache: dict, poly, cfg: RotateConfig) -> Physics:
 def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) -> dict:
     """The info dict: the end flags, why the episode ended, the angle error, the time and the
     reward terms (none before the first step)."""
-    flags = (ev.success, ev.dropped, ev.physics_warning) if ev else (False, False, False)
+    if ev is None:
+        ev = _NO_EVALUATION
     # numpy scalars, not Python ones: array-based clients (TorchRL's info reader) need a dtype.
     info = {
-        k: np.bool_(v)
-        for k, v in zip(("is_success", "dropped", "physics_warning"), flags, strict=False)
+        "is_success": np.True_ if ev.success else np.False_,
+        "dropped": np.True_ if ev.dropped else np.False_,
+        "physics_warning": np.True_ if ev.physics_warning else np.False_,
+        "angle_error": np.float64(angle_error),
+        "time": np.float64(elapsed),
+        "termination": termination_of(ev.termination),
     }
-    info["angle_error"] = np.float64(angle_error)
-    info["time"] = np.float64(elapsed)
-    info["termination"] = Termination(ev.termination if ev else "")
-    if ev:
-        info.update((k, np.float64(v)) for k, v in ev.terms.items())
+    for k, v in ev.terms.items():
+        info[k] = np.float64(v)
     return info
+
+
+_NO_EVALUATION = StepEvaluation(False, False, False, 0.0, {}, "")
+"""What ``_step_info`` reports before the first step (no reward terms)."""
 
 
 def _check_camera(cfg: RotateConfig, m) -> None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict, deque
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from stable_support.planner import (
@@ -72,7 +72,7 @@ class Termination(np.int64):
     NAMES = ("", *TERMINATIONS)
 
     def __new__(cls, name: str = ""):
-        cached = _TERMINATION_VALUES.get(name)
+        cached = _TERMINATION_VALUES.get(name)  # termination_of reads it directly
         if cached is None:
             cached = _TERMINATION_VALUES[name] = super().__new__(cls, cls.NAMES.index(name))
         return cached
@@ -100,10 +100,16 @@ class Termination(np.int64):
         return (Termination, (str(self),))
 
 
-@dataclass(frozen=True)
-class StepEvaluation:
+def termination_of(name: str) -> Termination:
+    """``Termination(name)``, its cached value read at once (``info`` takes one every step)."""
+    value = _TERMINATION_VALUES.get(name)
+    return value if value is not None else Termination(name)
+
+
+class StepEvaluation(NamedTuple):
     """How one step ended: the episode flags, why it terminated (one of ``TERMINATIONS``, or
-    ``""``), the angle error and the reward terms."""
+    ``""``), the angle error and the reward terms. Immutable (a named tuple: one is made
+    every step)."""
 
     success: bool
     dropped: bool
@@ -323,7 +329,7 @@ class RotationTask:
         # MuJoCo resets the data when it meets a bad qacc, qvel or qpos (and warns): the
         # physics reads its warning counters. Non-finite poses are caught too.
         warning = bool(faults) or not math.isfinite(x + z + th)
-        touching = physics.touch.any()  # the touch sensors read >= 0
+        touching = any(physics.touch.tolist())  # the touch sensors read >= 0
         self._no_contact_time = 0.0 if touching else self._no_contact_time + dt
         if warning:
             reason = "physics"

@@ -435,9 +435,13 @@ class Plan:
             if not found[key]:
                 out.append(0.0)
                 continue
-            path = np.array([seg.focus_at_fraction(f) for f in np.linspace(0.0, 1.0, samples)])
-            mid = path[samples // 2][None, :]
-            region = max(found[key], key=lambda r: float(r.depth(mid)[0]))
+            # focus_at_fraction of every fraction at once (the same element-wise arithmetic).
+            s = np.linspace(0.0, 1.0, samples)[:, None]
+            path = (1.0 - s) * np.asarray(seg.focus_start) + s * np.asarray(seg.focus_end)
+            region = found[key][0]
+            if len(found[key]) > 1:
+                mid = path[samples // 2][None, :]
+                region = max(found[key], key=lambda r: float(r.depth(mid)[0]))
             out.append(float(region.margins(path).min()))
         return tuple(out)
 

@@ -293,19 +293,20 @@ def _pair_geometries(
     normals = poly.normals[idx]  # (P, 2, 2)
     distances = poly.distances[idx] + finger_radius
     vertex = np.linalg.solve(normals, -distances[..., None])[..., 0]
+    tangents, extents = t[idx], np.stack([starts, ends], axis=1)[idx]  # (P, 2, 2) copies
     return [
         PairGeometry(
             edges=(int(i), int(k)),
             normals=normals[p].copy(),
-            tangents=t[idx[p]].copy(),
-            extents=np.stack([starts[idx[p]], ends[idx[p]]], axis=1),
+            tangents=tangents[p],
+            extents=extents[p],
             distances=distances[p],
             virtual_vertex=vertex[p],
-            psi_lo=float(psi_lo[p]),
-            psi_span=float(span[p]),
+            psi_lo=float(lo),
+            psi_span=float(sp),
             finger_radius=finger_radius,
         )
-        for p, (i, k) in enumerate(pairs)
+        for p, (i, k, lo, sp) in enumerate(zip(ii.tolist(), kk.tolist(), psi_lo, span, strict=True))
     ]
 
 
@@ -535,6 +536,14 @@ def _clip_halfplanes(
     return out[:, : max(int(pos.max(initial=0)), 1)], pos
 
 
+def _window_psis(geoms: list[PairGeometry]) -> np.ndarray:
+    """(n, 2) ``window_psi`` of every geometry, element-wise as the property has it."""
+    psi_lo, span = np.array([(g.psi_lo, g.psi_span) for g in geoms]).T
+    w = np.array([g.window for g in geoms])
+    lo = psi_lo + w[:, 0]
+    return np.stack([lo, lo + np.minimum(w[:, 1], span - w[:, 0])], axis=1)
+
+
 def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
     """``_contact_cone_polygon(geom, side)`` for every ``(geom, side)`` of ``items`` at once
     (the two half-plane clips done for all of them together), value for value."""
@@ -544,7 +553,7 @@ def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.nda
     corners = _parallelograms(
         np.stack([g.tangents for g in geoms]), np.stack([g.extents for g in geoms])
     )
-    window = np.array([g.window_psi for g in geoms])
+    window = _window_psis(geoms)
     side = np.array([float(s) for _, s in items])
     # w(psi) = side * gravity_direction(psi) at the window's ends a and b, element-wise.
     wa0, wa1 = side * -np.sin(window[:, 0]), side * -np.cos(window[:, 0])
@@ -729,12 +738,22 @@ def _region(
 
 
 def _region_from_extent(
-    geom: PairGeometry, side: int, closed: bool, base: np.ndarray, low: float, high: float
+    geom: PairGeometry,
+    side: int,
+    closed: bool,
+    base: np.ndarray,
+    low: float,
+    high: float,
+    window: tuple[float, float] | None = None,
 ) -> Region | None:
     """The region whose corners' orientations span ``[low, high]`` (offsets from
-    ``psi_lo``), clipped and snapped to the usable range; None where nothing is left."""
-    w_lo, w_hi = geom.window_psi
-    w_lo, w_hi = w_lo - geom.psi_lo, w_hi - geom.psi_lo
+    ``psi_lo``), clipped and snapped to the usable range (``window``: ``window_psi`` less
+    ``psi_lo``, where known); None where nothing is left."""
+    if window is None:
+        w_lo, w_hi = geom.window_psi
+        w_lo, w_hi = w_lo - geom.psi_lo, w_hi - geom.psi_lo
+    else:
+        w_lo, w_hi = window
     lo = min(max(float(low), w_lo), w_hi)  # np.clip's value, without its call overhead
     hi = min(max(float(high), w_lo), w_hi)
     # Snap end points that lie on the boundary of the usable range to its exact value.
@@ -765,11 +784,33 @@ def force_windows(geom: PairGeometry, max_force_ratio: float | None) -> list[tup
     ``arccos(max_force_ratio / |a|)`` around ``beta``, which can split the range in two (edges with
     nearly opposite normals squeeze hardest in the middle of their range).
     """
-    span = geom.psi_span
     if max_force_ratio is None:
-        return [(0.0, span)]
+        return [(0.0, geom.psi_span)]
     a = np.linalg.solve(geom.normals, np.ones(2))  # N^T a = (1, 1), N's rows the normals
-    norm = float(np.hypot(*a))
+    return _windows_cut(geom, a, float(np.hypot(*a)), max_force_ratio)
+
+
+def _force_windows_all(
+    geoms: list[PairGeometry], max_force_ratio: float | None
+) -> list[list[tuple[float, float]]]:
+    """``force_windows`` of every pair at once (the same 2x2 solve per pair, over a stack)."""
+    if max_force_ratio is None or not geoms:
+        return [[(0.0, g.psi_span)] for g in geoms]
+    a = np.linalg.solve(np.stack([g.normals for g in geoms]), np.ones((len(geoms), 2, 1)))[..., 0]
+    norms = np.hypot(a[:, 0], a[:, 1]).tolist()
+    return [
+        [(0.0, g.psi_span)]
+        if max_force_ratio >= norm
+        else _windows_cut(g, a[p], norm, max_force_ratio)
+        for p, (g, norm) in enumerate(zip(geoms, norms, strict=True))
+    ]
+
+
+def _windows_cut(
+    geom: PairGeometry, a: np.ndarray, norm: float, max_force_ratio: float
+) -> list[tuple[float, float]]:
+    """``force_windows`` past its solve: ``a = N^-T (1, 1)`` and ``norm = |a|``."""
+    span = geom.psi_span
     if max_force_ratio >= norm:
         return [(0.0, span)]
     beta = math.atan2(a[0], a[1])  # a = |a| (sin beta, cos beta)
@@ -870,8 +911,9 @@ def _compute_regions(
 ) -> list[Region]:
     scale = 2.0 * poly.circumradius
     items = []
-    for full in _pair_geometries(poly, poly.independent_pairs(), finger_radius):
-        for window in force_windows(full, max_force_ratio):
+    fulls = _pair_geometries(poly, poly.independent_pairs(), finger_radius)
+    for full, windows in zip(fulls, _force_windows_all(fulls, max_force_ratio), strict=True):
+        for window in windows:
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             items += [(geom, ABOVE), (geom, BELOW)]
     found = _regions_at_once(items, _contact_cone_polygons(items), include_boundaries, scale)
@@ -892,23 +934,34 @@ def _regions_at_once(
     orientations computed for all at once, value for value (``np.vecdot`` is the 2-vector
     ``@`` of ``_circle_params``, the rest element-wise as there). Regions above the centre of
     mass cut by their disk take the scalar path."""
-    keep, alone = [], {}
-    for j, ((geom, side), base) in enumerate(zip(items, bases, strict=True)):
-        if len(base) < 3 or _area(base) <= 1e-12 * scale * scale:
-            continue
-        if side == ABOVE and _above_needs_cut(geom):
-            alone[j] = _region(geom, side, closed, scale, base)
-        else:
-            keep.append(j)
-    out: dict[int, Region | None] = dict(alone)
-    if keep:
-        pts, counts = _padded([bases[j] for j in keep])
-        geoms = [items[j][0] for j in keep]
-        side = np.array([float(items[j][1]) for j in keep])
+    if not items:
+        return []
+    geoms = [g for g, _ in items]
+    sides = [s for _, s in items]
+    pts, counts = _padded(bases)
+    # _area of every base: its terms element-wise, summed left to right as Python's sum.
+    q, valid = _next_vertices(pts, counts)
+    term = np.where(valid, pts[..., 0] * q[..., 1] - pts[..., 1] * q[..., 0], 0.0)
+    total = term[:, 0].copy()
+    for c in range(1, term.shape[1]):
+        total += term[:, c]
+    usable = (counts >= 3) & ~(0.5 * total <= 1e-12 * scale * scale)
+    vertex = np.array([g.virtual_vertex for g in geoms])
+    normals = np.array([g.normals for g in geoms])
+    # _above_needs_cut of every pair (np.vecdot is exactly the 2-vector @).
+    cut = (np.vecdot(vertex, normals[:, 0]) > 0.0) | (np.vecdot(vertex, normals[:, 1]) > 0.0)
+    above = np.array(sides, dtype=int) == ABOVE
+    alone = np.flatnonzero(usable & above & cut).tolist()
+    out: list[Region | None] = [None] * len(items)
+    for j in alone:
+        out[j] = _region(geoms[j], sides[j], closed, scale, bases[j])
+    keep = np.flatnonzero(usable & ~(above & cut))
+    if len(keep):
+        pts, counts, q, valid = pts[keep], counts[keep], q[keep], valid[keep]
+        side = np.array(sides, dtype=float)[keep]
         below = side > 0
-        centre = 0.25 * np.array([g.virtual_vertex for g in geoms])
-        radius = 0.25 * np.array([g.l for g in geoms])
-        q, valid = _next_vertices(pts, counts)
+        centre = 0.25 * vertex[keep]
+        radius = 0.25 * np.hypot(vertex[keep, 0], vertex[keep, 1])
         d = pts - centre[:, None, :]
         inside = np.sum(d * d, axis=2) <= (radius * radius)[:, None]
         corners, masks = [pts], [valid & (~below[:, None] | inside)]
@@ -918,17 +971,18 @@ def _regions_at_once(
         corners = np.concatenate(corners, axis=1)
         mask = np.concatenate(masks, axis=1)
         mask &= np.hypot(corners[..., 0], corners[..., 1]) > 1e-12 * scale
-        psi_lo = np.array([g.psi_lo for g in geoms])[:, None]
+        psi_lo = np.array([geoms[j].psi_lo for j in keep.tolist()])[:, None]
         psi = np.arctan2(-side[:, None] * corners[..., 0], -side[:, None] * corners[..., 1])
         psis = psi_lo + wrap_pi(psi - psi_lo) - psi_lo
-        lows = np.where(mask, psis, np.inf).min(axis=1)
-        highs = np.where(mask, psis, -np.inf).max(axis=1)
-        for r, j in enumerate(keep):
-            if mask[r].any():
-                out[j] = _region_from_extent(
-                    geoms[r], items[j][1], closed, bases[j], lows[r], highs[r]
-                )
-    return [out.get(j) for j in range(len(items))]
+        lows = np.where(mask, psis, np.inf).min(axis=1).tolist()
+        highs = np.where(mask, psis, -np.inf).max(axis=1).tolist()
+        window = (_window_psis([geoms[j] for j in keep.tolist()]) - psi_lo).tolist()
+        for r in np.flatnonzero(mask.any(axis=1)).tolist():
+            j = int(keep[r])
+            out[j] = _region_from_extent(
+                geoms[j], sides[j], closed, bases[j], lows[r], highs[r], window[r]
+            )
+    return out
 
 
 def _two_edges(edges: object) -> tuple:

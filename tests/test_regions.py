@@ -468,3 +468,22 @@ def test_region_of_is_the_scalar_region_however_it_is_found():
         assert all(map(same, found, want))
         checked += sum(w is not None for w in want)
     assert checked > 300 and filled > 300
+
+
+def test_force_windows_of_all_pairs_at_once_are_each_pairs_own():
+    """The force bound's windows are found for all pairs at once (one stacked solve); each
+    pair's are exactly ``force_windows`` of that pair alone, and some bounds cut."""
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.regions import _force_windows_all, _pair_geometries, force_windows
+
+    rng = np.random.default_rng(21)
+    cut = total = 0
+    for k in range(60):
+        poly = random_convex_polygon(rng, (3, 16))
+        geoms = _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2))
+        bound = (2.0, 3.0, 8.0, None)[k % 4]
+        for geom, windows in zip(geoms, _force_windows_all(geoms, bound), strict=True):
+            assert windows == force_windows(geom, bound)
+            total += 1
+            cut += windows != [(0.0, geom.psi_span)]
+    assert total > 1000 and 0 < cut < total
