@@ -164,7 +164,7 @@ class Physics:
         read from the data's warning counters (so that every step is covered, whatever the
         clock does), which are then cleared."""
         counts = self._warnings  # a view of the data's counters
-        if not counts.any():
+        if not any(counts.tolist()):
             return ()
         names = tuple(name for index, name in _FAULTS if counts[index] > 0)
         counts[:] = 0

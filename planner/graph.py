@@ -84,6 +84,13 @@ class FourFingerGraph:
     regions: tuple[Region, ...] = field(repr=False)
 
     @cached_property
+    def gaps(self) -> list[tuple[float, float]]:
+        """``unsupportable_orientations`` of the graph's regions, computed once."""
+        return unsupportable_orientations(
+            None, include_boundaries=self.include_boundaries, regions=list(self.regions)
+        )
+
+    @cached_property
     def arcs(self) -> tuple[tuple[int, int, float], ...]:
         nodes = self.nodes
         out = []
@@ -632,9 +639,25 @@ def _make_plan(poly, segments, start, goal, strategy, finger_radius, closed, wid
     )
 
 
-def _explain(poly, regions, start, goal, strategy, closed, direction_note="") -> NoPlanError:
+def _gaps_block(gaps: list[tuple[float, float]], start: float, goal: float) -> bool:
+    """Whether an unsupportable gap lies between start and goal, more than ``2 ANGLE_TOL``
+    inside: then the four-finger search fails. The gaps split the psi intervals into blocks
+    (``merge_intervals``: intervals of two blocks overlap by ``ANGLE_TOL`` at most, by less
+    than ``-ANGLE_TOL`` with closed boundaries), every node lies in one block, start and goal
+    lie in different ones, and a hand-off needs an overlap of more than ``ANGLE_TOL``
+    (``-ANGLE_TOL`` closed)."""
+    lo, hi = min(start, goal), max(start, goal)
+    return any(
+        a - lo > 2 * ANGLE_TOL and hi - b > 2 * ANGLE_TOL for a, b in _lifted_gaps(gaps, lo, hi)
+    )
+
+
+def _explain(
+    poly, regions, start, goal, strategy, closed, direction_note="", gaps=None
+) -> NoPlanError:
     deg = math.degrees
-    gaps = unsupportable_orientations(poly, include_boundaries=closed, regions=regions)
+    if gaps is None:
+        gaps = unsupportable_orientations(poly, include_boundaries=closed, regions=regions)
     lo, hi = min(start, goal), max(start, goal)
     for name, psi in (("start", start), ("goal", goal)):
         for a, b in _lifted_gaps(gaps, psi, psi):
@@ -760,9 +783,11 @@ def plan_rotation(
     solve = lambda s, g: search(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731
 
     if direction is None:
-        plan = solve(start, goal)
+        gaps = graph.gaps if strategy == "four_finger" else None
+        # A gap in the way fails the search: say so at once (the same error).
+        plan = None if gaps and _gaps_block(gaps, start, goal) else solve(start, goal)
         if plan is None:
-            raise _explain(poly, regions, start, goal, strategy, closed)
+            raise _explain(poly, regions, start, goal, strategy, closed, gaps=gaps)
         return plan
     turn = (goal - start) % TWO_PI
     ccw_goal = start + turn

@@ -282,3 +282,42 @@ def test_exact_intersection_corners_bound_the_drawn_intersection():
             )
             checked += 1
     assert checked > 100
+
+
+def test_a_gap_in_the_way_refuses_at_once_with_the_searchs_own_answer(monkeypatch):
+    """Four-finger planning refuses a rotation through an unsupportable gap before searching;
+    on 600 random tasks (open and closed boundaries, with and without a force bound) every
+    answer, plan or error message, is the one the full search gives, and the shortcut is
+    taken on many of them."""
+    from stable_support.planner import clear_planning_caches, random_convex_polygon
+    from stable_support.planner import graph as G
+
+    def answers(blocked):
+        monkeypatch.setattr(G, "_gaps_block", blocked)
+        clear_planning_caches()
+        rng, out = np.random.default_rng(8), []
+        for k in range(600):
+            poly = random_convex_polygon(rng, (3, 8))
+            start = float(rng.uniform(-math.pi, math.pi))
+            goal = start + float(rng.uniform(-2.5, 2.5)) * math.pi
+            kwargs = {"include_boundaries": k % 3 == 0, "max_force_ratio": (None, 8.0)[k % 2]}
+            try:
+                out.append(
+                    plan_rotation(poly, start, goal, finger_radius=0.003, **kwargs).to_dict()
+                )
+            except NoPlanError as exc:
+                out.append(str(exc))
+        return out
+
+    fired = []
+    original = G._gaps_block
+
+    def counted(gaps, start, goal):
+        fired.append(original(gaps, start, goal))
+        return fired[-1]
+
+    with_shortcut = answers(counted)
+    without = answers(lambda gaps, start, goal: False)
+    assert with_shortcut == without
+    assert 100 < sum(fired) < len(fired)
+    assert sum(isinstance(a, dict) for a in without) > 100
