@@ -68,6 +68,7 @@ from stable_support.planner.checks import (
     check_number,
     check_output_file,
 )
+from stable_support.planner.geometry import next_rows
 
 __all__ = [
     "FINGER_MODES",
@@ -107,7 +108,7 @@ def _plate_inertia(poly: ConvexPolygon, thickness: float) -> np.ndarray:
     (they play no part in the planar motion).
     """
     v = poly.vertices
-    w = np.roll(v, -1, axis=0)
+    w = next_rows(v)
     c = v[:, 0] * w[:, 1] - v[:, 1] * w[:, 0]
     sxx = float(np.sum(c * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2))) / 12.0  # ∫ x^2 dA
     syy = float(np.sum(c * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2))) / 12.0  # ∫ y^2 dA

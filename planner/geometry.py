@@ -7,7 +7,15 @@ import math
 
 import numpy as np
 
-__all__ = ["TWO_PI", "cross2", "gravity_direction", "rotation_matrix", "wrap_pi"]
+__all__ = [
+    "TWO_PI",
+    "cross2",
+    "gravity_direction",
+    "next_rows",
+    "prev_rows",
+    "rotation_matrix",
+    "wrap_pi",
+]
 
 TWO_PI = 2.0 * math.pi
 
@@ -41,3 +49,14 @@ def gravity_direction(psi: float | np.ndarray) -> np.ndarray:
 def wrap_pi(a: float | np.ndarray) -> float | np.ndarray:
     """Angles wrapped to [-pi, pi)."""
     return np.mod(np.asarray(a) + math.pi, TWO_PI) - math.pi
+
+
+def next_rows(a: np.ndarray) -> np.ndarray:
+    """Each row's successor, cyclically: ``np.roll(a, -1, axis=0)`` (vertex j + 1 of a
+    polygon's vertex j), without its overhead on small arrays."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def prev_rows(a: np.ndarray) -> np.ndarray:
+    """Each row's predecessor, cyclically: ``np.roll(a, 1, axis=0)``."""
+    return np.concatenate((a[-1:], a[:-1]))

@@ -13,7 +13,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from .geometry import cross2
+from .geometry import cross2, next_rows, prev_rows
 
 __all__ = ["ConvexPolygon", "InvalidPolygonError", "cross2", "random_convex_polygon"]
 
@@ -116,7 +116,7 @@ def _validate(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             "the vertex sequence is self-intersecting (its edges cross); "
             "list the vertices in boundary order, or use the convex hull of the points"
         )
-    area2 = float(np.sum(cross2(arr, np.roll(arr, -1, axis=0))))
+    area2 = float(np.sum(cross2(arr, next_rows(arr))))
     if abs(area2) / 2.0 <= _AREA_TOL * scale * scale:
         raise InvalidPolygonError(
             f"the polygon has negligible area ({abs(area2) / 2.0:.3g} for a size of {scale:.3g})"
@@ -126,8 +126,8 @@ def _validate(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         index = lambda j: n - 1 - j  # noqa: E731 - maps CCW indices back to the input's
     else:
         index = lambda j: j  # noqa: E731
-    prev_edge = arr - np.roll(arr, 1, axis=0)
-    next_edge = np.roll(arr, -1, axis=0) - arr
+    prev_edge = arr - prev_rows(arr)
+    next_edge = next_rows(arr) - arr
     turn = cross2(prev_edge, next_edge) / (
         np.linalg.norm(prev_edge, axis=1) * np.linalg.norm(next_edge, axis=1)
     )
@@ -180,7 +180,7 @@ class ConvexPolygon:
         if not np.isfinite(density) or density <= 0:
             raise ValueError(f"density must be a positive number in kg/m^2, got {density!r}")
         ccw, origin = _validate(_as_vertex_array(vertices))
-        nxt = np.roll(ccw, -1, axis=0)
+        nxt = next_rows(ccw)
         c = cross2(ccw, nxt)
         area = float(c.sum()) / 2.0
         centroid = ((ccw + nxt) * c[:, None]).sum(axis=0) / (6.0 * area)
@@ -275,7 +275,7 @@ class ConvexPolygon:
     def inertia(self) -> float:
         """Moment of inertia about the centroid, about the axis normal to the plane (kg m^2)."""
         v = self._vertices
-        w = np.roll(v, -1, axis=0)
+        w = next_rows(v)
         c = cross2(v, w)
         polar = (
             float(
@@ -293,7 +293,7 @@ class ConvexPolygon:
     @cached_property
     def tangents(self) -> np.ndarray:
         """(n, 2) unit edge directions, edge j from vertex j to vertex j + 1 (CCW)."""
-        d = np.roll(self._vertices, -1, axis=0) - self._vertices
+        d = next_rows(self._vertices) - self._vertices
         t = d / np.linalg.norm(d, axis=1, keepdims=True)
         t.flags.writeable = False
         return t
@@ -323,7 +323,7 @@ class ConvexPolygon:
     @cached_property
     def edge_lengths(self) -> np.ndarray:
         """(n,) edge lengths (m)."""
-        return np.linalg.norm(np.roll(self._vertices, -1, axis=0) - self._vertices, axis=1)
+        return np.linalg.norm(next_rows(self._vertices) - self._vertices, axis=1)
 
     @property
     def circumradius(self) -> float:

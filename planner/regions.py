@@ -35,7 +35,7 @@ import numpy as np
 import shapely
 
 from .checks import check_bool, check_number, check_points
-from .geometry import TWO_PI, gravity_direction, wrap_pi
+from .geometry import TWO_PI, gravity_direction, next_rows, wrap_pi
 from .intervals import ANGLE_TOL, merge_intervals
 from .polygon import ConvexPolygon
 
@@ -286,7 +286,7 @@ def _pair_geometries(
     idx = np.stack([ii, kk], axis=1)  # (P, 2)
     t, v = poly.tangents, poly.vertices
     starts = np.sum(t * v, axis=1)  # t_j . (start of edge j)
-    ends = np.sum(t * np.roll(v, -1, axis=0), axis=1)  # t_j . (end of edge j)
+    ends = np.sum(t * next_rows(v), axis=1)  # t_j . (end of edge j)
     alpha = poly.normal_angles
     psi_lo = np.mod(math.pi / 2 - alpha[kk], TWO_PI)
     span = np.mod(alpha[kk] - alpha[ii], TWO_PI)
@@ -360,7 +360,7 @@ class Region:
     def _edge_lines(self) -> tuple[np.ndarray, np.ndarray]:
         """The base polygon's edges as ``(points, inward unit normals)``, each (k, 2)."""
         base = self.base
-        edge = np.roll(base, -1, axis=0) - base
+        edge = next_rows(base) - base
         length = np.hypot(edge[:, 0], edge[:, 1])
         keep = length > 0.0  # clipping may repeat a vertex
         inward = np.column_stack([-edge[keep, 1], edge[keep, 0]]) / length[keep, None]
@@ -482,7 +482,7 @@ def _parallelograms(t: np.ndarray, ext: np.ndarray) -> np.ndarray:
         corners[:, c, 0] = (r0 * t[:, 1, 1] - t[:, 0, 1] * r1) / det
         corners[:, c, 1] = (t[:, 0, 0] * r1 - r0 * t[:, 1, 0]) / det
     x, y = corners[..., 0], corners[..., 1]
-    xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
+    xn, yn = x[:, [1, 2, 3, 0]], y[:, [1, 2, 3, 0]]  # the next corner of each
     term = x * yn - y * xn
     clockwise = term[:, 0] + term[:, 1] + term[:, 2] + term[:, 3] < 0
     corners[clockwise] = corners[clockwise, ::-1]
@@ -607,7 +607,7 @@ def _disk_outline(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.nda
     The intersection of convex sets is convex, so it is the convex hull of the exact corners
     and the circle's sample points inside the polygon.
     """
-    edge = np.roll(poly, -1, axis=0) - poly
+    edge = next_rows(poly) - poly
     inward = np.column_stack([-edge[:, 1], edge[:, 0]])
     circle = centre + radius * _UNIT_CIRCLE
     inside = (((circle[:, None, :] - poly[None, :, :]) * inward[None, :, :]).sum(axis=2) >= 0).all(
@@ -675,7 +675,7 @@ def intersection_corners(ra: Region, rb: Region) -> np.ndarray | None:
     uu = float(u @ u)
     if uu > 0.0:
         x = 2.0 * float(circles[0][0] @ u) / uu * u
-        edge = np.roll(poly, -1, axis=0) - poly
+        edge = next_rows(poly) - poly
         rel = x - poly
         cross = edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0]
         if (cross >= -eps * np.hypot(edge[:, 0], edge[:, 1])).all():
