@@ -28,7 +28,7 @@ import numpy as np
 
 from .checks import check_integer, check_number
 from .geometry import TWO_PI, rotation_matrix
-from .plan import Plan, Segment, contact_points
+from .plan import Plan, Segment
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
@@ -219,14 +219,25 @@ def _contacts_along(
     fractions ``fractions`` (m,): eq. 12's psi and eq. 17's contacts for every fraction at once
     (the element-wise arithmetic of ``Segment.psi_at_fraction`` and ``contact_points``)."""
     s = np.asarray(fractions, dtype=float)
-    foci = (1.0 - s)[:, None] * np.asarray(seg.focus_start) + s[:, None] * np.asarray(seg.focus_end)
-    lin = seg.psi_start + s * seg.rotation
-    side = -seg.side
+    return _contacts_rows(poly, (seg,), np.zeros(len(s), dtype=int), s, com, radius)
+
+
+def _contacts_rows(
+    poly, segs, rows: np.ndarray, s: np.ndarray, com: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``_contacts_along`` of many segments at once: row r at path fraction ``s[r]`` of segment
+    ``segs[rows[r]]``, each row's arithmetic its own segment's."""
+    c0 = np.array([seg.focus_start for seg in segs], dtype=float)[rows]
+    c1 = np.array([seg.focus_end for seg in segs], dtype=float)[rows]
+    psi0, turn, side = np.array([(seg.psi_start, seg.rotation, -seg.side) for seg in segs]).T
+    edges = np.array([seg.edges for seg in segs])[rows]  # (m, 2)
+    foci = (1.0 - s)[:, None] * c0 + s[:, None] * c1
+    lin = psi0[rows] + s * turn[rows]
     # eq. 12 as Segment.psi_at_fraction has it, with its bits: math.atan2 (numpy's differs in
     # the last bit), then math.remainder element-wise. IEEE's remainder d - n 2 pi is exact,
     # and so is n * TWO_PI for |n| < 8 (TWO_PI ends in three zero bits); further turns away
     # (a start of many turns) take math.remainder itself.
-    xs, ys = (side * foci[:, 0]).tolist(), (side * foci[:, 1]).tolist()
+    xs, ys = (side[rows] * foci[:, 0]).tolist(), (side[rows] * foci[:, 1]).tolist()
     d = np.fromiter(map(math.atan2, xs, ys), float, len(xs)) - lin
     n = np.rint(d / TWO_PI)
     rem = d - n * TWO_PI
@@ -234,9 +245,65 @@ def _contacts_along(
     if far.size:
         rem[far] = [math.remainder(v, TWO_PI) for v in d[far].tolist()]
     psis = lin + rem
-    body = contact_points(poly, seg.edges, foci, radius)  # (m, 2, 2)
+    # contact_points row by row: -(d_j + R) n_j + (c . t_j) t_j, element-wise as there.
+    nrm, tan = poly.normals[edges], poly.tangents[edges]  # (m, 2, 2)
+    dist = poly.distances[edges] + radius
+    along = foci[:, None, 0] * tan[..., 0] + foci[:, None, 1] * tan[..., 1]
+    body = -dist[..., None] * nrm + along[..., None] * tan
     world = _to_world(body, np.cos(psis)[:, None], np.sin(psis)[:, None], com)
     return world, psis
+
+
+_Table = tuple  # (fractions (k,), step durations (k - 1,), contacts at the end (2, 2))
+
+
+def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
+    """Every segment's rotation table (see ``_Builder.rotation``), all computed together: the
+    contacts of all segments' fractions in one pass, then of all the refined ones in another.
+    Row by row the arithmetic is the one-segment version's, so each table is bit for bit the
+    one it would be alone."""
+    fr = [
+        np.linspace(0.0, 1.0, max(8, math.ceil(abs(seg.rotation) / _PSI_STEP)) + 1) for seg in segs
+    ]
+    sizes = np.array([len(f) for f in fr])
+    ends = np.cumsum(sizes)  # one past each segment's last row
+    rows = np.repeat(np.arange(len(segs)), sizes)
+    fractions = np.concatenate(fr)
+    pts, psis = _contacts_rows(poly, segs, rows, fractions, com, radius)
+    inner = np.ones(len(fractions) - 1, dtype=bool)  # steps within a segment
+    inner[ends[:-1] - 1] = False
+    chord = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)[inner]
+    turn = np.abs(np.diff(psis))[inner]
+    sub = np.maximum(np.ceil(np.maximum(chord / _TABLE_TRAVEL, turn / _PSI_STEP)), 1).astype(int)
+    if (sub > 1).any():
+        # Step a split into sub[a] equal steps: fraction_a + width_a * k / sub[a]; a segment
+        # with no step split keeps its fractions exactly (k = 0 only, then its end, 1.0).
+        first = np.flatnonzero(inner)  # each step's first row
+        starts = np.repeat(np.arange(len(sub)), sub)
+        k = np.arange(len(starts)) - np.repeat(np.cumsum(sub) - sub, sub)
+        widths = fractions[first + 1] - fractions[first]
+        fresh = fractions[first][starts] + widths[starts] * k / sub[starts]
+        per_segment = np.add.reduceat(sub, np.concatenate([[0], np.cumsum(sizes - 1)[:-1]]))
+        at = np.cumsum(per_segment)  # where each segment's end goes
+        fractions = np.insert(fresh, at, 1.0)
+        old = np.insert(k == 0, at, True)  # the table's own fractions, computed already
+        rows = np.insert(rows[first][starts], at, np.arange(len(segs)))
+        new_pts, new_psis = _contacts_rows(poly, segs, rows[~old], fractions[~old], com, radius)
+        all_pts, all_psis = np.empty((len(fractions), 2, 2)), np.empty(len(fractions))
+        all_pts[old], all_pts[~old] = pts, new_pts
+        all_psis[old], all_psis[~old] = psis, new_psis
+        pts, psis = all_pts, all_psis
+        sizes = per_segment + 1
+        ends = np.cumsum(sizes)
+        inner = np.ones(len(fractions) - 1, dtype=bool)
+        inner[ends[:-1] - 1] = False
+    dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
+    dt = np.maximum(np.abs(np.diff(psis)) / omega, dmove / (0.98 * vmax))[inner]
+    out, lo = [], 0
+    for j, end in enumerate(ends.tolist()):  # segment j's steps: j fewer than its rows before
+        out.append((fractions[lo:end], dt[lo - j : end - j - 1], pts[end - 1]))
+        lo = end
+    return out
 
 
 def _world_normal(plan: Plan, edge: int, psi: float) -> np.ndarray:
@@ -267,6 +334,7 @@ class _Builder:
         self.pos: list[np.ndarray] = []
         self.free_at = [0.0] * n_fingers  # time from which each finger is idle
         self.rotations: list[_Rotation] = []
+        self.tables: list[_Table] = []
         self.holds: list[tuple[float, float, float, int]] = []
 
     def angle(self, p: np.ndarray) -> float:
@@ -300,10 +368,6 @@ class _Builder:
             self.legs[f].append(
                 _Leg(t0, t1, "line", p0=self.pos[f].copy(), p1=self.pos[f].copy(), in_contact=True)
             )
-
-    def _contacts_along(self, seg: Segment, fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World contacts (m, 2, 2) and orientations (m,) at path fractions of a segment."""
-        return _contacts_along(self.plan.polygon, seg, fractions, self.com, self.radius)
 
     def hand_off(
         self, j: int, seg: Segment, nxt: Segment, assignments, t: float, dwell: float
@@ -363,38 +427,19 @@ class _Builder:
         even where nearly parallel edges put the focus far away), refined until no step turns
         the body more than _PSI_STEP or moves a contact more than _TABLE_TRAVEL. Each step takes
         the longer of the rotation at ``angular_speed`` and the contact travel at 98 % of the
-        speed limit (the margin covers the bending of the paths within a step).
+        speed limit (the margin covers the bending of the paths within a step). The tables of
+        all segments are computed together at the first (``_rotation_tables``).
         """
-        steps = max(8, math.ceil(abs(seg.rotation) / _PSI_STEP))
-        fractions = np.linspace(0.0, 1.0, steps + 1)
-        pts, psis = self._contacts_along(seg, fractions)
-        chord = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
-        turn = np.abs(np.diff(psis))
-        sub = np.maximum(np.ceil(np.maximum(chord / _TABLE_TRAVEL, turn / _PSI_STEP)), 1).astype(
-            int
-        )
-        if (sub > 1).any():
-            # Interval a split into sub[a] equal steps: fraction_a + width_a * k / sub[a] (the
-            # same arithmetic, in the same order, as one interval at a time).
-            starts = np.repeat(np.arange(len(sub)), sub)
-            k = np.arange(len(starts)) - np.repeat(np.cumsum(sub) - sub, sub)
-            widths = fractions[1:] - fractions[:-1]
-            fractions = np.append(fractions[starts] + widths[starts] * k / sub[starts], 1.0)
-            # The table's own fractions (k = 0, and the end) come back exactly: keep their
-            # contacts and compute only the new ones (each fraction's arithmetic is its own).
-            old = np.append(k == 0, True)
-            fresh_pts, fresh_psis = self._contacts_along(seg, fractions[~old])
-            all_pts, all_psis = np.empty((len(fractions), *pts.shape[1:])), np.empty(len(fractions))
-            all_pts[old], all_pts[~old] = pts, fresh_pts
-            all_psis[old], all_psis[~old] = psis, fresh_psis
-            pts, psis = all_pts, all_psis
-        dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
-        dt = np.maximum(np.abs(np.diff(psis)) / self.omega, dmove / (0.98 * self.vmax))
+        if not self.tables:
+            self.tables = _rotation_tables(
+                self.plan.polygon, self.plan.segments, self.com, self.radius, self.omega, self.vmax
+            )
+        fractions, dt, end = self.tables[j]
         times = t0 + np.concatenate([[0.0], np.cumsum(dt)])
         t1 = float(times[-1])
         for slot, f in enumerate(fingers):
             self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=seg.edges[slot]))
-            self.pos[f] = pts[-1, slot].copy()
+            self.pos[f] = end[slot].copy()
         self.rotations.append(_Rotation(t0, t1, j, times, fractions))
         return t1
 

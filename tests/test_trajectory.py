@@ -148,3 +148,37 @@ def test_contacts_along_is_the_scalar_maths_bit_for_bit(turns):
                 [body[:, 0] * c - body[:, 1] * sn, body[:, 0] * sn + body[:, 1] * c]
             )
             np.testing.assert_array_equal(got, want)
+
+
+def test_rotation_tables_of_all_segments_at_once_are_each_segments_own():
+    """The trajectory computes every segment's rotation table together; each (fractions, step
+    durations, end contacts) is bit for bit the table of that segment computed alone, with
+    and without refined steps."""
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.trajectory import _PSI_STEP, _rotation_tables
+
+    rng = np.random.default_rng(4)
+    checked = refined = 0
+    for k in range(30):
+        poly = random_convex_polygon(rng, (3, 10))
+        start = float(rng.uniform(-3, 3))
+        try:
+            plan = plan_rotation(
+                poly,
+                start,
+                start + float(rng.uniform(-7, 7)),
+                strategy=("four_finger", "three_finger")[k % 2],
+                finger_radius=0.003,
+                max_force_ratio=8.0,
+            )
+        except NoPlanError:
+            continue
+        com, args = np.array([0.01, 0.3]), (0.003, 0.4, 0.1)
+        together = _rotation_tables(poly, plan.segments, com, *args)
+        for seg, got in zip(plan.segments, together, strict=True):
+            want = _rotation_tables(poly, (seg,), com, *args)[0]
+            for a, b in zip(got, want, strict=True):
+                assert a.shape == b.shape and np.array_equal(a, b)
+            refined += len(got[0]) > max(8, math.ceil(abs(seg.rotation) / _PSI_STEP)) + 1
+            checked += 1
+    assert checked > 40 and refined > 0
