@@ -376,6 +376,7 @@ def update_model(
     poly: ConvexPolygon,
     n_fingers: int = 4,
     finger_radius: float = 0.003,
+    views: dict | None = None,
     **kwargs,
 ) -> bool:
     """Make ``model``, compiled by ``build_model`` with the same arguments for another
@@ -386,18 +387,24 @@ def update_model(
     settings with the polygon's parts replaced) and its non-empty arrays copied over. False,
     with ``model`` untouched, where the sizes differ (another vertex count, or a hull MuJoCo
     triangulates differently): then build a new model. Reset the data (``mj_resetData``,
-    ``mj_setConst``) after it."""
+    ``mj_setConst``) after it. ``views``: an empty dict the caller keeps with ``model``, in
+    which its sizes and array views are kept from one call to the next."""
     kwargs.pop("textures", None)
     fresh = _geometry_spec(poly, n_fingers, finger_radius, kwargs).compile()
     arrays, sizes = _polygon_fields()
     shape = tuple(getattr(fresh, n) for n in sizes)
-    if any(getattr(model, n) != k for n, k in zip(sizes, shape, strict=True)):
+    views = {} if views is None else views
+    if "shape" not in views:
+        views["shape"] = tuple(getattr(model, n) for n in sizes)
+    if views["shape"] != shape:
         return False
     names = _NONEMPTY_FIELDS.get(shape)
     if names is None:
         names = _NONEMPTY_FIELDS[shape] = tuple(n for n in arrays if getattr(fresh, n).size)
-    for name in names:
-        getattr(model, name)[...] = getattr(fresh, name)
+    if "arrays" not in views:
+        views["arrays"] = [getattr(model, name) for name in names]
+    for target, name in zip(views["arrays"], names, strict=True):
+        target[...] = getattr(fresh, name)
     for name in ("center", "extent", "meaninertia", "meanmass", "meansize"):
         setattr(model.stat, name, getattr(fresh.stat, name))
     return True

@@ -78,6 +78,7 @@ class Physics:
         self._mocap_xz = d.mocap_pos[:n_fingers, ::2]  # a view the finger commands write
         self._ctrl = d.ctrl.reshape(n_fingers, 2) if finger_mode == "servo" else None
         self._piece_plans: dict = {}
+        self._model_views: dict = {}  # update_model's, of this model
         self._warnings = d.warning.number  # a view: take_faults reads and clears it
         self.touch = d.sensordata[touch[0] : touch[0] + n_fingers]
         if finger_mode != "mocap":
@@ -98,6 +99,7 @@ class Physics:
             polygon,
             n_fingers=self.n_fingers,
             finger_radius=self.finger_radius,
+            views=self._model_views,
             finger_mode=self.finger_mode,
         ):
             return False

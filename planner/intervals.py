@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .geometry import TWO_PI
 
 __all__ = ["ANGLE_TOL", "circular_overlap", "merge_intervals"]
@@ -26,9 +24,8 @@ def merge_intervals(
     """
     if not intervals:
         return [], False
-    ivs = sorted(
-        (float(np.mod(lo, TWO_PI)), float(np.mod(lo, TWO_PI)) + (hi - lo)) for lo, hi in intervals
-    )
+    # Python's float % is np.mod's arithmetic (fmod, then the divisor's sign), bit for bit.
+    ivs = sorted((lo % TWO_PI, lo % TWO_PI + (hi - lo)) for lo, hi in map(_floats, intervals))
     # Unroll onto [0, 4 pi) so wrapping intervals merge with the ones they reach.
     ext = ivs + [(lo + TWO_PI, hi + TWO_PI) for lo, hi in ivs]
     merged: list[list[float]] = []
@@ -62,6 +59,11 @@ def merge_intervals(
             out[-1] = (last[0], max(last[1], out[0][1] + TWO_PI))
             out = out[1:]
     return out, False
+
+
+def _floats(interval) -> tuple[float, float]:
+    lo, hi = interval
+    return float(lo), float(hi)
 
 
 def circular_overlap(a: tuple[float, float], b: tuple[float, float]) -> float:
