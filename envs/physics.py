@@ -75,6 +75,7 @@ class Physics:
         self._finger_of_geom = {int(g): j for j, g in enumerate(tips)}
         self._tips = slice(int(tips[0]), int(tips[-1]) + 1)
         self.qpos, self.qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
+        self._tip_xz, self._com_xz = d.geom_xpos[self._tips, ::2], d.qpos[0:2]  # views
         self._mocap_xz = d.mocap_pos[:n_fingers, ::2]  # a view the finger commands write
         self._ctrl = d.ctrl.reshape(n_fingers, 2) if finger_mode == "servo" else None
         self._piece_plans: dict = {}
@@ -134,7 +135,7 @@ class Physics:
 
     def finger_offsets(self, out: np.ndarray) -> np.ndarray:
         """Tip centres minus the object's COM, world axes (m), written into ``out`` (n, 2)."""
-        return np.subtract(self._geom_xpos[self._tips, ::2], self.qpos[0:2], out=out)
+        return np.subtract(self._tip_xz, self._com_xz, out=out)
 
     def finger_of_geom(self, geom: int) -> int | None:
         """The finger whose tip is geom ``geom``, or None."""

@@ -7,6 +7,7 @@ layout (``observation.ObservationLayout``) and the task (``task.RotationTask``).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -402,7 +403,8 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
-    if not np.abs(a).max() <= 1.0:  # also true for NaN
+    v = a.tolist()  # read as Python floats: cheaper than numpy reductions on 2n entries
+    if not (-1.0 <= min(v) and max(v) <= 1.0 and math.isfinite(sum(v))):  # NaN, inf: the sum
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             raise ValueError(
