@@ -98,6 +98,9 @@ class ObservationWriter:
         self.buf = np.zeros(layout.size)
         self._fingers = self.buf[layout.fingers].reshape(layout.n_fingers, 2)  # a view
         self.goal = 0.0
+        # The body's pose and velocity, the first seven entries, are written in one go.
+        parts = (layout.com, layout.orientation, layout.com_velocity)
+        assert [p.start for p in parts] == [0, 2, 4] and layout.angular_velocity == 6
 
     def set_episode(self, goal: float, finger_speed: float, dt: float, polygon=None) -> None:
         lay, o = self.layout, self.buf
@@ -114,10 +117,8 @@ class ObservationWriter:
     def observe(self, physics) -> np.ndarray:
         lay, o = self.layout, self.buf
         x, z, th = physics.qpos[0:3].tolist()
-        o[lay.com] = x, z
-        o[lay.orientation] = math.sin(th), math.cos(th)
-        o[lay.com_velocity] = physics.qvel[0:2]
-        o[lay.angular_velocity] = physics.qvel[2]
+        vx, vz, w = physics.qvel[0:3].tolist()
+        o[0:7] = x, z, math.sin(th), math.cos(th), vx, vz, w  # com, orientation, velocities
         physics.finger_offsets(self._fingers)
         o[lay.forces] = physics.touch
         if lay.angle_error is not None:
