@@ -416,7 +416,7 @@ class RandomPolygonTask(RotationTask):
                 continue
             for _ in range(10):
                 start = float(rng.uniform(-math.pi, math.pi))
-                turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
+                turn = float(rng.uniform(*tc.rotation)) * _random_sign(rng)
                 if self.try_task(poly, start, start + turn):
                     return True
         raise NoPlanError(
@@ -440,7 +440,7 @@ class GoalTask(RotationTask):
         tc = self.task_config
         for _ in range(200):
             start = float(rng.uniform(-math.pi, math.pi)) if tc.random_start else self.config.start
-            turn = float(rng.uniform(*tc.rotation)) * float(rng.choice([-1.0, 1.0]))
+            turn = float(rng.uniform(*tc.rotation)) * _random_sign(rng)
             if self.try_task(self.polygon, start, start + turn):
                 return False
         cfg = self.config
@@ -507,6 +507,12 @@ class GoalTask(RotationTask):
         goals and info."""
         goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), None))
         return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
+
+
+def _random_sign(rng: np.random.Generator) -> float:
+    """-1.0 or 1.0 at even odds: ``rng.choice([-1.0, 1.0])``'s draw (``integers(0, 2)``: the
+    same value from the same stream), without its overhead."""
+    return (-1.0, 1.0)[int(rng.integers(0, 2))]
 
 
 def _goal_array(name: str, value: object) -> np.ndarray:

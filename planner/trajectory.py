@@ -142,7 +142,7 @@ class FingerTrajectory:
 
     def at(self, t: float) -> TrajectoryPoint:
         """The trajectory at time t (clamped to [0, duration])."""
-        t = float(np.clip(t, 0.0, self.duration))
+        t = min(max(float(t), 0.0), self.duration)  # np.clip's value
         theta, seg_idx = self.theta_at(t)
         n = self.n_fingers
         fingers = np.empty((n, 2))
