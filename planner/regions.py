@@ -514,26 +514,28 @@ def _clip_halfplanes(
     per extra crossing), with the same arithmetic in the same order as the scalar version, so
     that the results are bit for bit its own."""
     n, m = pts.shape[:2]
-    at = np.arange(n)
     off = 0.0 if offsets is None else offsets[:, None]
     f = normals[:, 0][:, None] * pts[..., 0] + normals[:, 1][:, None] * pts[..., 1] - off
-    out = np.zeros((n, 2 * m, 2))
-    pos = np.zeros(n, dtype=int)
-    for idx in range(m):
-        live = idx < counts
-        jdx = np.where(idx + 1 < counts, idx + 1, 0)
-        fi, fj = f[:, idx], f[at, jdx]
-        keep = live & (fi >= 0)
-        out[at[keep], pos[keep]] = pts[keep, idx]
-        pos += keep
-        cross = live & (keep != (fj >= 0))
-        if cross.any():
-            u = fi[cross] / (fi[cross] - fj[cross])
-            p0, p1 = pts[cross, idx], pts[at[cross], jdx[cross]]
-            out[at[cross], pos[cross], 0] = p0[:, 0] + u * (p1[:, 0] - p0[:, 0])
-            out[at[cross], pos[cross], 1] = p0[:, 1] + u * (p1[:, 1] - p0[:, 1])
-            pos += cross
-    return out[:, : max(int(pos.max(initial=0)), 1)], pos
+    index = np.arange(m)[None, :]
+    live = index < counts[:, None]
+    jdx = np.where(index + 1 < counts[:, None], index + 1, 0)  # each vertex's successor
+    rows = np.arange(n)[:, None]
+    fj, q = f[rows, jdx], pts[rows, jdx]
+    keep = live & (f >= 0)
+    cross = live & (keep != (fj >= 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = f / (f - fj)  # used where the edge crosses the line only
+        x = pts[..., 0] + u * (q[..., 0] - pts[..., 0])
+        y = pts[..., 1] + u * (q[..., 1] - pts[..., 1])
+    # Vertex idx where kept, then its edge's crossing where it has one, in vertex order.
+    flags = np.stack([keep, cross], axis=2).reshape(n, 2 * m)
+    values = np.stack([pts, np.stack([x, y], axis=-1)], axis=2).reshape(n, 2 * m, 2)
+    pos = np.cumsum(flags, axis=1) - 1
+    count = pos[:, -1] + 1 if m else np.zeros(n, dtype=int)
+    out = np.zeros((n, max(int(count.max(initial=0)), 1), 2))
+    r, c = np.nonzero(flags)
+    out[r, pos[r, c]] = values[r, c]
+    return out, count
 
 
 def _window_psis(geoms: list[PairGeometry]) -> np.ndarray:
