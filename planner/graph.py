@@ -425,6 +425,9 @@ def _region_for(node: Node, a: float, b: float, closed: bool):
         ca, cb = r.chord(a), r.chord(b)
         if ca is None or cb is None:
             continue
+        if len(node.regions) == 1:  # no other to compare with
+            best = (r, ca, cb)
+            break
         s = min(float(np.linalg.norm(ca[1] - ca[0])), float(np.linalg.norm(cb[1] - cb[0])))
         if s > score:
             best, score = (r, ca, cb), s
