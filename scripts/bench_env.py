@@ -4,7 +4,7 @@
 
 * env.step against raw ``mujoco.mj_step(model, data, nstep=frame_skip)`` on the same model and
   data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
-  in MuJoCo);
+  in MuJoCo), and env.step with mj_step replaced by a no-op (the Python around MuJoCo);
 * the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0), and where a
   RotateRandom-v0 reset's time goes (plan attempts, margins, trajectory, model, polygon draws);
 * the reset of each id (mean over ``--episodes`` seeds, best of ``--repeats`` new envs with
@@ -62,6 +62,44 @@ def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
     }
 
 
+def python_overhead(repeats: int, chunk: int = 10) -> dict:
+    """env.step of gym.make's Rotate-v0 with ``mujoco.mj_step`` replaced by a no-op (restored
+    afterwards): the Python around MuJoCo's step, best of ``40 * repeats`` chunks of ``chunk``
+    steps, each from a reset (with the physics frozen no finger touches, and the episode ends
+    after 0.25 s), and the cost of the ``command_substeps`` calls of mj_step against one call
+    of ``nstep=frame_skip``."""
+    import gymnasium as gym
+    import mujoco
+
+    env = gym.make("StableSupport/Rotate-v0")
+    env.reset(seed=SEED)
+    u = env.unwrapped
+    action = np.zeros(env.action_space.shape)
+    m, d, fs, pieces = u.model, u.data, u.config.frame_skip, u.config.command_substeps
+    step = mujoco.mj_step
+
+    def no_op(model, data, nstep=1):
+        return None
+
+    best = math.inf
+    mujoco.mj_step = no_op
+    try:
+        for _ in range(40 * repeats):
+            env.reset(seed=SEED)
+            t0 = time.perf_counter()
+            for _ in range(chunk):
+                env.step(action)
+                if u._needs_reset:
+                    break
+            else:
+                best = min(best, (time.perf_counter() - t0) / chunk)
+    finally:
+        mujoco.mj_step = step
+    one = best_time(lambda: step(m, d, fs), 40 * repeats)
+    split = best_time(lambda: [step(m, d, max(1, fs // pieces)) for _ in range(pieces)], 40 * repeats)
+    return {"python_us": 1e6 * best, "pieces_us": 1e6 * (split - one), "command_substeps": pieces}
+
+
 def policy_and_reset(steps: int, repeats: int) -> dict:
     import gymnasium as gym
     from stable_support.envs import ScriptedPlanPolicy
@@ -97,17 +135,17 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
     step_us = env_step_us(repeats)
     out = {"env_step_us": step_us}
     for env_id in ("Rotate", "RotateRandom", "RotateGoal"):
-        best = math.inf
+        best = [math.inf] * episodes
         for _ in range(repeats):  # each time a new env, the planning caches cleared
             clear_planning_caches()
             env = gym.make(f"StableSupport/{env_id}-v0")
             env.reset(seed=SEED)
-            t0 = time.perf_counter()
-            for seed in range(SEED + 1, SEED + 1 + episodes):
+            for j, seed in enumerate(range(SEED + 1, SEED + 1 + episodes)):
+                t0 = time.perf_counter()
                 env.reset(seed=seed)
-            best = min(best, (time.perf_counter() - t0) / episodes)
+                best[j] = min(best[j], time.perf_counter() - t0)  # each seed's best pass
             env.close()
-        out[f"{env_id}_reset_ms"] = 1e3 * best
+        out[f"{env_id}_reset_ms"] = 1e3 * float(np.mean(best))
     for env_id in ("Rotate", "RotateRandom"):
         env = gym.make(f"StableSupport/{env_id}-v0", render_mode="rgb_array")
         env.reset(seed=SEED)
@@ -273,9 +311,18 @@ def markdown(r: dict, argv) -> str:
             f"| {row['frame_skip']} | {row['env_step_us']:.1f} | {row['raw_us']:.1f} | **{row['ratio']:.2f}** | {row['env_steps_per_s']:.0f} |"
         )
     p = r["policy"]
+    o = r.get("python")
+    overhead = (
+        f" With MuJoCo's step replaced by a no-op, env.step (gym.make's, wrappers included) "
+        f"takes **{o['python_us']:.1f} us**: the Python around MuJoCo; its "
+        f"{o['command_substeps']} command pieces cost {o['pieces_us']:.1f} us of mj_step calls "
+        "beyond one call of nstep=frame_skip."
+        if o
+        else ""
+    )
     lines += [
         "",
-        f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step. "
+        f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
         f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; reset: {p['reset_ms']:.2f} ms (Rotate-v0, plan cached), "
         f"{p['random_reset_ms']:.1f} ms (RotateRandom-v0: new polygon, plan and model).",
         "",
@@ -286,7 +333,8 @@ def markdown(r: dict, argv) -> str:
         lines += [
             f"Resets and first frames, in ms and in env steps (one Rotate-v0 env.step took "
             f"{f['env_step_us']:.0f} us in the same run; resets are means over the episodes' "
-            "seeds, best of the repeats, each with a new env and cleared planning caches; "
+            "seeds of each seed's best of the repeats, each repeat a new env with cleared "
+            "planning caches; "
             "frames medians at 640x480):",
             "",
             "| operation | ms | env steps |",
@@ -405,13 +453,15 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("steps", "repeats", "frames", "episodes"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
-    tasks = ["step", "policy", "breakdown", "vector"]
+    tasks = ["step", "python", "policy", "breakdown", "vector"]
     tasks += [] if args.skip_render else ["first", "render"]
     result: dict = {}
     for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
         if task == "step":
             result["steps"] = [step_ratio(args.steps, args.repeats, fs) for fs in args.frame_skips]
             result["step"] = result["steps"][0]
+        elif task == "python":
+            result["python"] = python_overhead(args.repeats)
         elif task == "policy":
             result["policy"] = policy_and_reset(args.steps, args.repeats)
         elif task == "breakdown":

@@ -90,6 +90,9 @@ def test_bench_env_tiny(tmp_path):
     }
     assert all(v["ms"] > 0 and v["calls"] >= 1 for v in b["parts"].values())
     assert sum(v["ms"] for v in b["parts"].values()) < b["reset_ms"]
+    # The Python around MuJoCo's step: a fraction of the step.
+    p = data["python"]
+    assert 0 < p["python_us"] < s["env_step_us"] and p["command_substeps"] == 5
 
 
 def test_bench_success_tiny(tmp_path):
