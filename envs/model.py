@@ -329,11 +329,19 @@ _SCENE_ONLY_SIZES = ("nbuffer", "nnames", "nnames_map", "ntex", "ntexdata", "npa
 """Model sizes that the textures change (``update_model`` compares all the others)."""
 
 
+_POLYGON_PARTS = ("mesh_", "geom_", "body_", "dof_", "bvh_", "cam_", "light_", "actuator_")
+"""The model structures a new polygon (of the same vertex count and settings) can change: the
+mesh, the object's geom and body, and what the compiler derives from them (body and dof
+constants, the bounding-volume hierarchy, the camera framing and the cameras' and lights'
+positions relative to the centres of mass; the actuators' constants for safety). The rest
+(materials, joints, sites, sensors, equalities, options, the mass-matrix layout) follows from
+the settings alone; ``tests/test_model.py`` checks every array against a fresh compile."""
+
+
 @functools.cache
 def _polygon_fields() -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """The ``MjModel`` array fields ``update_model`` copies (every one but the textures', the
-    materials' texture ids and the names', which a scene without textures lacks and a new
-    polygon does not change) and the size fields it compares."""
+    """The ``MjModel`` array fields ``update_model`` copies (those of ``_POLYGON_PARTS``) and
+    the size fields it compares (all but the textures' and names')."""
     model = mujoco.MjModel.from_xml_string("<mujoco/>")
     arrays, sizes = [], []
     for name in dir(model):
@@ -341,7 +349,7 @@ def _polygon_fields() -> tuple[tuple[str, ...], tuple[str, ...]]:
             continue
         value = getattr(model, name, None)
         if isinstance(value, np.ndarray):
-            if not name.startswith(("tex_", "name_", "names", "paths")) and name != "mat_texid":
+            if name.startswith(_POLYGON_PARTS):
                 arrays.append(name)
         elif isinstance(value, int) and name.startswith("n") and name not in _SCENE_ONLY_SIZES:
             sizes.append(name)

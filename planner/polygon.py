@@ -66,8 +66,9 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
         )
     if arr.shape[0] < 3:
         raise InvalidPolygonError(f"a polygon needs at least 3 vertices, got {arr.shape[0]}")
-    bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
-    if bad.size:
+    finite = np.isfinite(arr)
+    bad = np.flatnonzero(~finite.all(axis=1)) if not finite.all() else ()
+    if len(bad):
         raise InvalidPolygonError(
             f"vertex {int(bad[0])} is not finite ({arr[bad[0]].tolist()}); "
             "coordinates must be finite numbers (no NaN or inf)"
@@ -80,7 +81,7 @@ def _validate(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lower-left corner of its bounding box), and that origin."""
     arr = raw
     n = len(arr)
-    scale = float(np.ptp(arr, axis=0).max())
+    scale = float((arr.max(axis=0) - arr.min(axis=0)).max())  # np.ptp's value
     reach = float(np.abs(arr).max())
     if reach > 1e100:
         raise InvalidPolygonError(
@@ -104,8 +105,10 @@ def _validate(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     origin = raw.min(axis=0)  # the same for any vertex order
     arr = raw - origin
     dist = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=2)
-    dup_i, dup_j = np.nonzero(np.triu(dist <= _DUPLICATE_TOL * scale, k=1))
-    if dup_i.size:
+    close = dist <= _DUPLICATE_TOL * scale
+    # Only the diagonal (each vertex with itself) is close unless there are duplicates.
+    dup_i, dup_j = np.nonzero(np.triu(close, k=1)) if close.sum() > n else ((), ())
+    if len(dup_i):
         i, j = int(dup_i[0]), int(dup_j[0])
         raise InvalidPolygonError(
             f"vertices {i} and {j} are duplicates ({raw[i].tolist()}); remove one of them"
