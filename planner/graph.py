@@ -167,11 +167,20 @@ class ThreeFingerGraph:
             source, target, kept, self.regions[source].unwrap_psi(psi), focus, overlap
         )
 
+    @cached_property
+    def _targets(self) -> dict[int, list[int]]:
+        """For each region, the regions it hands off to (those its hand-offs name)."""
+        out: dict[int, list[int]] = {}
+        for a, b in self._hand_offs:
+            out.setdefault(a, []).append(b)
+            out.setdefault(b, []).append(a)
+        return out
+
     def transitions_from(self, source: int) -> tuple[Transition, ...]:
         """The arcs leaving region ``source``, by target index."""
         if source not in self._out:
-            arcs = (self._arc(source, t) for t in sorted(self._partners.get(source, ())))
-            self._out[source] = tuple(a for a in arcs if a is not None)
+            targets = sorted(self._targets.get(source, ()))
+            self._out[source] = tuple(self._arc(source, t) for t in targets)
         return self._out[source]
 
     @cached_property

@@ -414,7 +414,8 @@ class Region:
     def unwrap_psi(self, psi: float) -> float:
         """The representative of psi mod 2 pi nearest the middle of ``self.psi``."""
         mid = 0.5 * (self.psi[0] + self.psi[1])
-        return float(mid + wrap_pi(psi - mid))
+        # wrap_pi's arithmetic on Python floats (their % is np.mod's, bit for bit).
+        return mid + ((float(psi) - mid + math.pi) % TWO_PI - math.pi)
 
     def chord(self, psi: float) -> tuple[np.ndarray, np.ndarray] | None:
         """End points (body frame) of the region's intersection with the line of force at psi.

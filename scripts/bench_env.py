@@ -96,7 +96,9 @@ def python_overhead(repeats: int, chunk: int = 10) -> dict:
     finally:
         mujoco.mj_step = step
     one = best_time(lambda: step(m, d, fs), 40 * repeats)
-    split = best_time(lambda: [step(m, d, max(1, fs // pieces)) for _ in range(pieces)], 40 * repeats)
+    split = best_time(
+        lambda: [step(m, d, max(1, fs // pieces)) for _ in range(pieces)], 40 * repeats
+    )
     return {"python_us": 1e6 * best, "pieces_us": 1e6 * (split - one), "command_substeps": pieces}
 
 
