@@ -60,3 +60,13 @@ def next_rows(a: np.ndarray) -> np.ndarray:
 def prev_rows(a: np.ndarray) -> np.ndarray:
     """Each row's predecessor, cyclically: ``np.roll(a, 1, axis=0)``."""
     return np.concatenate((a[-1:], a[:-1]))
+
+
+def stack_last(*arrays: np.ndarray) -> np.ndarray:
+    """``np.stack(arrays, axis=-1)`` of equal-shaped arrays of one dtype, without its overhead
+    on small arrays (the same values: it only moves them)."""
+    first = np.asarray(arrays[0])
+    out = np.empty((*first.shape, len(arrays)), dtype=first.dtype)
+    for j, a in enumerate(arrays):
+        out[..., j] = a
+    return out

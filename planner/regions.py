@@ -35,7 +35,7 @@ import numpy as np
 import shapely
 
 from .checks import check_bool, check_number, check_points
-from .geometry import TWO_PI, gravity_direction, next_rows, wrap_pi
+from .geometry import TWO_PI, gravity_direction, next_rows, stack_last, wrap_pi
 from .intervals import ANGLE_TOL, merge_intervals
 from .polygon import ConvexPolygon
 
@@ -283,7 +283,7 @@ def _pair_geometries(
         return []
     ii = np.array([i for i, _ in pairs])
     kk = np.array([k for _, k in pairs])
-    idx = np.stack([ii, kk], axis=1)  # (P, 2)
+    idx = stack_last(ii, kk)  # (P, 2)
     t, v = poly.tangents, poly.vertices
     starts = np.sum(t * v, axis=1)  # t_j . (start of edge j)
     ends = np.sum(t * next_rows(v), axis=1)  # t_j . (end of edge j)
@@ -293,7 +293,7 @@ def _pair_geometries(
     normals = poly.normals[idx]  # (P, 2, 2)
     distances = poly.distances[idx] + finger_radius
     vertex = np.linalg.solve(normals, -distances[..., None])[..., 0]
-    tangents, extents = t[idx], np.stack([starts, ends], axis=1)[idx]  # (P, 2, 2) copies
+    tangents, extents = t[idx], stack_last(starts, ends)[idx]  # (P, 2, 2) copies
     return [
         PairGeometry(
             edges=(int(i), int(k)),
@@ -529,8 +529,10 @@ def _clip_halfplanes(
         x = pts[..., 0] + u * (q[..., 0] - pts[..., 0])
         y = pts[..., 1] + u * (q[..., 1] - pts[..., 1])
     # Vertex idx where kept, then its edge's crossing where it has one, in vertex order.
-    flags = np.stack([keep, cross], axis=2).reshape(n, 2 * m)
-    values = np.stack([pts, np.stack([x, y], axis=-1)], axis=2).reshape(n, 2 * m, 2)
+    flags = stack_last(keep, cross).reshape(n, 2 * m)
+    values = np.empty((n, m, 2, 2))
+    values[:, :, 0], values[:, :, 1, 0], values[:, :, 1, 1] = pts, x, y
+    values = values.reshape(n, 2 * m, 2)
     pos = np.cumsum(flags, axis=1) - 1
     count = pos[:, -1] + 1 if m else np.zeros(n, dtype=int)
     out = np.zeros((n, max(int(count.max(initial=0)), 1), 2))
@@ -544,7 +546,7 @@ def _window_psis(geoms: list[PairGeometry]) -> np.ndarray:
     psi_lo, span = np.array([(g.psi_lo, g.psi_span) for g in geoms]).T
     w = np.array([g.window for g in geoms])
     lo = psi_lo + w[:, 0]
-    return np.stack([lo, lo + np.minimum(w[:, 1], span - w[:, 0])], axis=1)
+    return stack_last(lo, lo + np.minimum(w[:, 1], span - w[:, 0]))
 
 
 def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
@@ -554,15 +556,15 @@ def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.nda
         return []
     geoms = [geom for geom, _ in items]
     corners = _parallelograms(
-        np.stack([g.tangents for g in geoms]), np.stack([g.extents for g in geoms])
+        np.array([g.tangents for g in geoms]), np.array([g.extents for g in geoms])
     )
     window = _window_psis(geoms)
     side = np.array([float(s) for _, s in items])
     # w(psi) = side * gravity_direction(psi) at the window's ends a and b, element-wise.
     wa0, wa1 = side * -np.sin(window[:, 0]), side * -np.cos(window[:, 0])
     wb0, wb1 = side * -np.sin(window[:, 1]), side * -np.cos(window[:, 1])
-    first = np.stack([-wb1, wb0], axis=1)
-    second = np.stack([wa1, -wa0], axis=1)
+    first = stack_last(-wb1, wb0)
+    second = stack_last(wa1, -wa0)
     pts, counts = _clip_halfplanes(corners, np.full(len(items), 4), first)
     pts, counts = _clip_halfplanes(pts, counts, second)
     return [pts[r, : counts[r]].copy() for r in range(len(items))]
@@ -799,7 +801,7 @@ def _force_windows_all(
     """``force_windows`` of every pair at once (the same 2x2 solve per pair, over a stack)."""
     if max_force_ratio is None or not geoms:
         return [[(0.0, g.psi_span)] for g in geoms]
-    a = np.linalg.solve(np.stack([g.normals for g in geoms]), np.ones((len(geoms), 2, 1)))[..., 0]
+    a = np.linalg.solve(np.array([g.normals for g in geoms]), np.ones((len(geoms), 2, 1)))[..., 0]
     norms = np.hypot(a[:, 0], a[:, 1]).tolist()
     return [
         [(0.0, g.psi_span)]
@@ -1206,7 +1208,7 @@ def _clip_rows(pts: np.ndarray, counts: np.ndarray, clip: np.ndarray, clip_count
     successors = _next_vertices(clip, clip_counts)[0]
     for j in range(int(clip_counts.max(initial=0))):
         p, q = clip[:, j], successors[:, j]
-        normal = np.stack([p[:, 1] - q[:, 1], q[:, 0] - p[:, 0]], axis=1)
+        normal = stack_last(p[:, 1] - q[:, 1], q[:, 0] - p[:, 0])
         offset = normal[:, 0] * p[:, 0] + normal[:, 1] * p[:, 1]
         skip = (j >= clip_counts) | ~normal.any(axis=1)
         normal[skip], offset[skip] = 0.0, -1.0  # 0 >= -1: every point kept, no crossing
@@ -1247,10 +1249,10 @@ def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
     n_rows, k = psis.shape
     geoms = [r.geometry for r in regions]
     window = np.array([g.window_psi for g in geoms])
-    vertex = np.stack([g.virtual_vertex for g in geoms])
+    vertex = np.array([g.virtual_vertex for g in geoms])
     every = {
-        "tangents": np.stack([g.tangents for g in geoms]),
-        "extents": np.stack([g.extents for g in geoms]),
+        "tangents": np.array([g.tangents for g in geoms]),
+        "extents": np.array([g.extents for g in geoms]),
         "vertex": vertex,
         "lo": window[:, 0],
         "hi": window[:, 1],
@@ -1265,7 +1267,7 @@ def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
     }
     lo, hi, valid = _rows_chords(g, flat, bool(regions) and regions[0].closed)
     side = g["side"][:, None]
-    w = side * np.stack([-np.sin(flat), -np.cos(flat)], axis=-1)
+    w = side * stack_last(-np.sin(flat), -np.cos(flat))
     with np.errstate(invalid="ignore"):
         foci = (1.0 - 0.5) * (lo[:, None] * w) + 0.5 * (hi[:, None] * w)
     lines = [r._edge_lines for r in regions]
@@ -1316,12 +1318,12 @@ def _stack_geometry(regions: list[Region]) -> dict:
     disks (``centre``, ``radius``) and psi midpoints (``mid``)."""
     geoms = [r.geometry for r in regions]
     window = np.array([g.window_psi for g in geoms])
-    vertex = np.stack([g.virtual_vertex for g in geoms])
+    vertex = np.array([g.virtual_vertex for g in geoms])
     base, count = _padded([r.base for r in regions])
     return {
-        "tangents": np.stack([g.tangents for g in geoms]),
-        "extents": np.stack([g.extents for g in geoms]),
-        "normals": np.stack([g.normals for g in geoms]),
+        "tangents": np.array([g.tangents for g in geoms]),
+        "extents": np.array([g.extents for g in geoms]),
+        "normals": np.array([g.normals for g in geoms]),
         "vertex": vertex,
         "psi_lo": np.array([g.psi_lo for g in geoms]),
         "lo": window[:, 0],
@@ -1423,7 +1425,7 @@ def _rows_intersection_corners(ga: dict, gb: dict) -> tuple[np.ndarray, np.ndarr
             masks.append(ok & in_disk(x, 1 - k))
     # The circles' second common point (both pass through the centre of mass).
     dc = circ[0] - circ[1]
-    u = np.stack([-dc[:, 1], dc[:, 0]], axis=1)
+    u = stack_last(-dc[:, 1], dc[:, 0])
     uu = u[:, 0] ** 2 + u[:, 1] ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         t = 2.0 * (circ[0][:, 0] * u[:, 0] + circ[0][:, 1] * u[:, 1]) / uu

@@ -61,32 +61,42 @@ def cold(fn):
 
 
 def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:
+    """Every row's timings, each the best of ``repeats`` passes over the whole table: a pass
+    times every operation of every row once, so that a slow spell of the machine (a shared
+    one drifts by tens of percent within minutes) spoils one sample of many rows rather than
+    every sample of a few."""
     step_us = env_step_us(repeats)
-    families = {}
+    tasks, families = [], {}
     for family in FAMILIES:
         rng = np.random.default_rng(seed)
         rows = []
-        for n in tqdm(sizes, desc=f"{family} sizes", file=sys.stderr):
+        for n in sizes:
             poly = family_polygon(family, n, rng)
-            regions = permissible_regions(poly)
             row = {
                 "n": poly.n,
                 "pairs": len(poly.independent_pairs()),
-                "regions": len(regions),
-                "regions_ms": 1e3 * best_time(cold(lambda p=poly: permissible_regions(p)), repeats),
-                "four_finger_ms": 1e3
-                * best_time(
-                    cold(lambda p=poly: plan_or_none(p, 2 * np.pi, "four_finger")), repeats
-                ),
+                "regions": len(permissible_regions(poly)),
+                "regions_ms": np.inf,
+                "four_finger_ms": np.inf,
             }
             plan = plan_or_none(poly, 2 * np.pi, "four_finger")
             row["four_finger_hand_offs"] = None if plan is None else plan.n_hand_offs
+            tasks += [
+                (row, "regions_ms", lambda p=poly: permissible_regions(p)),
+                (row, "four_finger_ms", lambda p=poly: plan_or_none(p, 2 * np.pi, "four_finger")),
+            ]
             if n <= three_finger_max:
-                row["three_finger_ms"] = 1e3 * best_time(
-                    cold(lambda p=poly: plan_or_none(p, np.pi, "three_finger")), repeats
+                row["three_finger_ms"] = np.inf
+                tasks.append(
+                    (row, "three_finger_ms", lambda p=poly: plan_or_none(p, np.pi, "three_finger"))
                 )
             rows.append(row)
-        families[family] = {"rows": rows, "exponents": _exponents(rows)}
+        families[family] = {"rows": rows}
+    for _ in tqdm(range(repeats), desc="passes over the table", file=sys.stderr):
+        for row, key, fn in tasks:
+            row[key] = min(row[key], 1e3 * best_time(cold(fn), 1))
+    for fam in families.values():
+        fam["exponents"] = _exponents(fam["rows"])
     return {"env_step_us": step_us, "families": families, "seed": seed, "repeats": repeats}
 
 
@@ -107,7 +117,8 @@ def markdown(result: dict, command: list[str] | None) -> str:
         "Planner: time against vertex count", "bench_planner.py", command, "numpy", "shapely"
     ) + [
         f"Times in ms and, in brackets, in env steps: one `StableSupport/Rotate-v0` env.step "
-        f"took {result['env_step_us']:.0f} us in the same run. Cold: the planning caches "
+        f"took {result['env_step_us']:.0f} us in the same run. Each time is the best of "
+        f"{result['repeats']} passes over the whole table. Cold: the planning caches "
         "(regions, graphs) are cleared before each timing, as for a new polygon.",
         "",
     ]
