@@ -549,7 +549,9 @@ def _window_psis(geoms: list[PairGeometry]) -> np.ndarray:
     return stack_last(lo, lo + np.minimum(w[:, 1], span - w[:, 0]))
 
 
-def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.ndarray]:
+def _contact_cone_polygons(
+    items: list[tuple[PairGeometry, int]], window: np.ndarray | None = None
+) -> list[np.ndarray]:
     """``_contact_cone_polygon(geom, side)`` for every ``(geom, side)`` of ``items`` at once
     (the two half-plane clips done for all of them together), value for value."""
     if not items:
@@ -558,7 +560,7 @@ def _contact_cone_polygons(items: list[tuple[PairGeometry, int]]) -> list[np.nda
     corners = _parallelograms(
         np.array([g.tangents for g in geoms]), np.array([g.extents for g in geoms])
     )
-    window = _window_psis(geoms)
+    window = _window_psis(geoms) if window is None else window
     side = np.array([float(s) for _, s in items])
     # w(psi) = side * gravity_direction(psi) at the window's ends a and b, element-wise.
     wa0, wa1 = side * -np.sin(window[:, 0]), side * -np.cos(window[:, 0])
@@ -921,7 +923,9 @@ def _compute_regions(
         for window in windows:
             geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
             items += [(geom, ABOVE), (geom, BELOW)]
-    found = _regions_at_once(items, _contact_cone_polygons(items), include_boundaries, scale)
+    window = _window_psis([g for g, _ in items]) if items else None  # ``window_psi`` of each
+    bases = _contact_cone_polygons(items, window)
+    found = _regions_at_once(items, bases, include_boundaries, scale, window)
     # A pair that the force bound leaves whole has region_of's regions: cache them for it.
     name, radius, closed = poly.vertices.tobytes(), float(finger_radius), bool(include_boundaries)
     for (geom, side), region in zip(items, found, strict=True):
@@ -933,7 +937,11 @@ def _compute_regions(
 
 
 def _regions_at_once(
-    items: list[tuple[PairGeometry, int]], bases: list[np.ndarray], closed: bool, scale: float
+    items: list[tuple[PairGeometry, int]],
+    bases: list[np.ndarray],
+    closed: bool,
+    scale: float,
+    window: np.ndarray | None = None,
 ) -> list[Region | None]:
     """``_region`` of every ``(geom, side)`` (None where there is none), with its base polygon, the corners and their
     orientations computed for all at once, value for value (``np.vecdot`` is the 2-vector
@@ -981,7 +989,8 @@ def _regions_at_once(
         psis = psi_lo + wrap_pi(psi - psi_lo) - psi_lo
         lows = np.where(mask, psis, np.inf).min(axis=1).tolist()
         highs = np.where(mask, psis, -np.inf).max(axis=1).tolist()
-        window = (_window_psis([geoms[j] for j in keep.tolist()]) - psi_lo).tolist()
+        window = _window_psis([geoms[j] for j in keep.tolist()]) if window is None else window[keep]
+        window = (window - psi_lo).tolist()
         for r in np.flatnonzero(mask.any(axis=1)).tolist():
             j = int(keep[r])
             out[j] = _region_from_extent(
