@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,9 +37,9 @@ _PSI_STEP = math.radians(0.5)  # resolution of the rotation's time law
 _TABLE_TRAVEL = 5e-4  # most contact travel (m) in one step of that table
 
 
-@dataclass(frozen=True)
-class _Leg:
-    """One piece of a finger's motion over ``[t0, t1]``.
+class _Leg(NamedTuple):
+    """One piece of a finger's motion over ``[t0, t1]`` (immutable; a named tuple, since a
+    trajectory makes dozens).
 
     kinds: ``"line"`` (p0 -> p1 at constant speed), ``"arc"`` (around ``centre`` from angle a0
     to a1 at radius ``radius``) or ``"contact"`` (on edge ``edge`` of segment ``segment`` while the
