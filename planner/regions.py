@@ -1279,10 +1279,15 @@ def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
     w = side * stack_last(-np.sin(flat), -np.cos(flat))
     with np.errstate(invalid="ignore"):
         foci = (1.0 - 0.5) * (lo[:, None] * w) + 0.5 * (hi[:, None] * w)
-    lines = [r._edge_lines for r in regions]
-    points, count = _padded([p for p, _ in lines])
-    inward, _ = _padded([n for _, n in lines])
-    real = np.arange(points.shape[1])[None, :] < count[:, None]
+    # Each region's ``_edge_lines``, for all at once: its base's edges of non-zero length as
+    # points and inward unit normals, element-wise as there (the minimum below ignores order).
+    points, count = _padded([r.base for r in regions])
+    edge = _next_vertices(points, count)[0] - points
+    length = np.hypot(edge[..., 0], edge[..., 1])
+    real = (np.arange(points.shape[1])[None, :] < count[:, None]) & (length > 0.0)
+    inward = np.empty_like(edge)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inward[..., 0], inward[..., 1] = -edge[..., 1] / length, edge[..., 0] / length
     p = foci.reshape(n_rows, k, 2)
     with np.errstate(invalid="ignore"):
         d = (p[:, :, None, 0] - points[:, None, :, 0]) * inward[:, None, :, 0] + (
@@ -1296,7 +1301,9 @@ def margins_at(regions: list[Region], psis: np.ndarray) -> np.ndarray:
             - every["radius"][:, None]
         )
     below = every["side"][:, None] > 0
-    disk = below | np.array([_above_needs_cut(r.geometry) for r in regions])[:, None]
+    normals = np.array([g.normals for g in geoms])  # _above_needs_cut of each, at once
+    cut = (np.vecdot(vertex, normals[:, 0]) > 0.0) | (np.vecdot(vertex, normals[:, 1]) > 0.0)
+    disk = below | cut[:, None]
     d = np.where(disk, np.minimum(d, np.where(below, -off, off)), d)
     return np.where(valid.reshape(n_rows, k), np.maximum(d, 0.0), 0.0)
 
