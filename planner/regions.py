@@ -156,7 +156,7 @@ class PairGeometry:
         """Whether psi (any representative mod 2 pi) is in the usable range: the equilibrium
         range of eq. 13, narrowed to ``window``."""
         lo, hi = self.window_psi
-        d = float(np.mod(psi - lo, TWO_PI))
+        d = float(psi - lo) % TWO_PI  # np.mod's arithmetic, bit for bit
         if d > math.pi + (hi - lo) / 2:
             d -= TWO_PI
         if closed:
@@ -170,14 +170,23 @@ class PairGeometry:
         ``r = side * rho`` in eq. 12. None when the line of force misses the region. ``closed``
         admits the equilibrium-range end points (the unstable boundaries, paper sec. 5).
         """
+        found = self._chord(psi, side, closed)
+        return None if found is None else found[:2]
+
+    @cached_property
+    def _extent_pairs(self) -> list[list[float]]:
+        return self.extents.tolist()
+
+    def _chord(self, psi: float, side: int, closed: bool):
+        """``chord`` and the direction ``w = side * g_hat(psi)`` it was measured along."""
         if not self.in_psi_range(psi, closed=closed):
             return None
         g = gravity_direction(psi)
         w = side * g
         lo, hi = 0.0, math.inf
-        for j in range(2):
-            tau = float(self.tangents[j] @ w)
-            a, b = self.extents[j]
+        # Both tangents' t_j . w at once: np.vecdot is, bit for bit, each row's @.
+        taus = np.vecdot(self.tangents, w).tolist()
+        for (a, b), tau in zip(self._extent_pairs, taus, strict=True):
             if abs(tau) < 1e-15:
                 if not a < 0.0 < b:
                     return None
@@ -193,7 +202,7 @@ class PairGeometry:
             lo = max(lo, -q)
         if not lo < hi:
             return None
-        return lo, hi
+        return lo, hi, w
 
     def chords(
         self, psis: np.ndarray, side: int, closed: bool = False
@@ -422,11 +431,11 @@ class Region:
 
         The paper's implementation (sec. 5) picks the midpoint of this chord as the focus.
         """
-        ch = self.geometry.chord(psi, self.side, closed=self.closed)
+        ch = self.geometry._chord(psi, self.side, self.closed)
         if ch is None:
             return None
-        w = self.side * gravity_direction(psi)
-        return ch[0] * w, ch[1] * w
+        lo, hi, w = ch
+        return lo * w, hi * w
 
     def focus_at(self, psi: float, fraction: float = 0.5) -> np.ndarray | None:
         """The focus a ``fraction`` of the way along the chord at psi (0.5: its midpoint)."""
