@@ -135,7 +135,7 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
     from stable_support.planner import clear_planning_caches
 
     step_us = env_step_us(repeats)
-    out = {"env_step_us": step_us}
+    out = {}
     for env_id in ("Rotate", "RotateRandom", "RotateGoal"):
         best = [math.inf] * episodes
         for _ in range(repeats):  # each time a new env, the planning caches cleared
@@ -148,6 +148,8 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
                 best[j] = min(best[j], time.perf_counter() - t0)  # each seed's best pass
             env.close()
         out[f"{env_id}_reset_ms"] = 1e3 * float(np.mean(best))
+        step_us = min(step_us, env_step_us(repeats))  # the unit: best of samples around each
+    out["env_step_us"] = step_us
     for env_id in ("Rotate", "RotateRandom"):
         env = gym.make(f"StableSupport/{env_id}-v0", render_mode="rgb_array")
         env.reset(seed=SEED)

@@ -64,7 +64,8 @@ def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dic
     """Every row's timings, each the best of ``repeats`` passes over the whole table: a pass
     times every operation of every row once, so that a slow spell of the machine (a shared
     one drifts by tens of percent within minutes) spoils one sample of many rows rather than
-    every sample of a few."""
+    every sample of a few. The env.step unit is likewise the best of samples taken before
+    and after every pass."""
     step_us = env_step_us(repeats)
     tasks, families = [], {}
     for family in FAMILIES:
@@ -95,6 +96,7 @@ def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dic
     for _ in tqdm(range(repeats), desc="passes over the table", file=sys.stderr):
         for row, key, fn in tasks:
             row[key] = min(row[key], 1e3 * best_time(cold(fn), 1))
+        step_us = min(step_us, env_step_us(1))  # the unit, best of a sample in every pass
     for fam in families.values():
         fam["exponents"] = _exponents(fam["rows"])
     return {"env_step_us": step_us, "families": families, "seed": seed, "repeats": repeats}
