@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,7 @@ except ImportError:  # a version without the planning caches: every call is cold
 
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import best_time, env_step_us, finish, header  # noqa: E402
+from _common import env_step_us, finish, header  # noqa: E402
 from tqdm import tqdm
 
 FAMILIES = {"ellipse": (0.3, 0.055, 0.045), "near-regular": (0.1, 0.05, 0.05)}
@@ -50,21 +51,11 @@ def plan_or_none(poly: ConvexPolygon, rotation: float, strategy: str):
         return None
 
 
-def cold(fn):
-    """``fn`` run with the region cache cleared first (the time of a new polygon)."""
-
-    def run():
-        clear_planning_caches()
-        return fn()
-
-    return run
-
-
 def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dict:
     """Every row's timings, each the best of ``repeats`` passes over the whole table: a pass
-    times every operation of every row once, so that a slow spell of the machine (a shared
-    one drifts by tens of percent within minutes) spoils one sample of many rows rather than
-    every sample of a few. The env.step unit is likewise the best of samples taken before
+    times every operation of every row once, in a shuffled order, so that a slow spell of the
+    machine (a shared one drifts by tens of percent within minutes) spoils one sample of many
+    rows rather than every sample of a few. The env.step unit is likewise the best of samples taken before
     and after every pass."""
     step_us = env_step_us(repeats)
     tasks, families = [], {}
@@ -93,9 +84,18 @@ def run(sizes: list[int], repeats: int, seed: int, three_finger_max: int) -> dic
                 )
             rows.append(row)
         families[family] = {"rows": rows}
+    order = np.random.default_rng(seed)
     for _ in tqdm(range(repeats), desc="passes over the table", file=sys.stderr):
-        for row, key, fn in tasks:
-            row[key] = min(row[key], 1e3 * best_time(cold(fn), 1))
+        # Each pass in another order, so that no timing always follows the same operation
+        # (the first after the env.step sample, say, which leaves the CPU caches cold).
+        for k in order.permutation(len(tasks)).tolist():
+            row, key, fn = tasks[k]
+            # Cold, the caches cleared outside the timing (dropping the larger polygons'
+            # regions takes a while).
+            clear_planning_caches()
+            t0 = time.perf_counter()
+            fn()
+            row[key] = min(row[key], 1e3 * (time.perf_counter() - t0))
         step_us = min(step_us, env_step_us(1))  # the unit, best of a sample in every pass
     for fam in families.values():
         fam["exponents"] = _exponents(fam["rows"])
