@@ -95,10 +95,10 @@ def python_overhead(repeats: int, chunk: int = 10) -> dict:
                 best = min(best, (time.perf_counter() - t0) / chunk)
     finally:
         mujoco.mj_step = step
-    one = best_time(lambda: step(m, d, fs), 40 * repeats)
-    split = best_time(
-        lambda: [step(m, d, max(1, fs // pieces)) for _ in range(pieces)], 40 * repeats
-    )
+    one = split = math.inf
+    for _ in range(40 * repeats):  # interleaved, so that both see the same machine state
+        one = min(one, best_time(lambda: step(m, d, fs), 1))
+        split = min(split, best_time(lambda: [step(m, d, fs // pieces) for _ in range(pieces)], 1))
     return {"python_us": 1e6 * best, "pieces_us": 1e6 * (split - one), "command_substeps": pieces}
 
 
