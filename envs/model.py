@@ -366,7 +366,7 @@ into each new polygon's by ``_set_polygon`` and compiled again."""
 
 
 def _geometry_spec(poly: ConvexPolygon, n_fingers, finger_radius, kwargs) -> mujoco.MjSpec:
-    key = (poly.n, n_fingers, finger_radius, tuple(sorted(kwargs.items())))
+    key = (poly.n, n_fingers, finger_radius, repr(sorted(kwargs.items())))  # lists too
     spec = _GEOMETRY_SPECS.get(key)
     if spec is None:
         kwargs = {**kwargs, "textures": "none"}
@@ -392,7 +392,8 @@ def update_model(
     would compile, value for value, without compiling the scene's textures again nor making a
     new ``MjData`` (``tests/test_model.py`` compares every array with a fresh compile). Only
     the geometry is compiled (a scene without textures, its spec kept per vertex count and
-    settings with the polygon's parts replaced) and its non-empty arrays copied over. False,
+    settings with the polygon's parts replaced) and the arrays of the structures a polygon can
+    change (``_POLYGON_PARTS``) copied over. False,
     with ``model`` untouched, where the sizes differ (another vertex count, or a hull MuJoCo
     triangulates differently): then build a new model. Reset the data (``mj_resetData``,
     ``mj_setConst``) after it. ``views``: an empty dict the caller keeps with ``model``, in

@@ -213,21 +213,12 @@ def _to_world(body: np.ndarray, cos, sin, com: np.ndarray) -> np.ndarray:
     return world
 
 
-def _contacts_along(
-    poly, seg: Segment, fractions: np.ndarray, com: np.ndarray, radius: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """World tip centres (m, 2, 2) on the segment's two edges and the orientations (m,) at path
-    fractions ``fractions`` (m,): eq. 12's psi and eq. 17's contacts for every fraction at once
-    (the element-wise arithmetic of ``Segment.psi_at_fraction`` and ``contact_points``)."""
-    s = np.asarray(fractions, dtype=float)
-    return _contacts_rows(poly, (seg,), np.zeros(len(s), dtype=int), s, com, radius)
-
-
 def _contacts_rows(
     poly, segs, rows: np.ndarray, s: np.ndarray, com: np.ndarray, radius: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``_contacts_along`` of many segments at once: row r at path fraction ``s[r]`` of segment
-    ``segs[rows[r]]``, each row's arithmetic its own segment's."""
+    """World tip centres (m, 2, 2) and orientations (m,): row r at path fraction ``s[r]`` of
+    segment ``segs[rows[r]]``, eq. 12's psi and eq. 17's contacts with the element-wise
+    arithmetic of ``Segment.psi_at_fraction`` and ``contact_points``, every row at once."""
     c0 = np.array([seg.focus_start for seg in segs], dtype=float)[rows]
     c1 = np.array([seg.focus_end for seg in segs], dtype=float)[rows]
     psi0, turn, side = np.array([(seg.psi_start, seg.rotation, -seg.side) for seg in segs]).T

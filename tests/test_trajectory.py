@@ -125,20 +125,21 @@ def test_random_trajectories(poly, start, rotation, ccw, strategy):
 
 
 @pytest.mark.parametrize("turns", [0, 3, 1000])
-def test_contacts_along_is_the_scalar_maths_bit_for_bit(turns):
+def test_contacts_of_many_fractions_are_the_scalar_maths_bit_for_bit(turns):
     """The trajectory's table takes eq. 12's orientation and eq. 17's contacts for all path
     fractions at once; each is, bit for bit, ``Segment.psi_at_fraction`` and
     ``contact_points`` of that fraction alone, also for a start many turns away (where the
     remainder falls back to ``math.remainder``)."""
     from stable_support.planner import contact_points
-    from stable_support.planner.trajectory import _contacts_along
+    from stable_support.planner.trajectory import _contacts_rows
 
     start = -45 * DEG + turns * 2 * math.pi
     plan = plan_rotation(FIG12, start, start + 250 * DEG, finger_radius=0.003)
     com = np.array([0.01, 0.3])
     fractions = np.linspace(0.0, 1.0, 97)
     for seg in plan.segments:
-        world, psis = _contacts_along(FIG12, seg, fractions, com, 0.003)
+        rows = np.zeros(len(fractions), dtype=int)
+        world, psis = _contacts_rows(FIG12, (seg,), rows, fractions, com, 0.003)
         for s, got_psi, got in zip(fractions, psis, world, strict=True):
             psi = seg.psi_at_fraction(float(s))
             assert got_psi == psi
