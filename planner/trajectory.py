@@ -249,6 +249,14 @@ def _contacts_rows(
 _Table = tuple  # (fractions (k,), step durations (k - 1,), contacts at the end (2, 2))
 
 
+def _within(ends: np.ndarray) -> np.ndarray:
+    """Of the steps between consecutive rows of tables stacked end to end (``ends``: one past
+    each table's last row), those within a table."""
+    inner = np.ones(int(ends[-1]) - 1, dtype=bool)
+    inner[ends[:-1] - 1] = False
+    return inner
+
+
 def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
     """Every segment's rotation table (see ``_Builder.rotation``), all computed together: the
     contacts of all segments' fractions in one pass, then of all the refined ones in another.
@@ -262,8 +270,7 @@ def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
     rows = np.repeat(np.arange(len(segs)), sizes)
     fractions = np.concatenate(fr)
     pts, psis = _contacts_rows(poly, segs, rows, fractions, com, radius)
-    inner = np.ones(len(fractions) - 1, dtype=bool)  # steps within a segment
-    inner[ends[:-1] - 1] = False
+    inner = _within(ends)
     chord = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)[inner]
     turn = np.abs(np.diff(psis))[inner]
     sub = np.maximum(np.ceil(np.maximum(chord / _TABLE_TRAVEL, turn / _PSI_STEP)), 1).astype(int)
@@ -285,10 +292,8 @@ def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
         all_pts[old], all_pts[~old] = pts, new_pts
         all_psis[old], all_psis[~old] = psis, new_psis
         pts, psis = all_pts, all_psis
-        sizes = per_segment + 1
-        ends = np.cumsum(sizes)
-        inner = np.ones(len(fractions) - 1, dtype=bool)
-        inner[ends[:-1] - 1] = False
+        ends = np.cumsum(per_segment + 1)
+        inner = _within(ends)
     dmove = np.linalg.norm(np.diff(pts, axis=0), axis=2).max(axis=1)
     dt = np.maximum(np.abs(np.diff(psis)) / omega, dmove / (0.98 * vmax))[inner]
     out, lo = [], 0
