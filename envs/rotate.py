@@ -171,9 +171,8 @@ class StableSupportRotateEnv(gym.Env):
         self._renderer = None
         self._build_physics()
         self._dt = self.physics.timestep * config.frame_skip
-        self.task.time_limit = (
-            config.time_limit if config.time_limit is not None else MAX_EPISODE_STEPS * self.dt
-        )
+        limit = config.time_limit
+        self.task.time_limit = limit if limit is not None else MAX_EPISODE_STEPS * self.dt
         _check_camera(config, self.physics.model)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
         n = config.n_fingers
@@ -182,6 +181,8 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self.observation_space = self.layout.space()
         self._step_length = config.max_finger_speed * self.dt
+        self._action_shape, self._delta = self.action_space.shape, np.empty(2 * n)  # step's
+        self._reach = (np.tile(WORKSPACE[0], n), np.tile(WORKSPACE[1], n))  # flat (x, z) pairs
         self._noise = ExecutionNoise(config.domain_randomization, n, self.dt)
         self.elapsed = 0.0
         self.randomization: dict = {}
@@ -264,8 +265,7 @@ class StableSupportRotateEnv(gym.Env):
         self.physics.place_tips(self._landed)
         self.physics.forward()
         self.physics.take_faults()
-        self.elapsed = 0.0
-        self._needs_reset = ""
+        self.elapsed, self._needs_reset = 0.0, ""
         return self._observe(), self._info()
 
     def _landing(self) -> np.ndarray:
@@ -276,11 +276,11 @@ class StableSupportRotateEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise gym.error.ResetNeeded(self._needs_reset)
-        a = _checked_action(action, self.action_space.shape)
-        cmd = self._command
-        cmd += a.reshape(-1, 2) * self._step_length
-        np.maximum(cmd, WORKSPACE[0], out=cmd)
-        np.minimum(cmd, WORKSPACE[1], out=cmd)
+        a = _checked_action(action, self._action_shape)
+        # command += action * step length, within the workspace (on its flat view: fewer calls)
+        cmd, delta, (lo, hi) = self._command.reshape(-1), self._delta, self._reach
+        np.add(cmd, np.multiply(a, self._step_length, out=delta), out=cmd)
+        np.minimum(np.maximum(cmd, lo, out=cmd), hi, out=cmd)
         if self._noise.active:
             self._noise.advance(self.np_random)
         start, end = self._landed, self._landing()
@@ -357,17 +357,21 @@ def _step_info(ev: StepEvaluation | None, angle_error: float, elapsed: float) ->
     if ev is None:
         ev = _NO_EVALUATION
     # numpy scalars, not Python ones: array-based clients (TorchRL's info reader) need a dtype.
+    yes, no, f64 = _TRUE, _FALSE, _F64
     info = {
-        "is_success": np.True_ if ev.success else np.False_,
-        "dropped": np.True_ if ev.dropped else np.False_,
-        "physics_warning": np.True_ if ev.physics_warning else np.False_,
-        "angle_error": np.float64(angle_error),
-        "time": np.float64(elapsed),
+        "is_success": yes if ev.success else no,
+        "dropped": yes if ev.dropped else no,
+        "physics_warning": yes if ev.physics_warning else no,
+        "angle_error": f64(angle_error),
+        "time": f64(elapsed),
         "termination": termination_of(ev.termination),
     }
     for k, v in ev.terms.items():
-        info[k] = np.float64(v)
+        info[k] = f64(v)
     return info
+
+
+_TRUE, _FALSE, _F64 = np.True_, np.False_, np.float64  # read every step
 
 
 _NO_EVALUATION = StepEvaluation(False, False, False, 0.0, {}, "")

@@ -379,7 +379,8 @@ class RotationTask:
             "reward_progress": cfg.progress_weight * (self._prev_abs_error - abs_err),
             "reward_success": cfg.success_bonus if success else 0.0,
             "reward_drop": -cfg.drop_penalty if dropped else 0.0,
-            "reward_effort": -cfg.effort_weight * float(action @ action) / action.size,
+            # ndarray.dot: the bits of ``action @ action``, with less dispatch.
+            "reward_effort": -cfg.effort_weight * float(action.dot(action)) / action.size,
         }
         if cfg.reward_type == "dense":
             # Shaping for learning from scratch: pay for every step the body is held, and charge
