@@ -4,9 +4,11 @@
 
 * env.step against raw ``mujoco.mj_step(model, data, nstep=frame_skip)`` on the same model and
   data, interleaved, best of ``--repeats`` (the ratio raw / env is the share of the step spent
-  in MuJoCo), and env.step with mj_step replaced by a no-op (the Python around MuJoCo);
+  in MuJoCo), and env.step with mj_step replaced by a no-op (the Python around MuJoCo) with
+  the share of each of its parts (each replaced by a stand-in in turn);
 * the scripted policy's cost per step, reset cost (Rotate-v0, RotateRandom-v0), and where a
-  RotateRandom-v0 reset's time goes (plan attempts, margins, trajectory, model, polygon draws);
+  RotateRandom-v0 reset's time goes (plan attempts, margins, trajectory, model, polygon draws;
+  MuJoCo's compile within the model, against the compile of an empty spec);
 * the reset of each id (mean over ``--episodes`` seeds, best of ``--repeats`` new envs with
   the planning caches cleared) and the first frame after a reset against a steady one, in ms
   and in units of one Rotate-v0 env.step measured in the same run;
@@ -66,8 +68,8 @@ def python_overhead(repeats: int, chunk: int = 10) -> dict:
     """env.step of gym.make's Rotate-v0 with ``mujoco.mj_step`` replaced by a no-op (restored
     afterwards): the Python around MuJoCo's step, best of ``40 * repeats`` chunks of ``chunk``
     steps, each from a reset (with the physics frozen no finger touches, and the episode ends
-    after 0.25 s), and the cost of the ``command_substeps`` calls of mj_step against one call
-    of ``nstep=frame_skip``."""
+    after 0.25 s); where that time goes (``_step_parts``); and the cost of the
+    ``command_substeps`` calls of mj_step against one call of ``nstep=frame_skip``."""
     import gymnasium as gym
     import mujoco
 
@@ -81,25 +83,73 @@ def python_overhead(repeats: int, chunk: int = 10) -> dict:
     def no_op(model, data, nstep=1):
         return None
 
-    best = math.inf
+    def chunk_time() -> float:
+        """Per step, a chunk of steps from a reset (inf if the episode ended in it)."""
+        env.reset(seed=SEED)
+        t0 = time.perf_counter()
+        for _ in range(chunk):
+            env.step(action)
+            if u._needs_reset:
+                return math.inf
+        return (time.perf_counter() - t0) / chunk
+
     mujoco.mj_step = no_op
     try:
-        for _ in range(40 * repeats):
-            env.reset(seed=SEED)
-            t0 = time.perf_counter()
-            for _ in range(chunk):
-                env.step(action)
-                if u._needs_reset:
-                    break
-            else:
-                best = min(best, (time.perf_counter() - t0) / chunk)
+        best = min(chunk_time() for _ in range(40 * repeats))
+        parts = _step_parts(env, action, chunk_time, 8 * repeats)
     finally:
         mujoco.mj_step = step
     one = split = math.inf
     for _ in range(40 * repeats):  # interleaved, so that both see the same machine state
         one = min(one, best_time(lambda: step(m, d, fs), 1))
         split = min(split, best_time(lambda: [step(m, d, fs // pieces) for _ in range(pieces)], 1))
-    return {"python_us": 1e6 * best, "pieces_us": 1e6 * (split - one), "command_substeps": pieces}
+    return {
+        "python_us": 1e6 * best,
+        "parts_us": parts,
+        "pieces_us": 1e6 * (split - one),
+        "command_substeps": pieces,
+    }
+
+
+def _step_parts(env, action: np.ndarray, chunk_time, rounds: int) -> dict[str, float]:
+    """Where the Python step's time goes: each part replaced by a stand-in that returns what
+    the part returned once (the physics frozen already), the part's cost (us) the step's time
+    less the step's time with the stand-in, each the best of ``rounds``, interleaved."""
+    from stable_support.envs import rotate
+
+    u = env.unwrapped
+    env.reset(seed=SEED)
+    env.step(action)
+    ev = u.task.evaluate(u.physics, u.dt, (), action)
+    obs, info = u._observe(), u._info(ev)
+    stand_ins = {
+        "command pieces (set points and mj_step calls)": (
+            u.physics,
+            "step_fingers",
+            lambda *args: None,
+        ),
+        "observation": (u, "_observe", lambda: obs),
+        "evaluation and reward terms": (u.task, "evaluate", lambda *args: ev),
+        "info dict": (u, "_info", lambda ev=None: info),
+        "action check": (rotate, "_checked_action", lambda a, shape: a),
+    }
+    out = {}
+    for label, (owner, name, stand_in) in stand_ins.items():
+        own = vars(owner)
+        had, saved = name in own, own.get(name)
+        full = cut = math.inf
+        for _ in range(rounds):
+            full = min(full, chunk_time())
+            setattr(owner, name, stand_in)
+            try:
+                cut = min(cut, chunk_time())
+            finally:
+                if had:
+                    setattr(owner, name, saved)
+                else:
+                    delattr(owner, name)
+        out[label] = 1e6 * (full - cut)
+    return out
 
 
 def policy_and_reset(steps: int, repeats: int) -> dict:
@@ -181,18 +231,24 @@ _RESET_PARTS = (
 """The parts of a RotateRandom-v0 reset ``reset_breakdown`` times: (module, class or None,
 attribute, label); none calls another."""
 
+_RESET_WITHIN = (("mujoco", "MjSpec", "compile", "MuJoCo's compile (within the model)"),)
+"""Timed as the parts are, inside one of them (not counted again in the rest)."""
+
 
 def reset_breakdown(episodes: int) -> dict:
     """Where a RotateRandom-v0 reset's time goes: each part of ``_RESET_PARTS`` wrapped in a
     timer (restored afterwards), mean ms and calls per reset over ``episodes`` seeds of a new
-    env with the planning caches cleared; the rest is what no part covers."""
+    env with the planning caches cleared; the rest is what no part covers. ``_RESET_WITHIN``
+    are timed inside the parts, and ``compile_floor_ms`` is MuJoCo's compile of an empty spec
+    (its fixed cost, the ``MjModel`` made for Python included), best of 50."""
     import functools
     import importlib
 
     import gymnasium as gym
+    import mujoco
     from stable_support.planner import clear_planning_caches
 
-    spent = {label: 0.0 for *_, label in _RESET_PARTS}
+    spent = {label: 0.0 for *_, label in _RESET_PARTS + _RESET_WITHIN}
     calls = dict.fromkeys(spent, 0)
 
     def timed(fn, label):
@@ -208,7 +264,7 @@ def reset_breakdown(episodes: int) -> dict:
         return run
 
     saved = []
-    for module, cls, attr, label in _RESET_PARTS:
+    for module, cls, attr, label in _RESET_PARTS + _RESET_WITHIN:
         owner = importlib.import_module(module)
         owner = getattr(owner, cls) if cls else owner
         saved.append((owner, attr, getattr(owner, attr)))
@@ -228,7 +284,15 @@ def reset_breakdown(episodes: int) -> dict:
         for owner, attr, fn in saved:
             setattr(owner, attr, fn)
     parts = {k: {"ms": 1e3 * v / episodes, "calls": calls[k] / episodes} for k, v in spent.items()}
-    return {"reset_ms": 1e3 * total / episodes, "parts": parts}
+    within = {label: parts.pop(label) for *_, label in _RESET_WITHIN}
+    empty = mujoco.MjSpec()
+    floor = best_time(empty.compile, 50)
+    return {
+        "reset_ms": 1e3 * total / episodes,
+        "parts": parts,
+        "within": within,
+        "compile_floor_ms": 1e3 * floor,
+    }
 
 
 def vector_scaling(steps: int) -> list[dict]:
@@ -324,6 +388,14 @@ def markdown(r: dict, argv) -> str:
         if o
         else ""
     )
+    if o and o.get("parts_us"):
+        rest = o["python_us"] - sum(o["parts_us"].values())
+        overhead += (
+            " Of it (each part replaced by a stand-in returning its value, interleaved): "
+            + ", ".join(f"{k} {v:.1f} us" for k, v in o["parts_us"].items())
+            + f"; the rest {rest:.1f} us (the command update, gymnasium's wrappers and the "
+            "step's own lines)."
+        )
     lines += [
         "",
         f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
@@ -369,7 +441,17 @@ def markdown(r: dict, argv) -> str:
         lines += [
             f"Where a RotateRandom-v0 reset's time goes ({total:.2f} ms, the mean over the "
             f"episodes' seeds, each part timed by a wrapper): {parts}; the rest {rest:.2f} ms "
-            f"({100 * rest / total:.0f} %).",
+            f"({100 * rest / total:.0f} %)."
+            + "".join(
+                f" Within them, {label} {v['ms']:.2f} ms ({v['calls']:.2f} per reset)"
+                for label, v in b.get("within", {}).items()
+            )
+            + (
+                f"; MuJoCo's compile of an empty spec takes {b['compile_floor_ms']:.2f} ms "
+                "(its fixed cost, the Python MjModel included)."
+                if "compile_floor_ms" in b
+                else ""
+            ),
             "",
         ]
     lines += [
@@ -457,8 +539,9 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("steps", "repeats", "frames", "episodes"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
-    tasks = ["step", "python", "policy", "breakdown", "vector"]
-    tasks += [] if args.skip_render else ["first", "render"]
+    # The resets before the vector envs: their worker processes may take a while to go.
+    tasks = ["step", "python", "policy", "breakdown"]
+    tasks += ["vector"] if args.skip_render else ["first", "vector", "render"]
     result: dict = {}
     for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
         if task == "step":

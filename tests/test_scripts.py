@@ -90,9 +90,22 @@ def test_bench_env_tiny(tmp_path):
     }
     assert all(v["ms"] > 0 and v["calls"] >= 1 for v in b["parts"].values())
     assert sum(v["ms"] for v in b["parts"].values()) < b["reset_ms"]
-    # The Python around MuJoCo's step: a fraction of the step.
+    # MuJoCo's compile, timed inside the model part, and its fixed cost: an empty spec's.
+    compile_ = b["within"]["MuJoCo's compile (within the model)"]
+    assert compile_["calls"] >= 1 and 0 < compile_["ms"] < b["parts"]["model"]["ms"]
+    assert 0 < b["compile_floor_ms"] < compile_["ms"] / compile_["calls"]
+    # The Python around MuJoCo's step: a fraction of the step, each of its parts timed (one
+    # round here, so a small part's figure may come out below zero).
     p = data["python"]
     assert 0 < p["python_us"] < s["env_step_us"] and p["command_substeps"] == 5
+    assert set(p["parts_us"]) == {
+        "command pieces (set points and mj_step calls)",
+        "observation",
+        "evaluation and reward terms",
+        "info dict",
+        "action check",
+    }
+    assert all(abs(v) < s["env_step_us"] for v in p["parts_us"].values())
 
 
 def test_bench_success_tiny(tmp_path):
