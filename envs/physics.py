@@ -213,20 +213,23 @@ class Physics:
             self.set_fingers(end)
             mujoco.mj_step(m, d, nstep=nstep)
             return
-        # Every piece's set point at once: start + (end - start) * (k / pieces), k = 1..pieces.
         key = (nstep, pieces)
         plan = self._piece_plans.get(key)
         if plan is None:
             bounds = [(nstep * k) // pieces for k in range(pieces + 1)]
             fractions = np.array([k / pieces for k in range(1, pieces + 1)])[:, None, None]
-            plan = self._piece_plans[key] = (np.diff(bounds).tolist(), fractions)
-        counts, fractions = plan
-        points = start + (end - start) * fractions
+            points = np.empty((pieces, self.n_fingers, 2))  # kept: the set points' buffer
+            plan = (np.diff(bounds).tolist(), fractions, points, list(points), np.empty_like(end))
+            self._piece_plans[key] = plan
+        counts, fractions, points, rows, change = plan
+        # Every piece's set point at once: start + (end - start) * (k / pieces), k = 1..pieces.
+        np.multiply(np.subtract(end, start, out=change), fractions, out=points)
+        np.add(start, points, out=points)
         mocap, ctrl, step = self._mocap_xz, self._ctrl, mujoco.mj_step
-        for k, count in enumerate(counts):
-            mocap[...] = points[k]  # set_fingers, inlined: this runs every piece
+        for point, count in zip(rows, counts, strict=True):
+            mocap[...] = point  # set_fingers, inlined: this runs every piece
             if ctrl is not None:
-                np.subtract(points[k], _TIP_OFFSET, out=ctrl)
+                np.subtract(point, _TIP_OFFSET, out=ctrl)
             if count > 0:
                 step(m, d, count)
 
