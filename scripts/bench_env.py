@@ -168,14 +168,8 @@ def policy_and_reset(steps: int, repeats: int) -> dict:
 
     t_policy = best_time(run_policy, repeats) / n
     t_reset = best_time(lambda: env.reset(seed=SEED), repeats)
-    rnd = gym.make("StableSupport/RotateRandom-v0")
-    seeds = iter(range(10_000))
-    t_random = best_time(lambda: rnd.reset(seed=next(seeds)), repeats)
-    return {
-        "policy_us": 1e6 * t_policy,
-        "reset_ms": 1e3 * t_reset,
-        "random_reset_ms": 1e3 * t_random,
-    }
+    # The random ids' resets: per seed, over new envs (resets_and_first_frames, reset_breakdown).
+    return {"policy_us": 1e6 * t_policy, "reset_ms": 1e3 * t_reset}
 
 
 def resets_and_first_frames(repeats: int, episodes: int) -> dict:
@@ -399,8 +393,9 @@ def markdown(r: dict, argv) -> str:
     lines += [
         "",
         f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
-        f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; reset: {p['reset_ms']:.2f} ms (Rotate-v0, plan cached), "
-        f"{p['random_reset_ms']:.1f} ms (RotateRandom-v0: new polygon, plan and model).",
+        f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; Rotate-v0 reset (plan cached): "
+        f"{p['reset_ms']:.2f} ms; the random ids' resets, each seed's best over new envs, are "
+        "below.",
         "",
     ]
     f = r.get("first")

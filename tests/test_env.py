@@ -122,6 +122,22 @@ def test_reward_is_the_sum_of_its_terms_and_info_is_complete():
     assert info["angle_error"] == pytest.approx(env.unwrapped.goal - env.unwrapped.object_pose()[2])
 
 
+def test_effort_term_is_the_mean_squared_action_bit_for_bit():
+    """The effort term takes ``ndarray.dot``: the bits of ``action @ action`` (the golden
+    rollouts rely on it), for actions of every size the envs use and more."""
+    env = gym.make("StableSupport/Rotate-v0")
+    env.reset(seed=0)
+    task, physics = env.unwrapped.task, env.unwrapped.physics
+    weight = env.unwrapped.config.effort_weight
+    rng = np.random.default_rng(4)
+    for n in (4, 6, 8, 16):
+        for a in rng.uniform(-1, 1, (2000, n)):
+            assert float(a.dot(a)) == float(a @ a)
+        a = rng.uniform(-1, 1, n)
+        got = task.reward_terms(physics, 0.0, False, False, a)["reward_effort"]
+        assert got == -weight * float(a @ a) / n
+
+
 def test_observation_layout():
     env = gym.make("StableSupport/Rotate-v0")
     obs, _ = env.reset(seed=0)
