@@ -181,8 +181,8 @@ class StableSupportRotateEnv(gym.Env):
         self._writer = ObservationWriter(self.layout)
         self.observation_space = self.layout.space()
         self._step_length = config.max_finger_speed * self.dt
-        self._action_shape, self._delta = self.action_space.shape, np.empty(2 * n)  # step's
-        self._reach = (np.tile(WORKSPACE[0], n), np.tile(WORKSPACE[1], n))  # flat (x, z) pairs
+        self._action_shape = self.action_space.shape
+        self._delta, self._reach = np.empty(2 * n), _flat_workspace(n)  # for env.step
         self._noise = ExecutionNoise(config.domain_randomization, n, self.dt)
         self.elapsed = 0.0
         self.randomization: dict = {}
@@ -397,6 +397,12 @@ def _scene_renderer(cfg: RotateConfig, model):
     camera = cfg.camera_id if cfg.camera_id is not None else (cfg.camera_name or "front")
     depth = cfg.render_mode == "depth_array"
     return SceneRenderer(model, cfg.width, cfg.height, camera, cfg.shadows, depth)
+
+
+def _flat_workspace(n_fingers: int) -> tuple[np.ndarray, np.ndarray]:
+    """``WORKSPACE``'s low and high corners repeated for each finger: bounds of the command's
+    flat view, (x, z) per finger."""
+    return np.tile(WORKSPACE[0], n_fingers), np.tile(WORKSPACE[1], n_fingers)
 
 
 def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
