@@ -407,7 +407,13 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
             while cur is not None:
                 chain.append(lifted[cur])
                 cur = parent[cur]
-            return width, chain[::-1]
+            chain.reverse()
+            # The chain's true bottleneck (the search compared quantized ones).
+            width = min(
+                (max(min(hi, goal) - max(lo, start), 0.0) for (_, hi, _), (lo, _, _) in zip(chain, chain[1:], strict=False)),
+                default=math.inf,
+            )
+            return width, chain
         a = np.maximum(los, start)
         b = np.minimum(his[j], goal)
         ov = b - a
@@ -417,7 +423,9 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
             k = int(k)
             if k in done:
                 continue
-            w = min(width, max(float(ov[k]), 0.0))
+            # Widths in whole nanoradians (as the three-finger search): chains equal up to
+            # rounding are told apart by their hand-offs and then their order, not by last bits.
+            w = min(width, _quantized(max(float(ov[k]), 0.0)))
             cand = (w, hops + 1)
             if k not in best or (cand[0], -cand[1]) > (best[k][0], -best[k][1]):
                 best[k] = cand
@@ -438,7 +446,7 @@ def _region_for(node: Node, a: float, b: float, closed: bool):
             best = (r, ca, cb)
             break
         s = min(float(np.linalg.norm(ca[1] - ca[0])), float(np.linalg.norm(cb[1] - cb[0])))
-        if s > score:
+        if s > score + _LENGTH_QUANTUM:  # a tie up to rounding keeps the first region
             best, score = (r, ca, cb), s
     if best is None:
         raise NoPlanError(
@@ -544,9 +552,17 @@ _WIDTH_QUANTUM = 1e-9
 by rounding (the exact corners of two regions' intersection are found to about 1e-13 rad)."""
 
 
+_LENGTH_QUANTUM = 1e-12
+"""Chord lengths (m) that compare as equal when a node picks its region."""
+
+
 def _quantized(width: float) -> float:
-    """``width`` rounded down to a whole number of ``_WIDTH_QUANTUM`` (rad)."""
-    return math.floor(width / _WIDTH_QUANTUM) * _WIDTH_QUANTUM
+    """``width`` rounded down to a whole number of ``_WIDTH_QUANTUM`` (rad); infinity stays.
+
+    Every choice of the searches compares quantized angles, so that a last-bit difference of
+    numpy's kernels between machines (seen: X86_V3 against X86_V4) cannot pick another plan.
+    """
+    return width if math.isinf(width) else math.floor(width / _WIDTH_QUANTUM) * _WIDTH_QUANTUM
 
 
 def _three_finger_plan(
@@ -608,7 +624,7 @@ def _three_finger_plan(
             if nxt in done:
                 continue
             w = min(-key[0], _quantized(t.overlap))
-            cand = (-w, key[1] + 1, key[2] + abs(psi_t - psi_in))
+            cand = (-w, key[1] + 1, _quantized(key[2] + abs(psi_t - psi_in)))
             if nxt not in best or cand < best[nxt]:
                 best[nxt] = cand
                 parent[nxt] = (state, t, psi_t)
@@ -818,4 +834,4 @@ def plan_rotation(
             plans.append(p)
     if not plans:
         raise NoPlanError("; and ".join(str(e) for e in errors))
-    return max(plans, key=lambda p: (p.bottleneck, -abs(p.rotation)))
+    return max(plans, key=lambda p: (_quantized(p.bottleneck), -_quantized(abs(p.rotation))))

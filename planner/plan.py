@@ -139,7 +139,7 @@ class Segment:
     def to_dict(self) -> dict:
         return {
             "edges": list(self.edges),
-            "side": self.side,
+            "side": str(self.side) if self.side in (BELOW, ABOVE) else self.side,
             "focus_start": list(self.focus_start),
             "focus_end": list(self.focus_end),
             "psi_start": self.psi_start,
@@ -153,7 +153,7 @@ class Segment:
         kept = d.get("kept_edge")
         return cls(
             edges=_field(d, "edges", int, 2),
-            side=_side(_field(d, "side", int)),
+            side=_side(d),
             focus_start=_field(d, "focus_start", float, 2),
             focus_end=_field(d, "focus_end", float, 2),
             psi_start=_field(d, "psi_start", float),
@@ -163,8 +163,20 @@ class Segment:
         )
 
 
-def _side(value: int):
-    """A side read from JSON as a ``Side`` (other values are kept for ``validate`` to name)."""
+_SIDE_NAMES = {str(s): s for s in Side}
+
+
+def _side(d: dict):
+    """A segment's side read from JSON: ``"below"`` or ``"above"`` as written since 0.1, or the
+    sign +1 / -1 of eq. 12 as written before; other numbers are kept for ``validate`` to name."""
+    value = d.get("side") if isinstance(d, dict) else None
+    if isinstance(value, str):
+        if value not in _SIDE_NAMES:
+            raise ValueError(
+                f"field 'side' must be 'below' or 'above' (or the sign 1 / -1), got {value!r}"
+            )
+        return _SIDE_NAMES[value]
+    value = _field(d, "side", int)
     return Side(value) if value in (BELOW, ABOVE) else value
 
 

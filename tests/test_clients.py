@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import stable_support.envs  # noqa: F401 - registers the ids
 
+pytestmark = pytest.mark.slow  # scripts and clients run end to end
+
 IDS = ["StableSupport/Rotate-v0", "StableSupport/RotateRandom-v0", "StableSupport/RotateGoal-v0"]
 
 

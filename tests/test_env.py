@@ -36,6 +36,7 @@ def test_open_loop_replay_also_succeeds():
     assert info["is_success"]
 
 
+@pytest.mark.slow
 def test_hexagon_spins_more_than_a_full_turn():
     env = gym.make(
         "StableSupport/Rotate-v0", polygon="hexagon", start=0.1, goal=0.1 + 2.3 * math.pi
@@ -46,6 +47,7 @@ def test_hexagon_spins_more_than_a_full_turn():
     assert theta - 0.1 > 2 * math.pi
 
 
+@pytest.mark.slow
 def test_three_finger_plan_executes():
     env = gym.make("StableSupport/Rotate-v0", strategy="three_finger")
     assert env.unwrapped.n_fingers == 3
@@ -89,6 +91,7 @@ def test_no_plan_still_starts_on_a_support_when_allowed():
     assert abs(env.unwrapped.object_pose()[2] - 170 * DEG) < 1 * DEG
 
 
+@pytest.mark.portability
 def test_same_seed_same_rollout():
     def run():
         env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.02)
@@ -242,6 +245,7 @@ def test_signature_shows_the_defaults_the_env_applies(env_id):
     assert "polygon" not in params if env_id.endswith("Random-v0") else "polygon" in params
 
 
+@pytest.mark.slow
 def test_rotate_v0_perturbs_its_start_by_default_and_still_succeeds():
     """Each seed starts a little differently (reset_noise_scale 0.01 rad by default), within
     the first support, and the scripted plan succeeds from every one; 0 keeps the exact task."""

@@ -45,6 +45,7 @@ def test_stable_baselines3_checker(env_id):
     sb3_checker.check_env(env.unwrapped, warn=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_make_vec(env_id, mode):
@@ -63,6 +64,7 @@ def test_make_vec(env_id, mode):
         envs.close()
 
 
+@pytest.mark.slow
 def test_rendering_in_async_workers():
     envs = gym.make_vec(
         "StableSupport/Rotate-v0",
@@ -96,6 +98,7 @@ def test_pickle_round_trip(env_id):
     assert r1 == r2
 
 
+@pytest.mark.portability
 @pytest.mark.parametrize("env_id", IDS)
 def test_same_seed_identical_rollouts_and_clean_resets(env_id):
     kwargs = {
@@ -224,6 +227,7 @@ def test_random_env_draws_different_polygons():
     assert env.unwrapped.polygon == polys[2]
 
 
+@pytest.mark.slow
 def test_random_env_resets_do_not_leak_memory():
     def rss_mb():
         with open("/proc/self/statm") as f:

@@ -115,6 +115,7 @@ def test_random_polygon_task_with_sixteen_vertices_resets_every_time():
     assert max(counts) > 8
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "kwargs",
     [dict(size=(0.18, 0.2), density=7.0), dict(size=(0.03, 0.035), density=10.0)],

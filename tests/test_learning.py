@@ -19,6 +19,8 @@ SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 import _common as common  # noqa: E402
 
+pytestmark = pytest.mark.slow  # scripts and clients run end to end
+
 
 def _run(args, cwd):
     res = subprocess.run(

@@ -193,6 +193,7 @@ def test_baked_textures_compile_to_the_same_model():
         build_spec(poly, textures="pixels")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("finger_mode", ["mocap", "servo", "weld"])
 def test_a_model_updated_in_place_is_the_compiled_one(finger_mode):
     """update_model turns a compiled model into another polygon's, every array and statistic
@@ -219,6 +220,7 @@ def test_a_model_updated_in_place_is_the_compiled_one(finger_mode):
     _assert_same_model(model, build_model(square, **kwargs))
 
 
+@pytest.mark.slow
 def test_random_polygon_env_reuses_a_model_per_vertex_count():
     """RotateRandom-v0 keeps one model per vertex count, updated in place for each new polygon:
     after every reset the model is exactly the one compiled for the episode's polygon."""

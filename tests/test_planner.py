@@ -189,6 +189,7 @@ def _clearly_supportable(poly, lo, hi, margin, radius=0.0):
     return True
 
 
+@pytest.mark.slow
 @given(
     convex_polygons(),
     st.floats(-math.pi, math.pi),
@@ -220,6 +221,7 @@ def test_random_three_finger_plans_are_valid(poly, start, rotation):
     plan.validate()
 
 
+@pytest.mark.slow
 def test_batched_three_finger_hand_offs_equal_the_scalar_ones():
     """The three-finger graph's hand-offs, computed for all region pairs at once, are the
     one-pair-at-a-time ``_transition`` (exact intersection corners) to rounding: the same pairs
@@ -249,6 +251,7 @@ def test_batched_three_finger_hand_offs_equal_the_scalar_ones():
     assert total > 300 and 0 < hits < total
 
 
+@pytest.mark.slow
 def test_exact_intersection_corners_bound_the_drawn_intersection():
     """The exact corners of two regions' intersection lie in both (closed) regions, and their
     psi range holds the drawn shapes' one, wider by no more than the circle's polygon error."""
@@ -284,6 +287,7 @@ def test_exact_intersection_corners_bound_the_drawn_intersection():
     assert checked > 100
 
 
+@pytest.mark.slow
 def test_a_gap_in_the_way_refuses_at_once_with_the_searchs_own_answer(monkeypatch):
     """Four-finger planning refuses a rotation through an unsupportable gap before searching;
     on 600 random tasks (open and closed boundaries, with and without a force bound) every

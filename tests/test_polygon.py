@@ -180,6 +180,7 @@ _GARBAGE = st.one_of(
 )
 
 
+@pytest.mark.slow
 @given(_GARBAGE)
 def test_malformed_input_raises_only_invalid_polygon_error(value):
     try:

@@ -16,6 +16,7 @@ def test_the_readme_has_python_blocks():
     assert len(BLOCKS) >= 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("j", range(len(BLOCKS)))
 def test_readme_block_runs_as_a_script(tmp_path, j):
     script = tmp_path / "snippet.py"

@@ -174,6 +174,7 @@ def _sample_points(poly, rng, n):
     return rng.uniform(-1.2, 1.2, (n, 2)) * poly.circumradius
 
 
+@pytest.mark.slow
 @given(convex_polygons(), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
 def test_region_shapes_match_exact_test(poly, radius, seed):
     rng = np.random.default_rng(seed)
@@ -200,6 +201,7 @@ def test_region_shapes_match_exact_test(poly, radius, seed):
         np.testing.assert_array_equal(mine, exact)
 
 
+@pytest.mark.slow
 @given(convex_polygons(), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
 def test_foci_orientations_lie_in_region_psi(poly, radius, seed):
     rng = np.random.default_rng(seed)
@@ -212,6 +214,7 @@ def test_foci_orientations_lie_in_region_psi(poly, radius, seed):
             assert reg.psi_in(psi)
 
 
+@pytest.mark.slow
 @given(convex_polygons(), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
 def test_chord_midpoints_are_permissible(poly, radius, seed):
     rng = np.random.default_rng(seed)
@@ -228,6 +231,7 @@ def test_chord_midpoints_are_permissible(poly, radius, seed):
         assert reg.chord(lo - 1e-6) is None
 
 
+@pytest.mark.slow
 @given(convex_polygons(max_vertices=7), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
 def test_independent_numerical_stability_agrees(poly, radius, seed):
     """Sign of the finite-difference second derivative of the COM height (eq. 14) vs eq. 16."""
@@ -253,6 +257,7 @@ def test_independent_numerical_stability_agrees(poly, radius, seed):
     assert checked > 0
 
 
+@pytest.mark.slow
 @given(convex_polygons(), st.floats(-math.pi, math.pi), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5))
 def test_rotating_or_translating_input_changes_only_the_frame(poly, phi, dx, dy):
     rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
@@ -275,6 +280,7 @@ def test_rotating_or_translating_input_changes_only_the_frame(poly, phi, dx, dy)
     np.testing.assert_allclose(areas_a, areas_b, rtol=1e-3, atol=2e-5 * poly.circumradius**2)
 
 
+@pytest.mark.slow
 @given(convex_polygons())
 def test_cw_and_ccw_input_give_the_same_regions(poly):
     cw = ConvexPolygon((poly.vertices + poly.offset)[::-1])
@@ -282,6 +288,7 @@ def test_cw_and_ccw_input_give_the_same_regions(poly):
     assert sorted(map(key, permissible_regions(poly))) == sorted(map(key, permissible_regions(cw)))
 
 
+@pytest.mark.slow
 @given(convex_polygons())
 def test_region_orientation_spans_are_below_pi(poly):
     for reg in permissible_regions(poly, include_boundaries=True):
@@ -295,6 +302,7 @@ def test_region_orientation_spans_are_below_pi(poly):
         assert reg.closed
 
 
+@pytest.mark.slow
 def test_vectorised_chords_agree_with_the_scalar_ones():
     """Region.foci_at (all psis at once, element-wise arithmetic) gives Region.focus_at's foci
     to rounding, and the same existence except where psi sits on an interval's end."""
@@ -353,6 +361,7 @@ def test_batched_cone_clipping_is_the_scalar_clipping_bit_for_bit():
     assert total > 2000 and 0 < empty < total
 
 
+@pytest.mark.slow
 @given(convex_polygons(), st.sampled_from([0.0, 0.004]), st.integers(0, 2**31))
 def test_exact_margins_are_the_distance_to_the_region_boundary(poly, radius, seed):
     """``Region.margins`` (closed form) is the distance from a focus to the region's boundary:

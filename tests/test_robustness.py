@@ -150,6 +150,7 @@ def test_support_estimator_separates_drag_from_the_offset():
     assert est.drag == pytest.approx(k, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
     dr = {"com_offset": 0.003}
     u, policy, info = _episode(domain_randomization=dr, seed=2)
@@ -165,6 +166,7 @@ def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
     assert abs(plain["angle_error"]) > abs(info["angle_error"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_guarded_hand_offs_survive_biased_fingers(seed):
     _, policy, info = _episode(domain_randomization={"finger_bias": 0.001}, seed=seed)
@@ -172,6 +174,7 @@ def test_guarded_hand_offs_survive_biased_fingers(seed):
     assert len(policy.env.plan.segments) == 3  # two hand-offs, both done
 
 
+@pytest.mark.slow
 def test_success_holds_while_a_servo_jitter_keeps_the_body_trembling():
     _, _, info = _episode(domain_randomization={"finger_jitter": 1e-4}, seed=0)
     assert info["is_success"] and abs(info["angle_error"]) < DEG
@@ -205,6 +208,7 @@ def test_a_rotation_through_a_thin_hand_off_is_refused_by_its_margin():
         gym.make("StableSupport/Rotate-v0", min_margin=0.0015, **kwargs).reset(seed=0)
 
 
+@pytest.mark.slow
 def test_a_rotation_with_margin_on_the_thin_hexagon_hands_off_three_times():
     u, policy, info = _episode(
         polygon=THIN_HEXAGON,

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # scripts and clients run end to end
+
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 ROBUSTNESS = [str(SCRIPTS / "bench_robustness.py"), "--points", "nominal", "--baseline"]
 

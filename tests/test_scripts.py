@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # scripts and clients run end to end
+
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 

@@ -107,6 +107,7 @@ def test_bad_trajectory_arguments(kwargs, match):
         finger_trajectory(plan, **kwargs)
 
 
+@pytest.mark.slow
 @settings(max_examples=25)
 @given(
     convex_polygons(max_vertices=8),

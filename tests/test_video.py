@@ -19,6 +19,7 @@ def _env(**kw):
     return gym.make("StableSupport/Rotate-v0", render_mode="rgb_array", **kw)
 
 
+@pytest.mark.slow
 def test_render_size_and_content():
     env = _env(width=320, height=240)
     env.reset(seed=0)
@@ -59,6 +60,7 @@ def test_overlays_draw_the_theory():
     assert np.abs(only_gravity.astype(int) - plain.astype(int)).sum() > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".mp4", ".gif"])
 def test_record_video_reads_back(tmp_path, suffix):
     env = _env(width=240, height=176, goal=0.3)
@@ -95,6 +97,7 @@ def test_record_video_refuses_bad_paths_and_modes(tmp_path):
         record_video(gym.make("StableSupport/Rotate-v0"), lambda o: np.zeros(8), tmp_path / "x.mp4")
 
 
+@pytest.mark.slow
 def test_cli_video_acceptance(tmp_path):
     out = tmp_path / "X.mp4"
     assert (
@@ -126,6 +129,7 @@ def test_cli_video_acceptance(tmp_path):
     assert moving > 30
 
 
+@pytest.mark.slow
 def test_cli_regions_figure_is_not_blank(tmp_path, capsys):
     out = tmp_path / "X.png"
     assert main(["regions", "--out", str(out)]) == 0
@@ -135,6 +139,7 @@ def test_cli_regions_figure_is_not_blank(tmp_path, capsys):
     assert len(colours) > 50 and img[..., :3].std() > 10
 
 
+@pytest.mark.slow
 def test_cli_figures_writes_four_pngs(tmp_path):
     assert (
         main(
@@ -158,6 +163,7 @@ def test_cli_figures_writes_four_pngs(tmp_path):
         assert imageio.imread(str(p))[..., :3].std() > 10
 
 
+@pytest.mark.slow
 def test_cli_demo_in_an_empty_directory(tmp_path):
     """The suite's one demo run: the README's main job, in a fresh directory."""
     res = subprocess.run(
@@ -219,6 +225,7 @@ def test_cli_no_plan_is_explained(capsys):
     assert "unsupportable orientations" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_missing_gl_backend_gives_a_clear_message(tmp_path):
     code = (
         "import gymnasium as gym, stable_support.envs\n"
@@ -241,6 +248,7 @@ def test_missing_gl_backend_gives_a_clear_message(tmp_path):
         assert "MUJOCO_GL=egl" in text and "MUJOCO_GL=osmesa" in text, text
 
 
+@pytest.mark.slow
 def test_a_new_polygon_renders_as_with_a_fresh_context():
     """RotateRandom-v0 keeps its rendering context across resets (only the object's mesh is
     uploaded again): the frame equals that of an env rendering the same episode afresh."""
@@ -262,6 +270,7 @@ def test_a_new_polygon_renders_as_with_a_fresh_context():
     fresh.close()
 
 
+@pytest.mark.slow
 def test_the_drawn_focus_lies_on_the_line_of_gravity_in_every_phase():
     """The overlay's focus comes from the contacts in force (contact_focus): through the whole
     default rotation, hand-offs included, it stays on the vertical through the COM."""
@@ -288,6 +297,7 @@ def test_the_drawn_focus_lies_on_the_line_of_gravity_in_every_phase():
     assert off.max() < 0.01  # contact transients only
 
 
+@pytest.mark.slow
 def test_figures_are_labelled_in_mm_and_degrees_in_range():
     """Region panels have mm axes, psi ranges by side within [0, 360) and a legend; the graph
     names its axes and highlights the plan; the polar plot turns counter-clockwise from x."""
