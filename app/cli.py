@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -37,6 +38,9 @@ MAX_FINGER_RADIUS_MM = 50.0  # the env's bound (0.05 m)
 FPS_RANGE = (1.0, 240.0)
 DEFAULT_MAX_TURNS = 2.0  # as the env's max_turns
 DEFAULT_TIP_MM = 3.0  # every command, as the env's finger_radius (0: the paper's point contacts)
+MIN_FINGER_RADIUS_MM = 0.1  # below this (but above 0) a radius is surely metres given as mm
+FIGURE_PREFIX = "stable_support_"  # demo and figures name their files alike
+SIGPIPE_EXIT = 141  # 128 + SIGPIPE: what a shell reports for a Unix tool whose reader left
 
 
 def _polygon_arg(text: str) -> ConvexPolygon:
@@ -149,7 +153,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_figures(args: argparse.Namespace) -> int:
     from stable_support.app.figures import save_figures
 
-    for path in save_figures(_plan(args), args.out):
+    for path in save_figures(_plan(args), args.out, prefix=FIGURE_PREFIX):
         print(f"wrote {path}")
     return 0
 
@@ -210,7 +214,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print(format_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries))
     print()
     result, plan = _video(args, out / "stable_support_demo.mp4")
-    paths = save_figures(plan, out, prefix="stable_support_")
+    paths = save_figures(plan, out, prefix=FIGURE_PREFIX)
     print(_summary(result, plan))
     print("figures: " + ", ".join(str(p) for p in paths))
     print(f"done in {time.perf_counter() - t0:.1f} s")
@@ -234,61 +238,50 @@ def _cmd_export_xml(args: argparse.Namespace) -> int:
     return 0
 
 
-def _polygon_args(p: argparse.ArgumentParser, radius: float) -> None:
+def _polygon_args(p: argparse.ArgumentParser, radius: float, boundaries: bool = True) -> None:
     p.add_argument(
         "--polygon",
         type=_polygon_arg,
         default=DEFAULT_POLYGON,
-        help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m); default {DEFAULT_POLYGON}",
+        help=f"library name ({', '.join(polygon_names())}) or 'x0,y0 x1,y1 ...' (m)",
     )
     p.add_argument(
         "--finger-radius",
         type=float,
         default=radius,
-        help=f"tip radius in mm, 0 (the paper's point contacts) to {MAX_FINGER_RADIUS_MM:g} "
-        f"(default {radius:g}, as the env's)",
+        help=f"tip radius in mm: 0 (the paper's point contacts) or {MIN_FINGER_RADIUS_MM:g} to "
+        f"{MAX_FINGER_RADIUS_MM:g}; the default is the env's",
     )
-    p.add_argument(
-        "--include-boundaries",
-        action="store_true",
-        help="allow hand-offs through unstable boundaries (paper sec. 5)",
-    )
+    if boundaries:
+        p.add_argument(
+            "--include-boundaries",
+            action="store_true",
+            help="allow hand-offs through unstable boundaries (paper sec. 5)",
+        )
 
 
 def _task_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--start", type=float, default=DEMO_START, help="start orientation (deg)")
     p.add_argument(
-        "--start",
-        type=float,
-        default=DEMO_START,
-        help=f"start orientation in degrees (default {DEMO_START:g})",
-    )
-    p.add_argument(
-        "--goal",
-        type=float,
-        default=DEMO_GOAL,
-        help=f"goal orientation in degrees, unwrapped (default {DEMO_GOAL:g})",
+        "--goal", type=float, default=DEMO_GOAL, help="goal orientation (deg, unwrapped)"
     )
     p.add_argument(
         "--max-turns",
         type=float,
         default=DEFAULT_MAX_TURNS,
-        help=f"the longest rotation accepted, in turns of 360 deg (default {DEFAULT_MAX_TURNS:g})",
+        help="the longest rotation accepted, in turns of 360 deg",
     )
     p.add_argument(
         "--strategy",
         choices=["four_finger", "three_finger"],
         default="four_finger",
-        help="hand-off strategy",
+        help="hand-off strategy: four fingers (sec. 4.1) or three keeping one contact (sec. 4.2)",
     )
 
 
 def _render_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--fps", type=float, default=25.0, help="video frame rate, 1 to 240 (default 25)"
-    )
-    p.add_argument(
-        "--size", type=_size_arg, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)"
-    )
+    p.add_argument("--fps", type=float, default=25.0, help="video frame rate, 1 to 240")
+    p.add_argument("--size", type=_size_arg, default="640x480", help="WIDTHxHEIGHT in pixels")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -299,61 +292,65 @@ def build_parser() -> argparse.ArgumentParser:
         "mm, polygon vertices in metres.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    # Every option's help ends with its default.
+    formatter = {"formatter_class": argparse.ArgumentDefaultsHelpFormatter}
 
     demo = sub.add_parser(
-        "demo", help="the default polygon's Fig. 12-like rotation: video, figures and a summary"
+        "demo",
+        help="the default polygon's Fig. 12-like rotation: video, figures and a summary",
+        **formatter,
     )
     _polygon_args(demo, DEFAULT_TIP_MM)
     _task_args(demo)
     _render_args(demo)
-    demo.add_argument(
-        "--out", default=".", help="output directory (default: the working directory)"
-    )
+    demo.add_argument("--out", default=".", help="output directory")
     demo.set_defaults(func=_cmd_demo)
 
-    plan = sub.add_parser("plan", help="plan a rotation and print it")
+    plan = sub.add_parser("plan", help="plan a rotation and print it", **formatter)
     _polygon_args(plan, DEFAULT_TIP_MM)
     _task_args(plan)
     plan.add_argument("--json", action="store_true", help="print the plan as JSON")
     plan.set_defaults(func=_cmd_plan)
 
     regions = sub.add_parser(
-        "regions", help="table of a polygon's permissible regions (and a figure with --out)"
+        "regions",
+        help="table of a polygon's permissible regions (and a figure with --out)",
+        **formatter,
     )
     _polygon_args(regions, DEFAULT_TIP_MM)
-    regions.add_argument("--out", help="also write the regions figure (PNG)")
+    regions.add_argument("--out", help="also write the regions figure (.png, .pdf, .svg, .jpg)")
     regions.set_defaults(func=_cmd_regions)
 
-    figures = sub.add_parser("figures", help="write the paper-style figures for a rotation")
+    figures = sub.add_parser(
+        "figures",
+        help=f"write the four paper-style figures for a rotation ({FIGURE_PREFIX}*.png)",
+        **formatter,
+    )
     _polygon_args(figures, DEFAULT_TIP_MM)
     _task_args(figures)
-    figures.add_argument(
-        "--out", default=".", help="output directory (default: the working directory)"
-    )
+    figures.add_argument("--out", default=".", help="output directory")
     figures.set_defaults(func=_cmd_figures)
 
-    video = sub.add_parser("video", help="render a planned rotation executed in MuJoCo")
+    video = sub.add_parser(
+        "video", help="render a planned rotation executed in MuJoCo", **formatter
+    )
     _polygon_args(video, DEFAULT_TIP_MM)
     _task_args(video)
     _render_args(video)
-    video.add_argument(
-        "--out", default="stable_support.mp4", help="output .mp4 or .gif (default %(default)s)"
-    )
+    video.add_argument("--out", default="stable_support.mp4", help="output .mp4 or .gif")
     video.set_defaults(func=_cmd_video)
 
-    export = sub.add_parser("export-xml", help="write the generated MuJoCo model (MJCF) to a file")
-    _polygon_args(export, DEFAULT_TIP_MM)
-    export.add_argument(
-        "--out", default="stable_support_model.xml", help="output path (default %(default)s)"
+    export = sub.add_parser(
+        "export-xml", help="write the generated MuJoCo model (MJCF) to a file", **formatter
     )
-    export.add_argument(
-        "--n-fingers", type=int, default=4, help="number of fingers, 2 to 8 (default 4)"
-    )
+    _polygon_args(export, DEFAULT_TIP_MM, boundaries=False)
+    export.add_argument("--out", default="stable_support_model.xml", help="output .xml path")
+    export.add_argument("--n-fingers", type=int, default=4, help="number of fingers, 2 to 8")
     export.add_argument(
         "--start",
         type=float,
         default=DEMO_START,
-        help=f"the orientation the model starts held at, degrees (default {DEMO_START:g})",
+        help="the orientation the model starts held at (deg)",
     )
     export.set_defaults(func=_cmd_export_xml)
     parser.subcommands = sub.choices  # type: ignore[attr-defined]
@@ -367,6 +364,12 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
     if not (math.isfinite(r) and 0 <= r <= MAX_FINGER_RADIUS_MM):
         sub.error(
             f"argument --finger-radius: must be a number in [0, {MAX_FINGER_RADIUS_MM:g}] (mm), got {r}"
+        )
+    if 0 < r < MIN_FINGER_RADIUS_MM:
+        sub.error(
+            f"argument --finger-radius: {r:g} mm is a {r * 1000:g} um tip, surely metres given "
+            f"as mm: the radius is in mm (did you mean {r * 1000:g}?), 0 for point contacts or "
+            f"{MIN_FINGER_RADIUS_MM:g} to {MAX_FINGER_RADIUS_MM:g}"
         )
     for name in ("start", "goal"):
         v = getattr(args, name, None)
@@ -411,6 +414,17 @@ def _check_out_file(sub: argparse.ArgumentParser, out: Path, suffixes: tuple[str
         sub.error(str(exc))
 
 
+def _reader_left() -> int:
+    """The reader of our output closed it (``stable-support plan --json | head -n 1``): stop
+    quietly, as Unix tools do, with the status a shell gives one that SIGPIPE ended."""
+    try:  # the rest of the output, flushed at exit, goes nowhere rather than failing again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # pragma: no cover - stdout without a file descriptor
+        pass
+    return SIGPIPE_EXIT
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (1 when no plan exists or the execution
     fails, 2 for bad arguments, which print the subcommand's usage)."""
@@ -419,7 +433,11 @@ def main(argv: list[str] | None = None) -> int:
     _validate(parser, args)
     sub = parser.subcommands[args.command]  # type: ignore[attr-defined]
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:
+        return _reader_left()
     except NoPlanError as exc:
         print(f"stable-support {args.command}: no plan: {exc}", file=sys.stderr)
         return 1

@@ -4,10 +4,14 @@ Overlays (``Overlays``) are added to the renderer's scene after ``update_scene``
 from the simulation so that they are true by construction: the force focus of the finger
 contacts in force and their lines of action (``contact_focus``: on the line of gravity whenever
 the body is in equilibrium, hand-offs included), the line of gravity through the centre of
-mass, a faint outline of the polygon at the goal orientation, contact-force arrows from
-MuJoCo's contact forces and a marker on each finger tip. The caption (time, angle, goal, the
-edges touched and the focus's side of the COM) and a colour legend are drawn onto the frame
-with Pillow.
+mass and a marker on it, a faint outline of the polygon at the goal orientation, contact-force
+arrows from MuJoCo's contact forces (capped ones in a darker colour) and a marker on each
+finger tip that covers the tip as the camera sees it (blue touching, grey free; the tip itself
+takes the same colour). The caption (time, angle, goal, the edge pair touched, ordered as the
+plan names it, and the focus's side of the COM) and a colour legend are drawn onto the frame
+with Pillow. The view is shifted (off-axis, and widened where the frame is too narrow) so that
+the fingers' working circle, where every finger moves, lies clear of the caption's band and the
+legend's column (``make_room``): neither hides a finger.
 
 Gymnasium's ``gymnasium.wrappers.RecordVideo`` is an alternative for plain frames (it needs the
 ``moviepy`` extra: ``pip install "gymnasium[other]"``); ``record_video`` here adds the overlays,
@@ -30,7 +34,10 @@ __all__ = [
     "VideoResult",
     "add_caption",
     "add_legend",
+    "caption_height",
     "contact_focus",
+    "legend_size",
+    "make_room",
     "record_video",
     "video_writer",
     "write_video",
@@ -38,6 +45,13 @@ __all__ = [
 
 _Y = 0.0  # the motion plane
 _FRONT = -0.012  # overlays sit just in front of the prism's face (which is at y = -0.01)
+_MARKER_FRONT = _FRONT - 0.004  # finger markers in front of every other overlay
+FORCE_CAP = 0.03  # m: the longest force arrow
+TOUCHING_RGBA = (0.1, 0.3, 0.85, 1.0)
+FREE_RGBA = (0.5, 0.55, 0.65, 1.0)
+ARROW_RGBA = (0.95, 0.55, 0.0, 0.85)
+CAPPED_ARROW_RGBA = (0.6, 0.2, 0.0, 0.95)
+COM_RGBA = (0.05, 0.05, 0.05, 1.0)
 
 
 def _world(p: np.ndarray, y: float = _FRONT) -> np.ndarray:
@@ -54,7 +68,8 @@ class Overlays:
     goal_ghost: bool = True
     force_arrows: bool = True
     finger_markers: bool = True
-    force_scale: float = 0.008  # arrow length per weight of the object (m), at most 3 cm
+    force_scale: float = 0.008  # arrow length per weight of the object (m), at most FORCE_CAP
+    com_marker: bool = True
 
     def draw(self, scene, env) -> None:
         """Append the overlay geoms for the env's current state to a ``mujoco.MjvScene``."""
@@ -66,6 +81,8 @@ class Overlays:
         com = np.array([x, z])
         if self.gravity:
             add.line(_world(com + [0, 0.09]), _world(com - [0, 0.12]), 0.0005, (0.2, 0.2, 0.2, 0.6))
+        if self.com_marker:
+            add.sphere(_world(com, _FRONT - 0.001), 0.0018, COM_RGBA)
         if self.goal_ghost:
             verts = u.polygon.vertices @ rotation_matrix(u.goal).T + com
             for a, b in zip(verts, np.roll(verts, -1, axis=0), strict=True):
@@ -84,24 +101,47 @@ class Overlays:
         if self.force_arrows:
             self._force_arrows(add, u)
         if self.finger_markers:
-            # Each tip marked by a disc a little larger than the tip, in front of the object
-            # (the tip itself is a few pixels across): blue at a contact, grey when free.
-            touch = u.physics.touch
-            for j, (fx, fz) in enumerate(u.physics.finger_positions()):
-                rgba = (0.1, 0.3, 0.85, 1.0) if touch[j] > 0 else (0.5, 0.55, 0.65, 0.9)
-                add.sphere(np.array([fx, _FRONT - 0.004, fz]), 0.004, rgba)
+            self._finger_markers(scene, add, u)
+
+    def _finger_markers(self, scene, add, u) -> None:
+        """Each tip marked by an opaque sphere a little larger than the tip (which is a few
+        pixels across), in front of the object on the line from the camera to the tip so that
+        it covers the tip exactly; the tip's own scene geom takes the marker's colour."""
+        touch = u.physics.touch
+        eye = _eye(scene)
+        colours = {}
+        for j, (fx, fz) in enumerate(u.physics.finger_positions()):
+            rgba = TOUCHING_RGBA if touch[j] > 0 else FREE_RGBA
+            colours[int(u.physics.tip_geoms[j])] = rgba
+            tip = np.array([fx, _Y, fz])
+            ray = tip - eye
+            at = eye + ray * ((_MARKER_FRONT - eye[1]) / ray[1]) if abs(ray[1]) > 1e-9 else tip
+            add.sphere(at, max(0.004, 1.3 * u.physics.tip_radius(j)), rgba)
+        import mujoco
+
+        for g in range(scene.ngeom):
+            geom = scene.geoms[g]
+            if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and int(geom.objid) in colours:
+                geom.rgba[:] = colours[int(geom.objid)]
 
     def _force_arrows(self, add, u) -> None:
         weight = u.physics.weight
         for _, pos, normal, force in u.physics.finger_contacts():
             # The force on the object acts at the contact, into the object along the normal.
-            length = min(0.03, self.force_scale * force / weight)
+            length = self.force_scale * force / weight
             if length < 1e-4:
                 continue
+            capped = length > FORCE_CAP
             start = pos.copy()
-            end = pos + normal * length
+            end = pos + normal * min(length, FORCE_CAP)
             start[1] = end[1] = _FRONT + 0.001  # behind the lines of action
-            add.arrow(start, end, 0.0014, (0.95, 0.55, 0.0, 0.85))
+            add.arrow(start, end, 0.0014, CAPPED_ARROW_RGBA if capped else ARROW_RGBA)
+
+
+def _eye(scene) -> np.ndarray:
+    """Where a mono frame is seen from: MuJoCo renders it from the average of the scene's two
+    (stereo) cameras, each offset sideways by half the interpupillary distance."""
+    return np.mean([np.asarray(c.pos, dtype=np.float64) for c in scene.camera], axis=0)
 
 
 def contact_focus(physics, min_share: float = 0.05):
@@ -199,13 +239,59 @@ class _GeomAdder:
         g.size[2] *= 2.0
 
 
+WORKING_CIRCLE = 0.8
+"""The fingers' working circle as a share of the front camera's half-height: the model frames
+the circumscribed circle plus the 2 cm keep-out margin with a quarter to spare
+(``stable_support.envs.model._frame_camera``)."""
+CAPTION_LINES = 2
+
+
+def _caption_font(height: int):
+    return _font(max(12, height // 28))
+
+
+def _legend_font(height: int):
+    return _font(max(10, height // 40))
+
+
+def caption_height(height: int, lines: int = CAPTION_LINES) -> int:
+    """Pixel rows that ``add_caption`` covers with ``lines`` lines on a frame ``height`` tall."""
+    bottom = _caption_font(height).getbbox("Ag")[3]  # each line's box reaches this below y
+    return 6 + lines * (bottom + 6)
+
+
+def legend_size(height: int, entries=None) -> tuple[int, int]:
+    """The (width, height) in pixels of the box ``add_legend`` draws on a frame ``height`` tall."""
+    entries = LEGEND if entries is None else entries
+    font = _legend_font(height)
+    row = font.getbbox("Ag")[3] + 4
+    return 30 + int(max(font.getlength(text) for *_, text in entries)) + 4, 10 + row * len(entries)
+
+
+def make_room(scene, width: int, height: int, top: int, left: int) -> None:
+    """Shift the scene's view so that the fingers' working circle (``WORKING_CIRCLE``) lies
+    clear of the top ``top`` rows and the left ``left`` columns of a ``width`` x ``height``
+    frame, centred in what is left: an off-axis frustum (the camera does not move, so every
+    overlay stays where it is in the world), widened only where the rest cannot hold the
+    circle. MuJoCo sets the frustum's left and right from its centre and the frame's aspect."""
+    aspect = width / height
+    free_y, free_x = 1.0 - top / height, 1.0 - left / width
+    zoom = max(1.0, WORKING_CIRCLE / free_y, WORKING_CIRCLE / (aspect * free_x))
+    for cam in scene.camera:
+        half = 0.5 * (cam.frustum_top - cam.frustum_bottom) * zoom
+        middle = 0.5 * (cam.frustum_top + cam.frustum_bottom)
+        up = half * top / height  # the free band's middle at the view's old centre
+        cam.frustum_bottom, cam.frustum_top = middle - half + up, middle + half + up
+        cam.frustum_center -= aspect * half * left / width
+
+
 def add_caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     """Draw caption lines in the top-left corner of an RGB frame (returns a new array)."""
     from PIL import Image, ImageDraw
 
     img = Image.fromarray(frame)
     draw = ImageDraw.Draw(img)
-    font = _font(max(12, frame.shape[0] // 28))
+    font = _caption_font(frame.shape[0])
     y = 6
     for text in lines:
         box = draw.textbbox((8, y), text, font=font)
@@ -215,13 +301,20 @@ def add_caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(img)
 
 
+def _rgb(rgba) -> tuple[int, int, int]:
+    return tuple(int(round(255 * c)) for c in rgba[:3])
+
+
 LEGEND = (
     ("dot", (230, 25, 25), "force focus of the contacts in force"),
     ("line", (215, 25, 25), "their lines of action"),
     ("line", (50, 50, 50), "line of gravity through the COM"),
-    ("line", (255, 140, 0), "contact forces (8 mm per weight)"),
+    ("dot", _rgb(COM_RGBA), "centre of mass"),
+    ("line", _rgb(ARROW_RGBA), "contact force, 8 mm per weight"),
+    ("line", _rgb(CAPPED_ARROW_RGBA), f"force capped at {FORCE_CAP * 100:g} cm (> 3.75 weights)"),
     ("line", (25, 150, 65), "goal orientation"),
-    ("dot", (25, 75, 215), "finger at a contact (grey: free)"),
+    ("dot", _rgb(TOUCHING_RGBA), "finger tip touching the body"),
+    ("dot", _rgb(FREE_RGBA), "finger tip free"),
 )
 """What the overlays' colours mean, drawn in the frame's lower left corner."""
 
@@ -232,7 +325,7 @@ def add_legend(frame: np.ndarray, entries=LEGEND) -> np.ndarray:
 
     img = Image.fromarray(frame)
     draw = ImageDraw.Draw(img)
-    font = _font(max(10, frame.shape[0] // 40))
+    font = _legend_font(frame.shape[0])
     height = font.getbbox("Ag")[3] + 4
     y = frame.shape[0] - 6 - height * len(entries)
     width = max(draw.textlength(text, font=font) for *_, text in entries)
@@ -277,8 +370,21 @@ def caption_lines(env) -> list[str]:
             }
         )
         side = "below" if focus[1] < z else "above"
-        lines.append(f"contacts on edges {tuple(edges)}, force focus {side} the COM")
+        lines.append(f"{_edges_text(poly, edges)}, force focus {side} the COM")
     return lines
+
+
+def _edges_text(poly, edges: list[int]) -> str:
+    """The edges touched, as the plan table names them: a pair ``(i, k)`` with ``n_i x n_k >
+    0`` (paper sec. 3), several (a hand-off) in increasing order."""
+    if len(edges) == 2:
+        try:
+            return f"contacts on edges {poly.edge_pair(*edges)}"
+        except ValueError:  # parallel edges: no pair order
+            pass
+    if len(edges) == 1:
+        return f"contact on edge {edges[0]}"
+    return f"contacts on edges {', '.join(map(str, edges))}"
 
 
 def render_frame(
@@ -290,10 +396,20 @@ def render_frame(
         raise ValueError(
             f"render_frame needs an env made with render_mode='rgb_array', got {u.render_mode!r}"
         )
-    frame = u.render_with(overlays.draw if overlays is not None else None)
+    legend = legend and overlays is not None
+    top = caption_height(u.height) if caption else 0
+    left = legend_size(u.height)[0] if legend else 0
+
+    def decorate(scene, env) -> None:
+        if top or left:
+            make_room(scene, u.width, u.height, top, left)
+        if overlays is not None:
+            overlays.draw(scene, env)
+
+    frame = u.render_with(decorate if (top or left or overlays is not None) else None)
     if caption:
         frame = add_caption(frame, caption_lines(u))
-    if overlays is not None and legend:
+    if legend:
         frame = add_legend(frame)
     return frame
 

@@ -410,7 +410,10 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
             chain.reverse()
             # The chain's true bottleneck (the search compared quantized ones).
             width = min(
-                (max(min(hi, goal) - max(lo, start), 0.0) for (_, hi, _), (lo, _, _) in zip(chain, chain[1:], strict=False)),
+                (
+                    max(min(hi, goal) - max(lo, start), 0.0)
+                    for (_, hi, _), (lo, _, _) in zip(chain, chain[1:], strict=False)
+                ),
                 default=math.inf,
             )
             return width, chain

@@ -200,15 +200,14 @@ def add_learning_arguments(parser, plan_reference: bool, eval_perturbation: bool
         "--plan-reference",
         action=argparse.BooleanOptionalAction,
         default=plan_reference,
-        help="the agent also sees the plan's reference (PlanReferenceObservation; default "
-        f"{'on' if plan_reference else 'off'})",
+        help="the agent also sees the plan's reference (PlanReferenceObservation)",
     )
     if eval_perturbation:
         parser.add_argument(
             "--eval-perturbation",
             action=argparse.BooleanOptionalAction,
             default=True,
-            help="also evaluate every agent under the realistic perturbation set (default on)",
+            help="also evaluate every agent under the realistic perturbation set",
         )
 
 

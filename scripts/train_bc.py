@@ -159,16 +159,31 @@ def clone(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env-id", default=None)
-    parser.add_argument("--task", default="single_pair", choices=list(common.TASKS))
-    parser.add_argument("--episodes", type=int, default=40, help="expert episodes (default 40)")
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "--env-id",
+        default=None,
+        help="run the task on another registered id (None: the task's own)",
+    )
+    parser.add_argument(
+        "--task",
+        default="single_pair",
+        choices=list(common.TASKS),
+        help="single_pair: one edge pair, no hand-off; handoff: the full Fig. 12 rotation; "
+        "random: RotateRandom-v0's polygons",
+    )
+    parser.add_argument("--episodes", type=int, default=40, help="expert episodes to clone")
     parser.add_argument(
         "--noise", type=float, default=0.02, help="reset noise of the expert episodes (rad)"
     )
-    parser.add_argument("--epochs", type=int, default=30)
-    parser.add_argument("--batch-size", type=int, default=256)
-    parser.add_argument("--learning-rate", type=float, default=1e-3)
+    parser.add_argument("--epochs", type=int, default=30, help="passes over the data per fit")
+    parser.add_argument("--batch-size", type=int, default=256, help="samples per gradient step")
+    parser.add_argument(
+        "--learning-rate", type=float, default=1e-3, help="Adam's step size for the cloning"
+    )
     parser.add_argument(
         "--finetune-timesteps", type=int, default=0, help="PPO steps after cloning (0: none)"
     )
@@ -194,11 +209,19 @@ def main(argv: list[str] | None = None) -> int:
         default=5,
         help="episodes of the learning-curve evaluation after cloning and each DAgger round",
     )
-    parser.add_argument("--residual-timesteps", type=int, default=20_000)
-    parser.add_argument("--n-envs", type=int, default=4)
-    parser.add_argument("--eval-episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument(
+        "--residual-timesteps", type=int, default=20_000, help="PPO steps of the residual"
+    )
+    parser.add_argument(
+        "--n-envs", type=int, default=4, help="parallel envs of the PPO fine-tuning or residual"
+    )
+    parser.add_argument(
+        "--eval-episodes", type=int, default=20, help="evaluation episodes per agent"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the training run")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="directory for evaluation.json and the curve"
+    )
     args = parser.parse_args(argv)
     spec = common.check_args(
         parser,

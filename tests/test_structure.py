@@ -103,3 +103,39 @@ def test_scripts_never_import_each_other():
             for name in names:
                 if name in scripts:  # the helper modules (_common, _engines) are shared
                     assert name.startswith("_"), f"{path.name} imports the script {name}"
+
+
+def _requirements() -> dict[str, object]:
+    import tomllib
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    return {Requirement(r).name.lower(): Requirement(r) for r in project["dependencies"]}
+
+
+def test_every_runtime_dependency_is_bounded_and_ci_tests_its_lowest_version():
+    """Each runtime requirement has a lower and an upper bound, and .ci/lowest.txt (which CI
+    installs with ``-c`` for a second run of the quick and portability tests) pins exactly the
+    lower bounds, so the lowest allowed versions are the ones tested."""
+    from packaging.version import Version
+
+    pins = {}
+    for line in (ROOT / ".ci" / "lowest.txt").read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[name.strip().lower()] = Version(version.strip())
+    reqs = _requirements()
+    assert set(pins) == set(reqs)
+    for name, req in reqs.items():
+        ops = {s.operator: Version(s.version) for s in req.specifier}
+        assert set(ops) == {">=", "<"}, f"{name}: {req.specifier} needs a lower and an upper bound"
+        assert ops[">="] == pins[name], f"{name}: pyproject's >= {ops['>=']}, CI tests {pins[name]}"
+        assert pins[name] in req.specifier
+
+
+def test_the_readme_names_the_tested_dependency_range():
+    readme = (ROOT / "README.md").read_text()
+    for name, req in _requirements().items():
+        ops = {spec.operator: spec.version for spec in req.specifier}
+        row = f"| {name} | >={ops['>=']}, <{ops['<']} |"
+        assert row in readme, f"README's table of tested versions lacks {row!r}"

@@ -158,7 +158,13 @@ def test_cli_figures_writes_four_pngs(tmp_path):
         == 0
     )
     names = sorted(p.name for p in tmp_path.glob("*.png"))
-    assert names == ["graph.png", "orientations.png", "plan.png", "regions.png"]
+    # The same names as the demo's figures.
+    assert names == [
+        "stable_support_graph.png",
+        "stable_support_orientations.png",
+        "stable_support_plan.png",
+        "stable_support_regions.png",
+    ]
     for p in tmp_path.glob("*.png"):
         assert imageio.imread(str(p))[..., :3].std() > 10
 

@@ -106,7 +106,9 @@ def compare(got: list, want: list) -> list[str]:
         task = f"task {j // 2} (bound {'8' if j % 2 else 'None'})"
         if isinstance(g, str) or isinstance(w, str):
             if not (isinstance(g, str) and isinstance(w, str)):
-                problems.append(f"{task}: {'refused' if isinstance(g, str) else 'planned'}, recorded otherwise")
+                problems.append(
+                    f"{task}: {'refused' if isinstance(g, str) else 'planned'}, recorded otherwise"
+                )
             elif _NUMBER.sub("#", g) != _NUMBER.sub("#", w):
                 problems.append(f"{task}: refused with {g!r}, recorded {w!r}")
             else:
@@ -133,7 +135,11 @@ def drift(got: list, want: list) -> float:
     """The largest absolute difference of any number between two recordings of one structure."""
     return max(
         (
-            float(np.nanmax(np.abs(np.where(_numbers(g) == _numbers(w), 0.0, _numbers(g) - _numbers(w)))))
+            float(
+                np.nanmax(
+                    np.abs(np.where(_numbers(g) == _numbers(w), 0.0, _numbers(g) - _numbers(w)))
+                )
+            )
             for g, w in zip(got, want, strict=True)
             if not isinstance(g, str) and not isinstance(w, str) and _structure(g) == _structure(w)
         ),

@@ -183,7 +183,10 @@ def drift(a: dict[str, dict], b: dict[str, dict]) -> tuple[float, int, list[str]
 def record(path: Path = GOLDEN) -> Path:
     import mujoco
 
-    arrays = {"mujoco_version": np.array(mujoco.__version__), "numpy_version": np.array(np.__version__)}
+    arrays = {
+        "mujoco_version": np.array(mujoco.__version__),
+        "numpy_version": np.array(np.__version__),
+    }
     for case in CASES:
         for key, value in rollout(*case).items():
             arrays[f"{case_name(*case)}/{key}"] = value
@@ -195,6 +198,8 @@ if __name__ == "__main__":
     os.environ.setdefault("MUJOCO_GL", "egl")
     if len(sys.argv) > 2 and sys.argv[1] == "--drift":
         worst, steps, outcomes = drift(load(Path(sys.argv[2])), load())
-        print(f"largest value difference {worst:.3g}, end steps within {steps}, outcomes differ: {outcomes}")
+        print(
+            f"largest value difference {worst:.3g}, end steps within {steps}, outcomes differ: {outcomes}"
+        )
     else:
         print(f"wrote {record(Path(sys.argv[1]) if len(sys.argv) > 1 else GOLDEN)}")
