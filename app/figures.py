@@ -68,11 +68,40 @@ def _deg_range(lo: float, hi: float) -> str:
     return f"{a:.0f}-{b:.0f} deg" + (" (through 0)" if b < a else "")
 
 
+PANEL_REACH = 2.0
+"""A panel spans at most this many circumradii each way: regions of nearly parallel edges
+reach far (fig12_body's (4, 1) to 170 mm), and past it the polygon would be a speck."""
+
+
+def _reach(regions) -> float:
+    """How far (m) the regions reach from the centre of mass along x or y."""
+    return max([0.0] + [float(np.abs(r.outline).max()) for r in regions])
+
+
 def _limit(poly: ConvexPolygon, regions) -> float:
-    """Half-width (mm) of a panel: the polygon and its regions, at most three circumradii
-    (regions of nearly parallel edges reach far; they are clipped there)."""
-    reach = max([poly.circumradius] + [float(np.abs(r.outline).max()) for r in regions])
-    return 1000 * min(3.0 * poly.circumradius, 1.1 * reach, max(1.25 * poly.circumradius, reach))
+    """Half-width (mm) of a panel: the polygon and its regions with a tenth to spare, at most
+    ``PANEL_REACH`` circumradii (regions past that are clipped, and marked so)."""
+    r = poly.circumradius
+    return 1000 * min(PANEL_REACH * r, max(1.25 * r, 1.1 * _reach(regions)))
+
+
+def _mark_clipped(ax, regions, lim: float) -> None:
+    """Say in the panel that its regions go on past its edge, and how far."""
+    reach = 1000 * _reach(regions)
+    if reach > lim:
+        ax.text(
+            0.5,
+            0.02,
+            f"regions clipped: they reach {reach:.0f} mm",
+            transform=ax.transAxes,
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            style="italic",
+            color="#444444",
+            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1},
+            gid="clipped",
+        )
 
 
 def _region_legend(fig, plt) -> None:
@@ -147,7 +176,9 @@ def plot_regions(
             f"{'below' if r.side == BELOW else 'above'}: psi {_deg_range(*r.psi)}" for r in regs
         )
         ax.set_title(f"edges {edges}\n{spans}", fontsize=8)
-        _square_axes(ax, _limit(poly, regs), (True, k % cols == 0))
+        lim = _limit(poly, regs)
+        _square_axes(ax, lim, (True, k % cols == 0))
+        _mark_clipped(ax, regs, lim)
     fig.suptitle(
         f"Permissible force-focus regions of {poly.name or 'the polygon'}, body frame"
         + (f", {finger_radius * 1e3:g} mm tips" if finger_radius else ", point contacts"),
@@ -156,6 +187,18 @@ def plot_regions(
     _region_legend(fig, plt)
     fig.tight_layout(rect=(0, 0.9 / (3.5 * rows + 0.9), 1, 1))
     return fig
+
+
+def _overlap_middle(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """The middle (rad) of where two psi intervals overlap on the circle: ``b`` is shifted by
+    whole turns to meet ``a`` (an interval may run past 2 pi: its psi wraps through 0)."""
+    best = None
+    for turn in (-1, 0, 1):
+        lo = max(a[0], b[0] + turn * 2 * math.pi)
+        hi = min(a[1], b[1] + turn * 2 * math.pi)
+        if best is None or hi - lo > best[1] - best[0]:
+            best = (lo, hi)
+    return 0.5 * (best[0] + best[1])
 
 
 def plot_graph(
@@ -183,14 +226,19 @@ def plot_graph(
         for shift in (0, -360):
             ax.barh(row[idx], hi - lo, left=lo + shift, height=0.6, color=color, alpha=0.75)
     for a, b, overlap in graph.arcs:
-        na, nb = graph.nodes[a], graph.nodes[b]
-        x = math.degrees(max(na.psi[0], nb.psi[0]) % (2 * math.pi))
+        x = math.degrees(_overlap_middle(graph.nodes[a].psi, graph.nodes[b].psi)) % 360
         style = {"ls": "-", "lw": 1.4} if overlap > 0 else {"ls": (0, (2, 2)), "lw": 1.4}
-        ax.plot([x, x], [row[a], row[b]], color="#333333", alpha=0.7, **style)
+        ax.plot([x, x], [row[a], row[b]], color="#333333", alpha=0.7, gid="arc", **style)
     if plan is not None:
-        for seg in plan.segments[1:]:
+        by_edges = {graph.nodes[i].edges: i for i in nodes}
+        for prev, seg in zip(plan.segments, plan.segments[1:], strict=False):
             x = math.degrees(seg.psi_start) % 360
             ax.axvline(x, color="#c0392b", lw=1.0, ls=":")
+            rows = [
+                row[by_edges[tuple(s.edges)]] for s in (prev, seg) if tuple(s.edges) in by_edges
+            ]
+            if len(rows) == 2:  # the hand-off's own arc, where the plan takes it
+                ax.plot([x, x], rows, color="#c0392b", lw=2.4, gid="hand_off")
     ax.set_yticks(range(len(nodes)))
     ax.set_yticklabels([str(graph.nodes[i].edges) for i in nodes], fontsize=8)
     ax.set_ylabel("node: edge pair (i, k)", fontsize=9)
@@ -211,12 +259,15 @@ def plot_graph(
     if plan is not None:
         handles += [
             Patch(color="#c0392b", alpha=0.75, label="node on the plan"),
-            Line2D([], [], color="#c0392b", ls=":", label="the plan's hand-offs"),
+            Line2D([], [], color="#c0392b", lw=2.4, label="the plan's hand-offs (at their psi)"),
         ]
     height = 0.34 * len(nodes) + 1.9
     fig.legend(handles=handles, fontsize=7, loc="lower center", ncol=3, frameon=False)
     fig.tight_layout(rect=(0, 0.55 / height, 1, 1))
     return fig
+
+
+_RING0, _RING_STEP = 0.6, 0.12  # the first edge pair's ring radius and the rings' spacing
 
 
 def plot_orientations(
@@ -225,19 +276,27 @@ def plot_orientations(
     """Supportable orientations of each edge pair and their union, gaps in red (Fig. 10d)."""
     plt = pyplot()
     regions = permissible_regions(poly, finger_radius, include_boundaries)
-    fig = plt.figure(figsize=(5.5, 5.5))
+    fig = plt.figure(figsize=(6.5, 6.5))
     ax = fig.add_subplot(projection="polar")
     pairs = sorted({r.edges for r in regions})
     for k, edges in enumerate(pairs):
-        radius = 1.0 + 0.08 * k
+        radius = _RING0 + _RING_STEP * k
         for r in (r for r in regions if r.edges == edges):
             t = np.linspace(r.psi[0], r.psi[1], 60)
             ax.plot(t, np.full_like(t, radius), color=_ABOVE_COLOR, lw=2)
             mid = 0.5 * (r.psi[0] + r.psi[1])
+            # On its own ring, over a gap cut into the arc, so that no label sits between rings.
             ax.text(
-                mid, radius + 0.035, f"{edges[0]},{edges[1]}", fontsize=6, ha="center", va="center"
+                mid,
+                radius,
+                f"{edges[0]},{edges[1]}",
+                fontsize=6,
+                ha="center",
+                va="center",
+                bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.6},
+                gid="ring_label",
             )
-    outer = 1.0 + 0.08 * len(pairs) + 0.15
+    outer = _RING0 + _RING_STEP * len(pairs) + 0.15
     for lo, hi in supportable_orientations(
         poly, finger_radius, include_boundaries, regions=regions
     ):
@@ -284,10 +343,8 @@ def plot_plan(plan: Plan):
     cols = min(4, n)
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows + 0.4), squeeze=False)
-    lim = _limit(
-        poly,
-        [r for r in regions if (r.edges, r.side) in {(s.edges, s.side) for s in plan.segments}],
-    )
+    used = [r for r in regions if (r.edges, r.side) in {(s.edges, s.side) for s in plan.segments}]
+    lim = _limit(poly, used)
     for ax in axes.ravel():
         ax.set_axis_off()
     for j, (ax, seg) in enumerate(zip(axes.ravel(), plan.segments, strict=False)):
@@ -314,9 +371,10 @@ def plot_plan(plan: Plan):
             fontsize=8,
         )
         _square_axes(ax, lim, (j // cols == rows - 1 or j + cols >= n, j % cols == 0))
+        _mark_clipped(ax, [r for r in used if r.edges == seg.edges and r.side == seg.side], lim)
     fig.suptitle(
         f"{plan.strategy.replace('_', '-')} plan {math.degrees(plan.start):.0f} -> {math.degrees(plan.goal):.0f} deg: "
-        "focus paths (red) in their regions, mm",
+        "focus paths (red) in their regions, body frame (mm)",
         fontsize=9,
     )
     fig.tight_layout()
