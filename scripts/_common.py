@@ -41,10 +41,22 @@ def machine() -> str:
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
+OUTPUT_ONLY = ("--json", "--out", "--results")
+"""Options that only say where a copy of the results goes: left out of a recorded command, so
+that it names no private path and reproduces the recorded section as it stands."""
+
+
 def command(script: str, argv: list[str] | None) -> str:
-    args = sys.argv[1:] if argv is None else argv
+    """The command line that reproduces a recorded section (``OUTPUT_ONLY`` options left out)."""
+    args, kept = list(sys.argv[1:] if argv is None else argv), []
+    while args:
+        a = args.pop(0)
+        if a in OUTPUT_ONLY:
+            args = args[1:]
+        elif not a.startswith(tuple(o + "=" for o in OUTPUT_ONLY)):
+            kept.append(a)
     return (
-        "python scripts/" + script + (" " + " ".join(shlex.quote(a) for a in args) if args else "")
+        "python scripts/" + script + (" " + " ".join(shlex.quote(a) for a in kept) if kept else "")
     )
 
 

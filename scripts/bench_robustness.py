@@ -2,7 +2,12 @@
 of each physical perturbation alone, and under a realistic combination.
 
     python scripts/bench_robustness.py --episodes 200 --record --plots docs/img
+    python scripts/bench_robustness.py --env-id StableSupport/Rotate-v0 --points nominal realistic --record
     python scripts/bench_robustness.py --episodes 2 --points nominal realistic --out DIR
+
+``--env-id StableSupport/Rotate-v0`` runs the paper's Fig. 12 task instead (the default
+polygon from -45 to 180 deg; each seed draws its own 0.01 rad start noise), recorded in a
+section of its own.
 
 Each point runs ``--episodes`` seeded tasks (the same seeds at every point) with the current
 executor and, with ``--baseline`` (the default), with the earlier one on the same seeds: the
@@ -33,6 +38,8 @@ import _engines as engines  # noqa: E402
 from _common import REALISTIC, finish, header  # noqa: E402
 
 MARKER = "## Robustness envelope"
+FIG12_MARKER = "## Robustness on the Fig. 12 task"
+ENV_IDS = ("StableSupport/RotateRandom-v0", "StableSupport/Rotate-v0")
 DEG = math.pi / 180
 # name: (DomainRandomization key, magnitudes, unit shown, scale to that unit)
 SWEEPS = {
@@ -71,13 +78,14 @@ def points(names: list[str]) -> list[dict]:
 
 
 def episode(job: tuple) -> dict:
-    """One seeded RotateRandom-v0 episode of the scripted plan."""
-    seed, dr, env_kwargs, policy_kwargs = job
+    """One seeded episode of the scripted plan (RotateRandom-v0 unless the job names an id)."""
+    seed, dr, env_kwargs, policy_kwargs = job[:4]
+    env_id = job[4] if len(job) > 4 else ENV_IDS[0]
     import gymnasium as gym
     import stable_support.envs  # noqa: F401 - registers the ids
     from stable_support.envs import ScriptedPlanPolicy
 
-    env = gym.make("StableSupport/RotateRandom-v0", domain_randomization=dr, **env_kwargs)
+    env = gym.make(env_id, domain_randomization=dr, **env_kwargs)
     obs, _ = env.reset(seed=seed)
     plan = env.unwrapped.plan
     policy = ScriptedPlanPolicy(env, **policy_kwargs)
@@ -114,7 +122,15 @@ def summarise(rows: list[dict]) -> dict:
     }
 
 
-def run(pts: list[dict], episodes: int, seed: int, baseline: bool, finger_mode: str, args) -> dict:
+def run(
+    pts: list[dict],
+    episodes: int,
+    seed: int,
+    baseline: bool,
+    finger_mode: str,
+    args,
+    env_id: str = ENV_IDS[0],
+) -> dict:
     """Every point's episodes on the engine ``args`` names (``_engines``)."""
     configs = {"current": ({"finger_mode": finger_mode}, {})}
     if baseline:
@@ -125,7 +141,11 @@ def run(pts: list[dict], episodes: int, seed: int, baseline: bool, finger_mode: 
         for name, (env_kwargs, policy_kwargs) in configs.items():
             for s in seeds:
                 label = f"{pt['name']}={pt['value']!r}/{name}/{finger_mode}/seed={s}"
-                tasks.append((label, (s, pt["dr"], env_kwargs, policy_kwargs)))
+                job = (s, pt["dr"], env_kwargs, policy_kwargs)
+                if env_id != ENV_IDS[0]:
+                    label = f"{env_id}/{label}"
+                    job += (env_id,)
+                tasks.append((label, job))
                 keys.append((k, name))
     results: dict = {}
     t0 = time.perf_counter()
@@ -141,6 +161,7 @@ def run(pts: list[dict], episodes: int, seed: int, baseline: bool, finger_mode: 
             entry[name]["failed_seeds"] = [r["seed"] for r in rows_k if not r["success"]]
         out.append(entry)
     return {
+        "env_id": env_id,
         "episodes": episodes,
         "seeds": [seeds[0], seeds[-1]],
         "finger_mode": finger_mode,
@@ -150,11 +171,18 @@ def run(pts: list[dict], episodes: int, seed: int, baseline: bool, finger_mode: 
 
 
 def markdown(result: dict, argv: list[str] | None) -> str:
-    lines = header(
-        "Robustness envelope", "bench_robustness.py", argv, "mujoco", "numpy", "gymnasium"
+    env_id = result.get("env_id", ENV_IDS[0])
+    fig12 = env_id == "StableSupport/Rotate-v0"
+    title = (FIG12_MARKER if fig12 else MARKER)[3:]
+    lines = header(title, "bench_robustness.py", argv, "mujoco", "numpy", "gymnasium")
+    what = (
+        "episodes of the paper's Fig. 12 task (Rotate-v0: fig12_body from -45 to 180 deg, each "
+        "seed its own 0.01 rad start noise)"
+        if fig12
+        else f"seeded {env_id.split('/')[1]} tasks"
     )
     lines += [
-        f"{result['episodes']} seeded RotateRandom-v0 tasks per point (seeds {result['seeds'][0]} "
+        f"{result['episodes']} {what} per point (seeds {result['seeds'][0]} "
         f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings, "
         f"finger_mode `{result['finger_mode']}`. Max lag: the largest orientation error against "
         "the plan during an episode (median over the episodes). "
@@ -225,6 +253,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument(
+        "--env-id",
+        default=ENV_IDS[0],
+        choices=ENV_IDS,
+        help="random tasks (default) or the paper's Fig. 12 task",
+    )
+    parser.add_argument(
         "--finger-mode", default="mocap", choices=["mocap", "servo", "weld"], help="finger model"
     )
     parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
@@ -244,7 +278,13 @@ def main(argv: list[str] | None = None) -> int:
             f"argument --points: unknown {', '.join(unknown)}; choose from nominal, realistic, {', '.join(SWEEPS)}"
         )
     result = run(
-        points(args.points), args.episodes, args.seed, args.baseline, args.finger_mode, args
+        points(args.points),
+        args.episodes,
+        args.seed,
+        args.baseline,
+        args.finger_mode,
+        args,
+        args.env_id,
     )
     if args.out:
         import json
@@ -253,7 +293,8 @@ def main(argv: list[str] | None = None) -> int:
         (args.out / "robustness.json").write_text(json.dumps(result, indent=1))
     if args.plots:
         print(f"wrote {plot(result, args.plots)}")
-    return finish(markdown(result, argv), result, args, MARKER)
+    marker = FIG12_MARKER if args.env_id == "StableSupport/Rotate-v0" else MARKER
+    return finish(markdown(result, argv), result, args, marker)
 
 
 if __name__ == "__main__":

@@ -280,3 +280,15 @@ def test_bench_robustness_tiny(tmp_path):
     assert nominal["baseline"]["episodes"] == 2
     assert nominal["current"]["max_force_ratio"] <= 8.0
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
+
+
+def test_recorded_commands_name_no_output_path():
+    """A recorded command leaves out where copies of the results went (``--json``, ``--out``,
+    ``--results``): the section reproduces without them, and no private path is published."""
+    sys.path.insert(0, str(SCRIPTS))
+    from _common import command
+
+    got = command(
+        "bench_env.py", ["--record", "--json", "/tmp/a.json", "--plots", "docs/img", "--out=/x"]
+    )
+    assert got == "python scripts/bench_env.py --record --plots docs/img"
