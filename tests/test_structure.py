@@ -106,7 +106,7 @@ def test_scripts_never_import_each_other():
 
 
 def _requirements() -> dict[str, object]:
-    import tomllib
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     from packaging.requirements import Requirement
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
