@@ -2,7 +2,8 @@
 
 Modules by kind: ``geometry`` (planar primitives), ``intervals`` (orientation intervals on the
 circle), ``checks`` (argument checks every layer uses), ``polygon``, ``regions`` (sec. 3),
-``graph`` (sec. 4), ``plan`` and ``trajectory`` (eq. 17).
+``graph`` (sec. 4), ``plan``, ``support`` (the support held now, and plans from it) and
+``trajectory`` (eq. 17).
 """
 
 from .geometry import cross2, gravity_direction, rotation_matrix, wrap_pi
@@ -29,6 +30,7 @@ from .regions import (
     supportable_orientations,
     unsupportable_orientations,
 )
+from .support import SupportState, plan_from
 from .trajectory import FingerTrajectory, TrajectoryPoint, finger_trajectory
 
 __all__ = [
@@ -50,11 +52,13 @@ __all__ = [
     "Region",
     "Segment",
     "Side",
+    "SupportState",
     "ThreeFingerGraph",
     "FingerTrajectory",
     "TrajectoryPoint",
     "finger_trajectory",
     "four_finger_graph",
+    "plan_from",
     "plan_rotation",
     "random_convex_polygon",
     "three_finger_graph",

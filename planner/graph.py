@@ -21,7 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .checks import check_bool, check_choice, check_number
+from .checks import check_bool, check_choice, check_number, check_points
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL, circular_overlap, merge_intervals
 from .plan import STRATEGIES, NoPlanError, Plan, Segment
@@ -350,8 +350,11 @@ def _lift_index(psi: float, lo: float) -> int:
     return math.floor((psi - lo) / TWO_PI)
 
 
-def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: bool):
-    """Widest monotone chain of lifted nodes from start to goal (start <= goal).
+def _search_four(
+    nodes: tuple[Node, ...], start: float, goal: float, closed: bool, seed: int | None = None
+):
+    """Widest monotone chain of lifted nodes from start to goal (start <= goal); with
+    ``seed`` (a node index: the pair that holds the body now) it starts on that node alone.
 
     A lifted node is ``(index, m)``, interval ``psi + 2 pi m``. A transition I -> J needs
     ``lo_J > lo_I`` and ``hi_J > hi_I`` (progress on both ends) and an overlap of
@@ -373,9 +376,14 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
     lifted.sort(key=lambda x: (x[0], -x[1]))
     kept, reach = [], -math.inf
     for x in lifted:
-        if x[1] > reach + ANGLE_TOL:
+        # The held node starts the chain whatever contains it: it is exempt.
+        tol = ANGLE_TOL if closed else 0.0
+        held = (
+            x[2] == seed and x[0] - tol <= start <= x[1] + tol and (closed or x[0] < start < x[1])
+        )
+        if x[1] > reach + ANGLE_TOL or held:
             kept.append(x)
-            reach = x[1]
+            reach = max(reach, x[1])
     lifted = kept
     los = np.array([x[0] for x in lifted])
     his = np.array([x[1] for x in lifted])
@@ -389,7 +397,7 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
     parent: dict[int, int | None] = {}
     heap = []
     for j in range(len(lifted)):
-        if contains(j, start):
+        if contains(j, start) and (seed is None or lifted[j][2] == seed):
             key = (-math.inf, 0)
             best[j] = (math.inf, 0)
             parent[j] = None
@@ -420,7 +428,11 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
         a = np.maximum(los, start)
         b = np.minimum(his[j], goal)
         ov = b - a
-        ok = (los > los[j] + ANGLE_TOL) & (his > his[j] + ANGLE_TOL)
+        # Progress on both ends; the held node (maximal or not) may also hand off to a pair
+        # whose interval holds its own.
+        ok = his > his[j] + ANGLE_TOL
+        if seed is None or parent[j] is not None:
+            ok &= los > los[j] + ANGLE_TOL
         ok &= ov > ANGLE_TOL if not closed else ov > -ANGLE_TOL
         for k in np.flatnonzero(ok):
             k = int(k)
@@ -437,14 +449,19 @@ def _search_four(nodes: tuple[Node, ...], start: float, goal: float, closed: boo
     return None
 
 
-def _region_for(node: Node, a: float, b: float, closed: bool):
+def _region_for(node: Node, a: float, b: float, closed: bool, focus=None):
     """The node's region covering [a, b] whose chords are longest at both ends, and the
-    midpoints of its chords there (``Region.focus_at`` of a and b)."""
+    midpoints of its chords there (``Region.focus_at`` of a and b). With ``focus`` (the held
+    focus at a), the region that contains it, from that focus."""
     best, score = None, -1.0
     for r in node.regions:
         ca, cb = r.chord(a), r.chord(b)
         if ca is None or cb is None:
             continue
+        if focus is not None:
+            if not r.contains(focus):
+                continue
+            ca = (focus, focus)
         if len(node.regions) == 1:  # no other to compare with
             best = (r, ca, cb)
             break
@@ -519,16 +536,23 @@ def _hand_off_psis(links: list[tuple[Node, Node, float, float]]) -> list[float]:
 
 
 def _four_finger_plan(
-    poly, graph: FourFingerGraph, start, goal, finger_radius, closed
+    poly, graph: FourFingerGraph, start, goal, finger_radius, closed, held=None
 ) -> Plan | None:
+    """The widest four-finger plan; ``held = (edges, focus or None)`` starts it on that pair
+    (and that focus) rather than on any pair that holds ``start``."""
+    seed = None
+    if held is not None:
+        seed = next((j for j, n in enumerate(graph.nodes) if n.edges == held[0]), None)
+        if seed is None:
+            return None
     sign = 1.0 if goal >= start else -1.0
     if sign > 0:
         nodes = graph.nodes
-        found = _search_four(nodes, start, goal, closed)
+        found = _search_four(nodes, start, goal, closed, seed)
     else:
         # Mirror the angle line so that the search always runs upward.
         nodes = tuple(Node(n.edges, (-n.psi[1], -n.psi[0]), n.regions) for n in graph.nodes)
-        found = _search_four(nodes, -start, -goal, closed)
+        found = _search_four(nodes, -start, -goal, closed, seed)
     if found is None:
         return None
     width, chain = found
@@ -544,7 +568,8 @@ def _four_finger_plan(
     for j, (_, _, idx) in enumerate(chain):
         node = graph.nodes[idx]
         a, b = cuts[j], cuts[j + 1]
-        region, fa, fb = _region_for(node, a, b, closed)
+        focus = held[1] if held is not None and j == 0 else None
+        region, fa, fb = _region_for(node, a, b, closed, focus)
         kind = "start" if j == 0 else "four_finger"
         segments.append(_segment(region, fa, fb, a, b, kind))
     return _make_plan(poly, segments, start, goal, "four_finger", finger_radius, closed, width)
@@ -569,14 +594,15 @@ def _quantized(width: float) -> float:
 
 
 def _three_finger_plan(
-    poly, graph: ThreeFingerGraph, start, goal, finger_radius, closed
+    poly, graph: ThreeFingerGraph, start, goal, finger_radius, closed, held=None
 ) -> Plan | None:
     """Widest chain of three-finger hand-offs; segments may rotate either way (sec. 4.2).
 
     States are lifted regions ``(index, m)``. The search allows one extra turn beyond the range
     between start and goal, and prefers (widest overlap, fewest hand-offs, least rotation),
     overlaps compared in whole nanoradians (``_quantized``) so that chains of equal width up to
-    rounding are told apart by their hand-offs and rotation, not by the last bits.
+    rounding are told apart by their hand-offs and rotation, not by the last bits. ``held =
+    (edges, focus or None)`` starts the chain on that pair's region (the one holding the focus).
     """
     regions = graph.regions
     lo_w, hi_w = min(start, goal) - TWO_PI, max(start, goal) + TWO_PI
@@ -590,6 +616,8 @@ def _three_finger_plan(
     parent: dict[tuple[int, int], tuple | None] = {}
     for idx, r in enumerate(regions):
         m = _lift_index(start, r.psi[0])
+        if held is not None and not _holds(r, held):
+            continue
         if lifted_contains(r, m, start):
             key = (-math.inf, 0, 0.0)
             best[(idx, m)] = key
@@ -613,7 +641,16 @@ def _three_finger_plan(
             # The chain's true bottleneck (its key holds the quantized one).
             width = min((parent[c][1].overlap for c in chain[1:]), default=math.inf)
             return _three_finger_segments(
-                poly, graph, chain, parent, start, goal, finger_radius, closed, width
+                poly,
+                graph,
+                chain,
+                parent,
+                start,
+                goal,
+                finger_radius,
+                closed,
+                width,
+                None if held is None else held[1],
             )
         for t in graph.transitions_from(idx):
             psi_t = t.psi + TWO_PI * m
@@ -635,12 +672,17 @@ def _three_finger_plan(
     return None
 
 
+def _holds(region: Region, held) -> bool:
+    """Whether ``region`` is the held support's: its edge pair, and its focus if one is known."""
+    return region.edges == held[0] and (held[1] is None or bool(region.contains(held[1])))
+
+
 def _three_finger_segments(
-    poly, graph, chain, parent, start, goal, finger_radius, closed, width
+    poly, graph, chain, parent, start, goal, finger_radius, closed, width, focus=None
 ) -> Plan:
     regions = graph.regions
     segments = []
-    psi_prev, focus_prev = start, None
+    psi_prev, focus_prev = start, focus
     for j, state in enumerate(chain):
         r = regions[state[0]]
         if j + 1 < len(chain):
@@ -680,6 +722,44 @@ def _gaps_block(gaps: list[tuple[float, float]], start: float, goal: float) -> b
     lo, hi = min(start, goal), max(start, goal)
     return any(
         a - lo > 2 * ANGLE_TOL and hi - b > 2 * ANGLE_TOL for a, b in _lifted_gaps(gaps, lo, hi)
+    )
+
+
+def _check_held(poly: ConvexPolygon, held, focus):
+    """``(edges, focus)`` of the held support, the pair in the paper's order, or None."""
+    if held is None:
+        if focus is not None:
+            raise ValueError("held_focus needs held: the edge pair whose contacts hold it")
+        return None
+    try:
+        i, k = (int(e) for e in held)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"held must be an edge pair (i, k) of two edge indices, got {held!r}"
+        ) from None
+    edges = poly.edge_pair(i, k)  # names a bad or parallel pair
+    if focus is not None:
+        focus = check_points("held_focus", focus, "a body-frame point (m)", "(2,)", max_ndim=1)
+        if focus.shape != (2,):
+            raise ValueError(f"held_focus must be one point (x, y) in m, got shape {focus.shape}")
+    return edges, focus
+
+
+def _explain_held(poly, regions, hold, start, goal, strategy, closed) -> NoPlanError:
+    """Why no plan starts on the held support: it holds nothing at ``start``, or no chain of
+    hand-offs leads from it to the goal."""
+    edges, focus = hold
+    deg = math.degrees
+    own = [r for r in regions if r.edges == edges and (focus is None or r.contains(focus))]
+    if not any(r.psi_in(start) for r in own):
+        where = "" if focus is None else f" with its focus at ({focus[0]:.4f}, {focus[1]:.4f}) m"
+        return NoPlanError(
+            f"edge pair {edges}{where} holds no stable support at {deg(start):.2f} deg: a regrasp "
+            "is needed (plan_rotation without held plans from any pair that holds it)"
+        )
+    return NoPlanError(
+        f"no chain of {strategy.replace('_', '-')} hand-offs leads from edge pair {edges} at "
+        f"{deg(start):.2f} deg to {deg(goal):.2f} deg"
     )
 
 
@@ -757,6 +837,8 @@ def plan_rotation(
     max_force_ratio: float | None = None,
     regions: list[Region] | None = None,
     max_turns: float = MAX_TURNS,
+    held: tuple[int, int] | None = None,
+    held_focus=None,
 ) -> Plan:
     """Plan a stably supported rotation of ``poly`` from ``start`` to ``goal`` (radians).
 
@@ -779,6 +861,12 @@ def plan_rotation(
         max_turns: the longest rotation planned, in turns of 2 pi (default 4): a longer one
             (the search and the plan grow with it) is refused at once, since it is most often
             an angle given in degrees.
+        held: the edge pair that holds the body now (either order): the plan starts on it,
+            whatever other pair would start wider (``plan_from`` fills this from a
+            ``SupportState``). None: any pair that holds ``start``.
+        held_focus: with ``held``, the force focus held now (body frame, m): the first
+            segment starts there, in the region that contains it, instead of at a chord's
+            midpoint.
 
     Raises:
         NoPlanError: naming the unsupportable orientations in the way, or saying that no chain
@@ -796,6 +884,7 @@ def plan_rotation(
     if direction is None:  # the other directions turn by less than one turn
         check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
     closed = check_bool("include_boundaries", include_boundaries)
+    hold = _check_held(poly, held, held_focus)
     key = None
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
@@ -811,28 +900,39 @@ def plan_rotation(
     else:
         _GRAPH_CACHE.move_to_end(key)
     search = _four_finger_plan if strategy == "four_finger" else _three_finger_plan
-    solve = lambda s, g: search(poly, graph, s, g, float(finger_radius), closed)  # noqa: E731
+    solve = lambda s, g: search(poly, graph, s, g, float(finger_radius), closed, hold)  # noqa: E731
 
     if direction is None:
         gaps = graph.gaps if strategy == "four_finger" else None
         # A gap in the way fails the search: say so at once (the same error).
         plan = None if gaps and _gaps_block(gaps, start, goal) else solve(start, goal)
         if plan is None:
+            if hold is not None:
+                raise _explain_held(poly, regions, hold, start, goal, strategy, closed)
             raise _explain(poly, regions, start, goal, strategy, closed, gaps=gaps)
         return plan
-    turn = (goal - start) % TWO_PI
-    ccw_goal = start + turn
-    cw_goal = start - ((start - goal) % TWO_PI)
+    return _plan_by_direction(
+        solve,
+        direction,
+        start,
+        goal,
+        lambda g, note: _explain(poly, regions, start, g, strategy, closed, note),
+    )
+
+
+def _plan_by_direction(solve, direction: str, start: float, goal: float, explain) -> Plan:
+    """The plan that reaches ``goal`` modulo 2 pi turning ``direction`` (``"ccw"``, ``"cw"``
+    or ``"either"``: the wider bottleneck, then the smaller rotation)."""
     candidates = []
     if direction in ("ccw", "either"):
-        candidates.append(("counter-clockwise", ccw_goal))
+        candidates.append(("counter-clockwise", start + (goal - start) % TWO_PI))
     if direction in ("cw", "either"):
-        candidates.append(("clockwise", cw_goal))
+        candidates.append(("clockwise", start - ((start - goal) % TWO_PI)))
     plans, errors = [], []
     for name, g in candidates:
         p = solve(start, g)
         if p is None:
-            errors.append(_explain(poly, regions, start, g, strategy, closed, f" {name}"))
+            errors.append(explain(g, f" {name}"))
         else:
             plans.append(p)
     if not plans:

@@ -1,0 +1,110 @@
+"""Plans from the support that holds the body now: observed from MuJoCo, held on a pair other
+than a fresh plan's, at a focus off the chord midpoints, or not holding at all."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import stable_support.envs  # noqa: F401
+from stable_support.envs import ScriptedPlanPolicy
+from stable_support.planner import (
+    ConvexPolygon,
+    NoPlanError,
+    SupportState,
+    permissible_regions,
+    plan_from,
+    plan_rotation,
+)
+
+R = 0.003
+POLY = ConvexPolygon.from_name("fig12_body")
+START, GOAL = math.radians(-45), math.radians(180)
+
+
+def _focus_on(edges, psi, fraction):
+    """A focus of ``edges``' stable region at psi, ``fraction`` along its chord (0.5: the
+    midpoint a fresh plan takes)."""
+    region = next(r for r in permissible_regions(POLY, R) if r.edges == edges and r.psi_in(psi))
+    return tuple(float(v) for v in region.focus_at(psi, fraction))
+
+
+def test_the_support_observed_in_mujoco_is_the_plans_first_pair_and_focus():
+    env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0)
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    policy = ScriptedPlanPolicy(env)
+    for _ in range(50):  # 1 s into the first segment
+        obs, *_ = env.step(policy(obs))
+    state = SupportState.observe(
+        u.polygon, u.object_pose(), u.physics.finger_positions(), u.physics.touch > 0, R
+    )
+    seg = u.plan.segments[0]
+    assert state.edges == tuple(seg.edges) == (4, 1)
+    assert len(state.contacts) == 2 and {e for _, e in state.contacts} == {4, 1}
+    planned = seg.focus_at_psi(state.theta)
+    # The contacts sit where the plan put them to within the tips' tracking (a millimetre).
+    assert np.linalg.norm(np.subtract(state.focus, planned)) < 2e-3
+    # Re-planned from there, the rotation starts on the same pair and reaches the goal.
+    plan = plan_from(u.polygon, state, GOAL, finger_radius=R, max_force_ratio=16.0)
+    plan.validate()
+    assert tuple(plan.segments[0].edges) == (4, 1) and plan.goal == GOAL
+    np.testing.assert_allclose(plan.segments[0].focus_start, state.focus, atol=1e-12)
+    env.close()
+
+
+@pytest.mark.parametrize("strategy", ["four_finger", "three_finger"])
+def test_a_body_held_on_another_pair_is_planned_from_that_pair(strategy):
+    """At -45 deg a fresh plan starts on (4, 1); a body held on (0, 1) there, at a focus 30 %
+    along its chord, gets a plan that starts on (0, 1) at that very focus."""
+    fresh = plan_rotation(POLY, START, GOAL, strategy=strategy, finger_radius=R)
+    assert tuple(fresh.segments[0].edges) != (0, 1)
+    focus = _focus_on((0, 1), START % (2 * math.pi), 0.3)
+    state = SupportState(theta=START, edges=(0, 1), focus=focus)
+    plan = plan_from(POLY, state, GOAL, strategy=strategy, finger_radius=R)
+    plan.validate()
+    first = plan.segments[0]
+    assert tuple(first.edges) == (0, 1)
+    np.testing.assert_allclose(first.focus_start, focus, atol=1e-12)
+    assert first.psi_start == pytest.approx(START, abs=1e-9)
+    assert plan.segments[-1].psi_end == GOAL
+    assert plan.strategy == strategy
+
+
+def test_the_held_pair_may_be_given_in_either_order_and_without_a_focus():
+    a = plan_from(POLY, SupportState(theta=START, edges=(1, 0)), GOAL, finger_radius=R)
+    b = plan_from(POLY, SupportState(theta=START, edges=(0, 1)), GOAL, finger_radius=R)
+    assert a == b and tuple(a.segments[0].edges) == (0, 1)
+
+
+def test_an_unheld_state_plans_as_from_scratch():
+    assert plan_from(POLY, SupportState(theta=START), GOAL, finger_radius=R) == plan_rotation(
+        POLY, START, GOAL, finger_radius=R
+    )
+
+
+def test_a_pair_that_holds_nothing_there_asks_for_a_regrasp():
+    # (2, 3) supports only 151-215 deg.
+    with pytest.raises(NoPlanError, match=r"edge pair \(2, 3\) holds no stable support .* regrasp"):
+        plan_from(POLY, SupportState(theta=START, edges=(2, 3)), GOAL, finger_radius=R)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"held_focus": (0.0, -0.01)}, "held_focus needs held"),
+        ({"held": (1, 1)}, r"two distinct edges"),
+        ({"held": "ab"}, r"held must be an edge pair"),
+        ({"held": (0, 1), "held_focus": (np.nan, 0.0)}, "held_focus"),
+    ],
+)
+def test_bad_held_supports_name_the_problem(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        plan_rotation(POLY, START, GOAL, finger_radius=R, **kwargs)
+
+
+def test_plan_from_takes_the_start_from_the_state():
+    with pytest.raises(ValueError, match="takes 'held' from the state"):
+        plan_from(POLY, SupportState(theta=START), GOAL, held=(0, 1))
+    with pytest.raises(ValueError, match="state must be a SupportState"):
+        plan_from(POLY, (START, (0, 1)), GOAL)
