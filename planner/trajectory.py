@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .checks import check_integer, check_number
+from .checks import check_integer, check_number, check_points
 from .geometry import TWO_PI, rotation_matrix
 from .plan import Plan, Segment
 
@@ -151,6 +151,16 @@ class FingerTrajectory:
         for f in range(n):
             fingers[f], in_contact[f] = self._finger_at(f, t)
         return TrajectoryPoint(t, theta, fingers, in_contact, seg_idx)
+
+    def velocity_at(self, t: float, h: float = 1e-3) -> np.ndarray:
+        """(n, 2) the fingers' planned velocities at time t (m/s), for a feed-forward term: the
+        central difference of ``at`` over ``h`` seconds (one-sided at the ends), so across a
+        leg's corner it is the mean of the two legs' velocities."""
+        t = min(max(float(t), 0.0), self.duration)
+        lo, hi = max(t - h, 0.0), min(t + h, self.duration)
+        if hi <= lo:
+            return np.zeros((self.n_fingers, 2))
+        return (self.at(hi).fingers - self.at(lo).fingers) / (hi - lo)
 
     def _finger_at(self, f: int, t: float) -> tuple[np.ndarray, bool]:
         """Finger f's planned tip centre at time t, and whether it is at a contact then."""
@@ -351,6 +361,17 @@ class _Builder:
         self.pos[f] = target.copy()
         return t1
 
+    def to_circle(self, f: int, t_start: float) -> float:
+        """Move finger f, free, straight out from (or in towards) the centre of mass onto the
+        keep-out circle, where ``travel_on_circle`` takes it; returns the arrival time. Out
+        along that line a tip outside the (convex) body stays outside it."""
+        d = self.pos[f] - self.com
+        r = float(np.linalg.norm(d))
+        if abs(r - self.keep_out) <= 1e-9 * self.keep_out:
+            return t_start
+        u = d / r if r > 0 else np.array([0.0, 1.0])
+        return self.line(f, self.com + self.keep_out * u, t_start, self.vmax)
+
     def line(self, f: int, target: np.ndarray, t_start: float, speed: float) -> float:
         length = float(np.linalg.norm(target - self.pos[f]))
         t1 = t_start + length / speed
@@ -441,26 +462,68 @@ class _Builder:
         return t1
 
 
-def _assign(plan: Plan, n_fingers: int) -> tuple[tuple[int, int], ...]:
-    """Finger indices on (edge i, edge k) of each segment."""
+def _assign(
+    plan: Plan, n_fingers: int, first: tuple[int, int] = (0, 1)
+) -> tuple[tuple[int, int], ...]:
+    """Finger indices on (edge i, edge k) of each segment; ``first`` holds segment 0. Four
+    fingers: the other pair (the two lowest others) takes every second segment. Three: the
+    free finger (the lowest other) takes each hand-off's new edge."""
+    others = [f for f in range(n_fingers) if f not in first]
     out = []
     if plan.strategy == "four_finger":
         for j, _ in enumerate(plan.segments):
-            out.append((0, 1) if j % 2 == 0 else (2, 3))
+            out.append(tuple(first) if j % 2 == 0 else (others[0], others[1]))
         return tuple(out)
-    on_edge = {plan.segments[0].edges[0]: 0, plan.segments[0].edges[1]: 1}
-    out.append((0, 1))
+    hand = (first[0], first[1], others[0])
+    on_edge = {plan.segments[0].edges[0]: first[0], plan.segments[0].edges[1]: first[1]}
+    out.append(tuple(first))
     for seg in plan.segments[1:]:
         kept = seg.kept_edge
         kept_finger = on_edge[kept]
         busy = {kept_finger}
         released = [f for e, f in on_edge.items() if e != kept][0]
         busy.add(released)
-        free = [f for f in range(3) if f not in busy][0]
+        free = [f for f in hand if f not in busy][0]
         new_edge = [e for e in seg.edges if e != kept][0]
         on_edge = {kept: kept_finger, new_edge: free}
         out.append((on_edge[seg.edges[0]], on_edge[seg.edges[1]]))
     return tuple(out)
+
+
+def _check_start(start, n_fingers: int) -> np.ndarray:
+    out = check_points("start", start, "finger tip centres (m)", f"({n_fingers}, 2)", max_ndim=2)
+    if out.shape != (n_fingers, 2):
+        raise ValueError(
+            f"start must hold one tip centre per finger, shape ({n_fingers}, 2), got {out.shape}"
+        )
+    return out.astype(float, copy=True)
+
+
+def _check_held_fingers(held, n_fingers: int) -> tuple[int, int]:
+    if held is None:
+        return (0, 1)
+    try:
+        a, b = (check_integer("held", f, lo=0, hi=n_fingers - 1) for f in held)
+    except TypeError:
+        raise ValueError(f"held must be two finger indices, got {held!r}") from None
+    if a == b:
+        raise ValueError(f"held must be two different fingers, got {held!r}")
+    return a, b
+
+
+def _parked_start(plan, first, n_fingers, com, radius, keep_out) -> np.ndarray:
+    """The first pair at its contacts; every other finger parked above the body, spread over
+    the keep-out circle."""
+    seg = plan.segments[0]
+    contacts = _world_contacts(plan, seg, seg.focus_start, seg.psi_start, com, radius)
+    out = np.empty((n_fingers, 2))
+    parked = [f for f in range(n_fingers) if f not in first]
+    for rank, f in enumerate(parked):
+        a = math.pi / 2 + (rank - (len(parked) - 1) / 2) * 0.6
+        out[f] = com + keep_out * np.array([math.cos(a), math.sin(a)])
+    for slot, f in enumerate(first):
+        out[f] = contacts[slot]
+    return out
 
 
 def _fraction_of_speed(name: str, value: float | None, default: float, vmax: float) -> float:
@@ -487,6 +550,8 @@ def finger_trajectory(
     finger_radius: float | None = None,
     guard: float = 0.003,
     contact_speed: float | None = None,
+    start=None,
+    held: tuple[int, int] | None = None,
 ) -> FingerTrajectory:
     """Timed world-plane finger motions that execute ``plan`` (eq. 17).
 
@@ -505,6 +570,12 @@ def finger_trajectory(
         guard: a receiving finger approaches fast to this distance short of its contact (m),
         contact_speed: then at this speed onto it (m/s, default a tenth of max_finger_speed),
             so that a finger landing off its command meets the body gently.
+        start: (n_fingers, 2) where the finger tips are now (world plane, m), for a plan made
+            from the observed support (``plan_from``): the holding fingers start there and free
+            ones move out to the keep-out circle along the line from the centre of mass first.
+            None: the first pair at its contacts, the others parked above the body.
+        held: the fingers on the first segment's edges i and k (default (0, 1)), as the
+            support's contacts say (``SupportState.contacts``).
     """
     need = 4 if plan.strategy == "four_finger" else 3
     n_fingers = check_integer("n_fingers", need if n_fingers is None else n_fingers, lo=need)
@@ -532,20 +603,16 @@ def finger_trajectory(
         guard,
         contact_speed,
     )
-    assignments = _assign(plan, int(n_fingers))
+    assignments = _assign(plan, int(n_fingers), _check_held_fingers(held, int(n_fingers)))
     segs = plan.segments
-
-    # Start: the first pair at its contacts; every other finger parked above the body, spread
-    # over the keep-out circle.
-    first = _world_contacts(plan, segs[0], segs[0].focus_start, segs[0].psi_start, com, radius)
-    start_positions = np.empty((n_fingers, 2))
-    parked = [f for f in range(n_fingers) if f not in assignments[0]]
-    for rank, f in enumerate(parked):
-        a = math.pi / 2 + (rank - (len(parked) - 1) / 2) * 0.6
-        start_positions[f] = com + keep_out * np.array([math.cos(a), math.sin(a)])
-    for slot, f in enumerate(assignments[0]):
-        start_positions[f] = first[slot]
+    if start is None:
+        start_positions = _parked_start(plan, assignments[0], int(n_fingers), com, radius, keep_out)
+    else:
+        start_positions = _check_start(start, int(n_fingers))
     b.pos = [p.copy() for p in start_positions]
+    for f in range(n_fingers):
+        if f not in assignments[0]:
+            b.free_at[f] = b.to_circle(f, 0.0)
 
     t = 0.0
     for j, seg in enumerate(segs):

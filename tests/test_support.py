@@ -108,3 +108,66 @@ def test_plan_from_takes_the_start_from_the_state():
         plan_from(POLY, SupportState(theta=START), GOAL, held=(0, 1))
     with pytest.raises(ValueError, match="state must be a SupportState"):
         plan_from(POLY, (START, (0, 1)), GOAL)
+
+
+def test_a_trajectory_starts_where_the_fingers_are_with_the_held_fingers():
+    """Fingers 2 and 3 hold (0, 1); 0 and 1 are free somewhere off the keep-out circle. The
+    trajectory starts from those positions, the holders carry segment 0, the free fingers
+    first move straight out to the circle, and the other pair takes the next segment."""
+    from stable_support.planner import finger_trajectory
+
+    focus = _focus_on((0, 1), START % (2 * math.pi), 0.4)
+    plan = plan_from(
+        POLY, SupportState(theta=START, edges=(0, 1), focus=focus), GOAL, finger_radius=R
+    )
+    parked = finger_trajectory(plan)
+    contacts = parked.at(0.0).fingers[:2]
+    start = np.array([[0.02, 0.09], [-0.11, 0.01], contacts[0], contacts[1]])
+    traj = finger_trajectory(plan, start=start, held=(2, 3))
+    assert traj.assignments[0] == (2, 3) and traj.assignments[1] == (0, 1)
+    p0 = traj.at(0.0)
+    np.testing.assert_allclose(p0.fingers, start, atol=1e-12)
+    assert list(p0.in_contact) == [False, False, True, True]
+    # The free fingers reach the keep-out circle along the line from the COM.
+    for f in (0, 1):
+        legs = traj.legs[f]
+        assert legs[0].kind == "line" and legs[0].t0 == 0.0
+        end = legs[0].p1
+        assert np.linalg.norm(end) == pytest.approx(traj.keep_out_radius, rel=1e-12)
+        assert abs(end[0] * start[f][1] - end[1] * start[f][0]) < 1e-12  # on the same ray
+    # The holders move exactly as the first pair of the parked trajectory does.
+    for t in np.linspace(0.0, traj.rotations[0].t1, 7):
+        np.testing.assert_allclose(traj.at(t).fingers[2:], parked.at(t).fingers[:2], atol=1e-12)
+    assert traj.at(traj.duration).theta == pytest.approx(GOAL)
+
+
+def test_velocity_at_is_the_motion_of_at_and_keeps_the_speed_limit():
+    from stable_support.planner import finger_trajectory
+
+    traj = finger_trajectory(plan_rotation(POLY, START, GOAL, finger_radius=R))
+    speeds = []
+    for t in np.linspace(0.05, traj.duration - 0.05, 40):
+        v = traj.velocity_at(t)
+        h = 1e-5
+        fd = (traj.at(t + h).fingers - traj.at(t - h).fingers) / (2 * h)
+        assert v.shape == (4, 2)
+        speeds.append(np.linalg.norm(v, axis=1).max())
+        inside = np.linalg.norm(fd - v, axis=1) < 1e-3  # away from a leg's corner
+        assert inside.sum() >= 3
+    assert max(speeds) <= 0.1 * 1.001 and max(speeds) > 0.01
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"held": (1, 1)}, "two different fingers"),
+        ({"held": (0, 7)}, "held"),
+        ({"start": np.zeros((3, 2))}, r"shape \(4, 2\)"),
+        ({"start": np.full((4, 2), np.nan)}, "start"),
+    ],
+)
+def test_bad_trajectory_starts_name_the_problem(kwargs, match):
+    from stable_support.planner import finger_trajectory
+
+    with pytest.raises(ValueError, match=match):
+        finger_trajectory(plan_rotation(POLY, START, GOAL, finger_radius=R), **kwargs)
