@@ -121,7 +121,7 @@ def compare(got: list, want: list) -> list[str]:
             problems.append(f"{task}: structure {_structure(g)}, recorded {_structure(w)}")
             continue
         a, b = _numbers(g), _numbers(w)
-        same = (a == b) | (np.isnan(a) & np.isnan(b))  # infinite and undefined bottlenecks
+        same = (a == b) | (np.isnan(a) & np.isnan(b))  # a plan without hand-offs: bottleneck None
         bad = ~(same | (np.abs(a - b) <= ATOL + RTOL * np.abs(b)))
         if bad.any():
             k = int(np.argmax(bad))

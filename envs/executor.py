@@ -1,0 +1,398 @@
+"""The plan executor, apart from the policy that wraps it.
+
+``EpisodeSpec`` is all an executor knows of an episode: the polygon, the task's settings, the
+control period and where each quantity sits in the observation; it never holds the env.
+``PlanExecutor`` holds the live plan and its trajectory (at first the task's, which the env's
+``plan`` and ``trajectory`` keep), the plan's clock, the corrections it learns and a history of
+its plans with the reasons they were made (``replan`` adds one). A ``CommandLaw`` turns the
+executor's finger targets into the env's actions. ``ScriptedPlanPolicy``
+(``stable_support.envs.policies``) is the public callable around the three.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from stable_support.planner import ConvexPolygon, FingerTrajectory, Plan, rotation_matrix
+from stable_support.planner.regions import pair_geometry
+
+from .estimation import SupportEstimator
+from .observation import ObservationLayout
+
+__all__ = [
+    "CommandLaw",
+    "DeadbeatVelocity",
+    "EpisodeSpec",
+    "ExecutorSettings",
+    "PlanExecutor",
+    "Replan",
+]
+
+MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects for
+OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
+PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
+MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """What an executor may know of an episode: the nominal model and the task, not the env.
+
+    Attributes:
+        polygon: the body the planner assumes.
+        start, goal: the task's orientations (rad, unwrapped).
+        plan, trajectory: the task's initial plan and its finger trajectory.
+        n_fingers: number of fingers.
+        dt: the control period (s).
+        max_finger_speed: finger speed at action 1 (m/s).
+        layout: where each quantity sits in the observation.
+    """
+
+    polygon: ConvexPolygon
+    start: float
+    goal: float
+    plan: Plan
+    trajectory: FingerTrajectory
+    n_fingers: int
+    dt: float
+    max_finger_speed: float
+    layout: ObservationLayout
+
+    @classmethod
+    def of(cls, env) -> EpisodeSpec:
+        """The spec of an env's current episode (after its reset)."""
+        u = env.unwrapped
+        if u.trajectory is None:
+            raise RuntimeError("the env has no trajectory yet: call env.reset() first")
+        return cls(
+            polygon=u.polygon,
+            start=float(u.start),
+            goal=float(u.goal),
+            plan=u.plan,
+            trajectory=u.trajectory,
+            n_fingers=int(u.n_fingers),
+            dt=float(u.dt),
+            max_finger_speed=float(u.max_finger_speed),
+            layout=u.layout,
+        )
+
+
+@dataclass(frozen=True)
+class ExecutorSettings:
+    """The closed loop's gains and switches (``ScriptedPlanPolicy`` documents each)."""
+
+    closed_loop: bool = True
+    orientation_gain: float = 0.5
+    position_gain: float = 0.5
+    filter_time: float = 0.3
+    max_correction: float = math.radians(4.0)
+    settle_time: float = 0.5
+    margin: float = math.radians(2.0)
+    estimate_support: bool = True
+    time_warp: bool = True
+    warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0))
+    guarded: bool = True
+
+
+class Replan(NamedTuple):
+    """One plan of an executor's history: when it took over (plan time, s), why, and the plan."""
+
+    time: float
+    reason: str
+    plan: Plan
+
+
+class CommandLaw:
+    """Turns finger targets into the env's actions (fractions of the speed limit)."""
+
+    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """The flat float32 action that moves tips at ``current`` (n, 2) towards ``target``."""
+        raise NotImplementedError
+
+
+class DeadbeatVelocity(CommandLaw):
+    """The velocity that reaches the target in one control period, ``(target - tip) / dt``,
+    clipped to the speed limit: exact without delay, on the unit circle with one period of it."""
+
+    def __init__(self, dt: float, max_finger_speed: float):
+        self.dt = float(dt)
+        self.max_finger_speed = float(max_finger_speed)
+
+    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
+        velocity = (target - current) / self.dt
+        return np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()
+
+
+class _HandOffGuard:
+    """The touch-sensor checks of the hand-offs (see ``ScriptedPlanPolicy``), and the normal
+    offset ``push`` (m along each finger's inward edge normal) they find."""
+
+    def __init__(self, spec: EpisodeSpec):
+        self.spec = spec
+        n = spec.n_fingers
+        self.push = np.zeros(n)
+        self.edge = [-1] * n
+        self.touched = [False] * n
+        self._key = None
+        self._contacts_at = np.zeros((n, 2))
+
+    def step(self, traj, obs, pt, t: float, holding: dict[int, int], targets) -> bool:
+        """Guard the hand-off's contacts with the touch sensors, as a hand does.
+
+        A receiving finger that feels the body before its planned contact stops where it is
+        (it lands short of its command: a calibration bias); one that reaches its planned
+        contact but feels nothing when the releasers are about to let go is pushed further in
+        along its edge normal while the releasers stay, and the hand-off waits for it. The
+        normal offset found is kept while the finger holds that edge. Returns whether the
+        hand-off waits."""
+        lay = self.spec.layout
+        forces = obs[lay.forces]
+        current = obs[lay.fingers].reshape(-1, 2) + obs[lay.com]
+        j = pt.segment
+        hold = next((h for h in traj.holds if h[0] <= t <= h[1]), None)
+        receivers: dict[int, int] = {}
+        if hold is not None and j > 0:
+            segs = traj.plan.segments
+            receivers = {
+                f: segs[j].edges[slot]
+                for slot, f in enumerate(traj.assignments[j])
+                if f not in traj.assignments[j - 1]
+            }
+        for f in range(len(self.push)):
+            edge = holding.get(f, receivers.get(f, -1))
+            if edge != self.edge[f]:
+                self.push[f], self.edge[f], self.touched[f] = 0.0, edge, False
+        if not receivers:
+            return False
+        rot = rotation_matrix(pt.theta)
+        contact = self._hold_contacts(traj, hold)
+        for f, e in receivers.items():
+            if not pt.in_contact[f] and (self.touched[f] or forces[f] > 0.0):
+                n_w = rot @ traj.plan.polygon.normals[e]
+                if not self.touched[f]:
+                    self.push[f] = float(n_w @ (current[f] - contact[f]))
+                    self.touched[f] = True
+                targets[f] = contact[f] + self.push[f] * n_w
+        releasers = [f for f in traj.assignments[j - 1] if f not in traj.assignments[j]]
+        letting_go = any(not pt.in_contact[f] for f in releasers)
+        missing = [f for f in receivers if forces[f] <= 0.0]
+        if not (letting_go and missing and any(forces[f] > 0.0 for f in releasers)):
+            return False
+        for f in releasers:
+            targets[f] = current[f]  # stay on the body
+        for f in missing:
+            self.push[f] = min(self.push[f] + PUSH_SPEED * self.spec.dt, MAX_PUSH)
+        return True
+
+    def _hold_contacts(self, traj, hold) -> np.ndarray:
+        """The planned world contacts of every finger at the end of a hand-off hold (kept per
+        trajectory and hold)."""
+        key = (id(traj), hold[0])
+        if self._key != key:
+            self._key = key
+            self._contacts_at = traj.at(hold[1]).fingers
+        return self._contacts_at
+
+
+class PlanExecutor:
+    """Executes a plan from observations: finger targets at plan times, the plan's clock, and
+    the corrections learnt on the way (``ScriptedPlanPolicy`` documents the closed loop).
+
+    It knows the episode through an ``EpisodeSpec`` only. The live ``plan`` and
+    ``trajectory`` start as the spec's; ``replan`` hands over to another from the current plan
+    time, and ``history`` lists every plan with the reason it was made.
+    """
+
+    def __init__(self, spec: EpisodeSpec, settings: ExecutorSettings = ExecutorSettings()):
+        self.spec = spec
+        self.settings = settings
+        self.plan = spec.plan
+        self.trajectory = spec.trajectory
+        self.history: list[Replan] = [Replan(0.0, "initial", spec.plan)]
+        self._lag = 0.0
+        self._hold = 0.0
+        self._offset = np.zeros(2)
+        self._last_time = -1.0
+        self._clock = 0.0
+        self._geoms: dict = {}
+        self._estimator = SupportEstimator(spec.polygon)
+        self._guard = _HandOffGuard(spec)
+        self._waiting = False
+        self._applied = np.zeros(2)
+        self._theta = float(spec.start)
+        self._now = 0.0  # the plan time reached (s)
+        self._t0 = 0.0  # the plan time at which the live trajectory starts
+
+    def replan(self, plan: Plan, trajectory: FingerTrajectory, reason: str) -> None:
+        """Hand over to ``plan`` (its ``trajectory`` starting now, at trajectory time 0)."""
+        self._t0 = self._now
+        self.plan, self.trajectory = plan, trajectory
+        self._geoms = {}
+        self.history.append(Replan(self._t0, reason, plan))
+
+    @property
+    def support_offset(self) -> np.ndarray:
+        """The estimated equilibrium offset ``delta`` (body frame, m)."""
+        return self._estimator.offset
+
+    def clock_time(self, elapsed: float) -> float:
+        """The plan time being executed (s) at env time ``elapsed``: the env's clock, less the
+        waits of the time warp."""
+        return self._clock if self.settings.time_warp else elapsed
+
+    def trajectory_time(self, t: float) -> float:
+        """Plan time ``t`` on the live trajectory's own clock."""
+        return t - self._t0
+
+    @property
+    def now(self) -> float:
+        """The plan time reached (s)."""
+        return self._now
+
+    @property
+    def last_elapsed(self) -> float:
+        """The env time of the last ``advance_clock`` (s; -1 before the first)."""
+        return self._last_time
+
+    def advance_clock(self, elapsed: float) -> float:
+        """Advance the plan's clock to env time ``elapsed`` (the time warp slows it while the
+        body lags and stops it while a hand-off waits); returns the plan time reached."""
+        self._last_time = elapsed
+        if self.settings.time_warp and elapsed != 0.0:
+            lo, hi = self.settings.warp_band
+            rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
+            self._clock += 0.0 if self._waiting else self.spec.dt * rate
+        self._now = self.clock_time(elapsed)
+        return self._now
+
+    def _observe(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """Observed orientation (rad), COM (world, m) and finger tips minus COM (n, 2)."""
+        lay = self.spec.layout
+        if lay.angle_error is not None:
+            theta = self.spec.goal - float(obs[lay.angle_error])
+        else:  # a goal env's observation: unwrap sin and cos near the last orientation
+            s, c = obs[lay.orientation]
+            theta = self._theta + math.remainder(math.atan2(s, c) - self._theta, 2 * math.pi)
+        self._theta = theta
+        return theta, np.asarray(obs[lay.com], dtype=float), obs[lay.fingers].reshape(-1, 2)
+
+    def _edges_in_contact(self, pt) -> dict[int, int]:
+        """finger -> the edge it holds at trajectory point ``pt`` (fingers in contact only)."""
+        traj = self.trajectory
+        segs = traj.plan.segments
+        out = {}
+        for j in (pt.segment, pt.segment - 1):
+            if j < 0:
+                continue
+            for slot, f in enumerate(traj.assignments[j]):
+                if pt.in_contact[f] and f not in out:
+                    out[f] = segs[j].edges[slot]
+        return out
+
+    def targets(self, obs: np.ndarray, t: float) -> np.ndarray:
+        """(n, 2) world finger targets at plan time t given the observation."""
+        cfg, dt = self.settings, self.spec.dt
+        traj = self.trajectory
+        t = self.trajectory_time(t)
+        pt = traj.at(t)
+        targets = pt.fingers.copy()
+        if not cfg.closed_loop:
+            return targets
+        theta_obs, com_obs, rel = self._observe(obs)
+        now, _ = traj.theta_at(self.trajectory_time(self._now))
+        alpha = 1.0 if cfg.filter_time <= dt else dt / cfg.filter_time
+        self._lag += alpha * ((now - theta_obs) - self._lag)
+        self._offset += alpha * ((traj.com - com_obs) - self._offset)
+        shift = np.clip(cfg.position_gain * self._offset, -0.003, 0.003)
+        plan = traj.plan
+        seg = plan.segments[pt.segment]
+        rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
+        final_hold = t >= traj.duration + cfg.settle_time and abs(seg.rotation) > 1e-12
+        if final_hold:
+            # Once the body has settled after the plan, what lag is left is a steady offset:
+            # integrate it out.
+            self._hold += dt * self._lag
+        psi_cmd = pt.theta
+        if rotating or final_hold:
+            corr = self._hold if final_hold else cfg.orientation_gain * self._lag
+            corr = float(np.clip(corr, -cfg.max_correction, cfg.max_correction))
+            focus = self._focus_for(seg, pt.theta + corr, math.copysign(cfg.margin, corr))
+            if focus is not None:
+                psi_cmd = pt.theta + corr
+                body = seg.contacts(plan.polygon, focus, traj.finger_radius)
+                world = traj.com + body @ rotation_matrix(psi_cmd).T
+                for slot, f in enumerate(traj.assignments[pt.segment]):
+                    if pt.in_contact[f]:
+                        targets[f] = world[slot]
+        holding = self._edges_in_contact(pt)
+        self._waiting = cfg.guarded and self._guard.step(traj, obs, pt, t, holding, targets)
+        rot = rotation_matrix(psi_cmd)
+        normals = plan.polygon.normals
+        for f, e in holding.items():
+            targets[f] += rot @ (self._guard.push[f] * normals[e])
+        if cfg.estimate_support:
+            self._learn_support(obs, holding, theta_obs, rel)
+            delta = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
+            tangents = plan.polygon.tangents
+            for f, e in holding.items():
+                targets[f] += rot @ ((delta @ tangents[e]) * tangents[e])
+        return targets + shift
+
+    def _safe_offset(self, seg, pt, focus) -> np.ndarray:
+        """The offset to correct for: the estimate, followed at ``OFFSET_SPEED`` at most (a
+        fresh estimate after a hand-off is noisy, and a sudden shift of the contacts would
+        throw the body), and shortened (halving up to five times) until the focus it moves to
+        stays strictly permissible for the holding pair; ``MAX_OFFSET`` at most."""
+        step = self._estimator.offset - self._applied
+        size = float(np.hypot(*step))
+        limit = OFFSET_SPEED * self.spec.dt
+        self._applied = self._applied + (step if size <= limit else step * (limit / size))
+        delta = self._applied
+        size = float(np.hypot(*delta))
+        if size > MAX_OFFSET:
+            delta = delta * (MAX_OFFSET / size)
+        if focus is None:
+            focus = seg.focus_at_psi(pt.theta)
+        geom = self._pair(seg)
+        for _ in range(5):
+            if bool(geom.stable_mask((focus + delta)[None], side=seg.side)[0]):
+                return delta
+            delta = 0.5 * delta
+        return np.zeros(2)
+
+    def _pair(self, seg):
+        key = (seg.edges, seg.side)
+        geom = self._geoms.get(key)
+        if geom is None:
+            radius = self.trajectory.finger_radius
+            geom = self._geoms[key] = pair_geometry(self.spec.polygon, seg.edges, radius)
+        return geom
+
+    def _learn_support(self, obs, holding, theta_obs, rel) -> None:
+        """Feed the estimator with the focus of the two fingers holding the body, while
+        exactly two touch (a four-finger hand-off over-constrains it)."""
+        lay = self.spec.layout
+        forces = obs[lay.forces]
+        touching = [f for f in range(self.spec.n_fingers) if forces[f] > 0]
+        if len(touching) != 2 or any(f not in holding for f in touching):
+            return
+        edges = (holding[touching[0]], holding[touching[1]])
+        if edges[0] == edges[1]:
+            return
+        tips = rel[touching] @ rotation_matrix(theta_obs)  # world -> body: R^T p
+        focus = self._estimator.focus(tips, edges)
+        if focus is None or not np.all(np.isfinite(focus)) or np.hypot(*focus) > 0.2:
+            return
+        omega = float(obs[lay.angular_velocity])
+        self._estimator.update(focus, theta_obs, omega, self.spec.dt)
+
+    def _focus_for(self, seg, psi: float, margin: float) -> np.ndarray | None:
+        """The focus on the segment's straight path, extended past its ends if need be, whose
+        orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
+        permissible (a correction must not push the body to the edge of its region)."""
+        geom = self._pair(seg)
+        foci = [seg.focus_at_fraction(seg.fraction_at(p, clip=False)) for p in (psi, psi + margin)]
+        return foci[0] if bool(geom.stable_mask(np.array(foci), side=seg.side).all()) else None

@@ -1,0 +1,92 @@
+"""The plan executor apart from the policy: it knows the episode through an EpisodeSpec only,
+keeps a history of its plans, and hands over to a plan made from the observed support in the
+middle of an episode, which MuJoCo then executes to the goal."""
+
+import ast
+import math
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import stable_support.envs  # noqa: F401
+from stable_support.envs import ScriptedPlanPolicy
+from stable_support.envs.executor import EpisodeSpec, PlanExecutor
+from stable_support.planner import SupportState, finger_trajectory, plan_from
+
+EXECUTOR = Path(__file__).resolve().parent.parent / "envs" / "executor.py"
+
+
+def _observe_support(u) -> SupportState:
+    return SupportState.observe(
+        u.polygon, u.object_pose(), u.physics.finger_positions(), u.physics.touch > 0, 0.003
+    )
+
+
+def test_the_executor_module_never_touches_an_env():
+    """No import of the env layers, and no ``env.`` attribute read outside ``EpisodeSpec.of``."""
+    tree = ast.parse(EXECUTOR.read_text())
+    imported = {
+        node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module
+    }
+    assert not imported & {"rotate", "task", "physics", "gymnasium"}
+    spec_of = next(n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name == "of")
+    inside = {id(n) for n in ast.walk(spec_of)}
+    reads = [
+        n
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Attribute)
+        and isinstance(n.value, ast.Name)
+        and n.value.id in ("env", "u")
+        and id(n) not in inside
+    ]
+    assert reads == []
+
+
+def test_an_executor_runs_from_its_spec_alone():
+    env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0)
+    obs, _ = env.reset(seed=0)
+    spec = EpisodeSpec.of(env)
+    ex = PlanExecutor(spec)
+    assert ex.plan is spec.plan and ex.history[0].reason == "initial"
+    now = ex.advance_clock(0.0)
+    targets = ex.targets(np.asarray(obs), now + spec.dt)
+    assert targets.shape == (spec.n_fingers, 2) and np.isfinite(targets).all()
+    # The policy's first action is the command law's of those targets.
+    policy = ScriptedPlanPolicy(env)
+    action = policy(obs)
+    current = obs[spec.layout.fingers].reshape(-1, 2) + obs[spec.layout.com]
+    want = np.clip((targets - current) / spec.dt / spec.max_finger_speed, -1, 1)
+    np.testing.assert_array_equal(action, want.astype(np.float32).ravel())
+    env.close()
+
+
+def test_a_plan_from_the_observed_support_takes_over_mid_episode_and_succeeds():
+    env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0)
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    policy = ScriptedPlanPolicy(env)
+    for _ in range(100):  # 2 s: into the first segment, on (4, 1)
+        obs, *_ = env.step(policy(obs))
+    state = _observe_support(u)
+    assert state.edges == (4, 1)
+    plan = plan_from(u.polygon, state, u.goal, finger_radius=0.003, max_force_ratio=16.0)
+    finger_on = {e: f for f, e in state.contacts}
+    held = (finger_on[plan.segments[0].edges[0]], finger_on[plan.segments[0].edges[1]])
+    ex = policy.executor
+    traj = finger_trajectory(
+        plan, com=ex.trajectory.com, start=u.physics.finger_positions(), held=held
+    )
+    np.testing.assert_allclose(traj.at(0.0).theta, state.theta, atol=math.radians(5))
+    ex.replan(plan, traj, "observed support")
+    assert [h.reason for h in ex.history] == ["initial", "observed support"]
+    assert ex.history[1].time == pytest.approx(ex.now)
+    assert env.unwrapped.plan is not plan  # the env keeps the task's initial plan
+    info = {}
+    for _ in range(2000):
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        if terminated or truncated:
+            break
+    assert info["termination"] == "success"
+    assert abs(info["angle_error"]) < math.radians(1)
+    env.close()
