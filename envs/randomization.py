@@ -22,6 +22,7 @@ RANGES = {
     "finger_jitter": (0.0, 0.002, "m"),
     "jitter_bandwidth": (0.1, 100.0, "Hz"),
     "obs_noise": ((0.0, 0.01, "m"), (0.0, 0.1, "rad")),
+    "action_delay": (0, 10, "whole control periods"),
 }
 
 _REMOVED = {
@@ -60,6 +61,10 @@ class DomainRandomization:
       pose (COM x and z; theta, and with it sin, cos and the angle error), as a camera's pose
       estimate has it, drawn afresh for every observation. The finger entries are relative to
       the observed COM.
+    * ``action_delay`` (control periods, an integer): each action takes effect this many
+      control periods after it is sent, as a controller's and a servo bus's latency delay it
+      (at the default 50 Hz, 1 is 20 ms); the fingers hold still for the episode's first
+      ones. The observation is not delayed (``stable_support.envs.actuation``).
 
     Every value is checked against ``RANGES``; a value outside it, a boolean or NaN raises a
     ``ValueError`` that names the key and the range.
@@ -74,11 +79,15 @@ class DomainRandomization:
     finger_jitter: float = 0.0
     jitter_bandwidth: float = 5.0
     obs_noise: tuple[float, float] | None = None
+    action_delay: int = 0
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
             rng = RANGES[f.name]
+            if f.name == "action_delay":
+                object.__setattr__(self, f.name, _integer(f.name, v, *rng))
+                continue
             if f.name in ("contact_timeconst", "obs_noise"):
                 if v is None:
                     continue
@@ -128,6 +137,21 @@ def _number(name: str, v: object, lo: float, hi: float, unit: str) -> float:
             f"domain_randomization.{name} must be a number in [{lo}, {hi}] ({unit}), got {v!r}"
         )
     return float(v)
+
+
+def _integer(name: str, v: object, lo: int, hi: int, unit: str) -> int:
+    ok = (
+        not isinstance(v, (bool, np.bool_))
+        and isinstance(v, (int, np.integer, float, np.floating))
+        and math.isfinite(v)
+        and float(v).is_integer()
+        and lo <= v <= hi
+    )
+    if not ok:
+        raise ValueError(
+            f"domain_randomization.{name} must be an integer in [{lo}, {hi}] ({unit}), got {v!r}"
+        )
+    return int(v)
 
 
 def _pair(name: str, v: object, rng) -> tuple[float, float]:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from .actuation import Actuation
 from .config import MAX_EPISODE_STEPS, RENDER_MODES, RotateConfig, signature_of, split_kwargs
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
@@ -180,10 +181,17 @@ class StableSupportRotateEnv(gym.Env):
         self.layout = ObservationLayout(n, max_vertices, with_goal=self._goal_in_observation)
         self._writer = ObservationWriter(self.layout)
         self.observation_space = self.layout.space()
-        self._step_length = config.max_finger_speed * self.dt
         self._action_shape = self.action_space.shape
-        self._delta, self._reach = np.empty(2 * n), _flat_workspace(n)  # for env.step
-        self._noise = ExecutionNoise(config.domain_randomization, n, self.dt)
+        dr = config.domain_randomization
+        self._noise = ExecutionNoise(dr, n, self.dt)
+        self.actuation = Actuation(
+            n,
+            self.dt,
+            config.max_finger_speed,
+            _flat_workspace(n),
+            self._noise,
+            delay=0 if dr is None else dr.action_delay,
+        )
         self.elapsed = 0.0
         self.randomization: dict = {}
         self._needs_reset = "call reset() before step()"
@@ -257,36 +265,22 @@ class StableSupportRotateEnv(gym.Env):
         task.make_plan()
         self._set_episode_constants()
         self.randomization = task.initialize_episode(self.physics, self.np_random)
-        self._noise.reset(self.np_random)
-        self._command = task.trajectory.at(0.0).fingers.copy()
-        self._landed = self._landing()
-        task.seat(self.physics, self._landed)
-        self.physics.set_fingers(self._landed)
-        self.physics.place_tips(self._landed)
+        landed = self.actuation.reset(task.trajectory.at(0.0).fingers, self.np_random)
+        task.seat(self.physics, landed)
+        self.physics.set_fingers(landed)
+        self.physics.place_tips(landed)
         self.physics.forward()
         self.physics.take_faults()
         self.elapsed, self._needs_reset = 0.0, ""
         return self._observe(), self._info()
 
-    def _landing(self) -> np.ndarray:
-        """Where the fingers go for the current command (off by bias and jitter if perturbed)."""
-        noise = self._noise
-        return noise.landing(self._command) if noise.active else self._command.copy()
-
     def step(self, action):
         if self._needs_reset:
             raise gym.error.ResetNeeded(self._needs_reset)
         a = _checked_action(action, self._action_shape)
-        # command += action * step length, within the workspace (on its flat view: fewer calls)
-        cmd, delta, (lo, hi) = self._command.reshape(-1), self._delta, self._reach
-        np.add(cmd, np.multiply(a, self._step_length, out=delta), out=cmd)
-        np.minimum(np.maximum(cmd, lo, out=cmd), hi, out=cmd)
-        if self._noise.active:
-            self._noise.advance(self.np_random)
-        start, end = self._landed, self._landing()
+        start, end = self.actuation.before_step(a, self.np_random)
         cfg, physics, dt = self.config, self.physics, self._dt
         physics.step_fingers(start, end, cfg.frame_skip, cfg.command_substeps)
-        self._landed = end
         self.elapsed += dt
         obs = self._observe()
         ev = self.task.evaluate(physics, dt, physics.take_faults(), a)

@@ -388,8 +388,7 @@ def test_each_fault_names_its_termination(poke, reason):
     env = _one_step()
     u = env.unwrapped
     poke(u)
-    u._command[:] = u.data.mocap_pos[: u.n_fingers][:, [0, 2]]
-    u._landed[:] = u._command
+    u.actuation.hold_at(u.data.mocap_pos[: u.n_fingers][:, [0, 2]])
     for _ in range(40):
         _, _, terminated, _, info = env.step(np.zeros(8))
         if terminated:
