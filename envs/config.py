@@ -23,7 +23,8 @@ from stable_support.planner.checks import (
     check_pair,
     check_unknown,
 )
-from stable_support.planner.graph import MAX_ANGLE, STRATEGIES, check_rotation_length
+from stable_support.planner.plan import STRATEGIES, STRATEGY_TRAITS
+from stable_support.planner.planning import MAX_ANGLE, check_rotation_length
 from stable_support.planner.polygon import MAX_RANDOM_VERTICES
 
 from .model import FINGER_MODES
@@ -122,7 +123,7 @@ class RotateConfig:
         finger_radius = check_number(
             "finger_radius", raw.finger_radius, 0.0, 0.05, lo_open=True, unit="m"
         )
-        need = 4 if strategy == "four_finger" else 3
+        need = STRATEGY_TRAITS[strategy].n_fingers
         n_fingers = raw.n_fingers if raw.n_fingers is not None else need
         try:
             n_fingers = check_integer("n_fingers", n_fingers, need, 8)

@@ -451,10 +451,11 @@ def hold_at(
     Raises NoPlanError when no stable support holds theta.
     """
     from stable_support.planner import contact_points, plan_rotation, rotation_matrix
+    from stable_support.planner.plan import strategy_for_fingers
     from stable_support.planner.trajectory import finger_trajectory
 
     theta = check_number("theta", theta, -math.pi * 4, math.pi * 4, unit="rad")
-    strategy = "four_finger" if n_fingers >= 4 else "three_finger"
+    strategy = strategy_for_fingers(n_fingers)
     plan = plan_rotation(
         poly, theta, theta, strategy=strategy, finger_radius=finger_radius, max_force_ratio=16.0
     )

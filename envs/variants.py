@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from stable_support.planner.graph import check_rotation_length
+from stable_support.planner.planning import check_rotation_length
 
 from .config import GoalTaskConfig, RandomTaskConfig, RotateConfig, signature_of, split_kwargs
 from .rotate import StableSupportRotateEnv

@@ -2,21 +2,16 @@
 
 Modules by kind: ``geometry`` (planar primitives), ``intervals`` (orientation intervals on the
 circle), ``checks`` (argument checks every layer uses), ``polygon``, ``regions`` (sec. 3),
-``graph`` (sec. 4), ``plan``, ``support`` (the support held now, and plans from it) and
+``graph`` (sec. 4's planning graphs), ``strategies`` (their searches, in a registry),
+``planning`` (``plan_rotation``), ``plan``, ``support`` (the support held now, and plans from it) and
 ``trajectory`` (eq. 17).
 """
 
 from .geometry import cross2, gravity_direction, rotation_matrix, wrap_pi
-from .graph import (
-    FourFingerGraph,
-    ThreeFingerGraph,
-    clear_planning_caches,
-    four_finger_graph,
-    plan_rotation,
-    three_finger_graph,
-)
+from .graph import FourFingerGraph, ThreeFingerGraph, four_finger_graph, three_finger_graph
 from .intervals import circular_overlap, merge_intervals
 from .plan import NoPlanError, Plan, PlanValidationError, Segment, contact_points
+from .planning import clear_planning_caches, plan_rotation
 from .polygon import ConvexPolygon, InvalidPolygonError, random_convex_polygon
 from .regions import (
     ABOVE,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -35,8 +36,34 @@ HAND_OFF_KINDS = ("start", "four_finger", "three_finger")
 """How a segment is entered: the plan's first support, or one of the two hand-off kinds."""
 
 _PSI_TOL = 1e-9
-STRATEGIES = ("four_finger", "three_finger")
-"""The planners: four-finger hand-offs (sec. 4.1) and three-finger ones keeping a contact (4.2)."""
+
+
+class StrategyTraits(NamedTuple):
+    """What a planning strategy is, apart from how it searches (``strategies``)."""
+
+    n_fingers: int
+    """The fingers it needs."""
+    kept_contacts: int
+    """How many contacts a hand-off keeps."""
+    monotone: bool
+    """Whether its plans rotate one way only."""
+
+
+STRATEGY_TRAITS = {
+    "four_finger": StrategyTraits(n_fingers=4, kept_contacts=0, monotone=True),
+    "three_finger": StrategyTraits(n_fingers=3, kept_contacts=1, monotone=False),
+}
+"""The planners: four-finger hand-offs (sec. 4.1) and three-finger ones keeping a contact
+(4.2); ``strategies.STRATEGY_REGISTRY`` adds their graphs and searches."""
+STRATEGIES = tuple(STRATEGY_TRAITS)
+
+
+def strategy_for_fingers(n_fingers: int) -> str:
+    """The strategy a hand of ``n_fingers`` runs: the one needing the most fingers it has (the
+    one needing the fewest where it has too few for any)."""
+    needs = [(t.n_fingers, name) for name, t in STRATEGY_TRAITS.items()]
+    fits = [x for x in needs if x[0] <= n_fingers]
+    return max(fits)[1] if fits else min(needs)[1]
 
 
 def contact_points(
@@ -357,7 +384,7 @@ class Plan:
             if j > 0 and seg.hand_off not in HAND_OFF_KINDS[1:]:
                 raise PlanValidationError(f"segment {j}: unknown hand-off {seg.hand_off!r}")
             if (
-                self.strategy == "four_finger"
+                STRATEGY_TRAITS[self.strategy].monotone
                 and direction != 0
                 and np.sign(seg.rotation) == -direction
             ):

@@ -17,8 +17,8 @@ import numpy as np
 
 from .checks import check_number, check_points
 from .geometry import TWO_PI, rotation_matrix
-from .graph import plan_rotation
 from .plan import Plan
+from .planning import plan_rotation
 from .polygon import ConvexPolygon
 from .regions import equilibrium_orientation
 

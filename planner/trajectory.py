@@ -29,7 +29,7 @@ import numpy as np
 
 from .checks import check_integer, check_number, check_points
 from .geometry import TWO_PI, rotation_matrix
-from .plan import Plan, Segment
+from .plan import STRATEGY_TRAITS, Plan, Segment
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
@@ -470,7 +470,7 @@ def _assign(
     free finger (the lowest other) takes each hand-off's new edge."""
     others = [f for f in range(n_fingers) if f not in first]
     out = []
-    if plan.strategy == "four_finger":
+    if STRATEGY_TRAITS[plan.strategy].kept_contacts == 0:  # pairs take turns
         for j, _ in enumerate(plan.segments):
             out.append(tuple(first) if j % 2 == 0 else (others[0], others[1]))
         return tuple(out)
@@ -577,7 +577,7 @@ def finger_trajectory(
         held: the fingers on the first segment's edges i and k (default (0, 1)), as the
             support's contacts say (``SupportState.contacts``).
     """
-    need = 4 if plan.strategy == "four_finger" else 3
+    need = STRATEGY_TRAITS[plan.strategy].n_fingers
     n_fingers = check_integer("n_fingers", need if n_fingers is None else n_fingers, lo=need)
     angular_speed = check_number("angular_speed", angular_speed, lo=0.0, lo_open=True, unit="rad/s")
     max_finger_speed = check_number(
