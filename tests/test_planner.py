@@ -294,7 +294,7 @@ def test_a_gap_in_the_way_refuses_at_once_with_the_searchs_own_answer(monkeypatc
     answer, plan or error message, is the one the full search gives, and the shortcut is
     taken on many of them."""
     from stable_support.planner import clear_planning_caches, random_convex_polygon
-    from stable_support.planner import graph as G
+    from stable_support.planner import planning as G
 
     def answers(blocked):
         monkeypatch.setattr(G, "_gaps_block", blocked)
