@@ -335,14 +335,9 @@ def test_batched_cone_clipping_is_the_scalar_clipping_bit_for_bit():
     from dataclasses import replace
 
     from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import (
-        ABOVE,
-        BELOW,
-        _contact_cone_polygon,
-        _contact_cone_polygons,
-        _pair_geometries,
-        force_windows,
-    )
+    from stable_support.planner.regions import ABOVE, BELOW, force_windows
+    from stable_support.planner.regions.pair import _pair_geometries
+    from stable_support.planner.regions.region import _contact_cone_polygon, _contact_cone_polygons
 
     rng = np.random.default_rng(5)
     total = empty = 0
@@ -392,12 +387,12 @@ def test_regions_computed_at_once_are_the_scalar_ones_bit_for_bit():
     from dataclasses import replace
 
     from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import (
+    from stable_support.planner.regions import force_windows
+    from stable_support.planner.regions.pair import _pair_geometries
+    from stable_support.planner.regions.region import (
         _contact_cone_polygons,
-        _pair_geometries,
         _region,
         _regions_at_once,
-        force_windows,
     )
 
     rng = np.random.default_rng(13)
@@ -451,7 +446,9 @@ def test_region_of_is_the_scalar_region_however_it_is_found():
     computed with other pairs (``regions_of``) or taken from ``permissible_regions``'s pass
     over a force-bounded polygon (pairs the bound leaves whole)."""
     from stable_support.planner import clear_planning_caches, random_convex_polygon
-    from stable_support.planner.regions import _PAIR_CACHE, _region, region_of, regions_of
+    from stable_support.planner.regions import region_of, regions_of
+    from stable_support.planner.regions.build import _PAIR_CACHE
+    from stable_support.planner.regions.region import _region
 
     def same(a, b):
         if a is None or b is None:
@@ -483,7 +480,8 @@ def test_force_windows_of_all_pairs_at_once_are_each_pairs_own():
     """The force bound's windows are found for all pairs at once (one stacked solve); each
     pair's are exactly ``force_windows`` of that pair alone, and some bounds cut."""
     from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import _force_windows_all, _pair_geometries, force_windows
+    from stable_support.planner.regions import force_windows
+    from stable_support.planner.regions.pair import _force_windows_all, _pair_geometries
 
     rng = np.random.default_rng(21)
     cut = total = 0
