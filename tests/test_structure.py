@@ -91,6 +91,12 @@ def test_no_class_over_300_lines_and_no_function_over_100():
     assert long == []
 
 
+def test_no_module_over_800_lines():
+    """A module past about 800 lines splits by kind (as planner/regions/ did)."""
+    long = {m: n for m, p in MODULES.items() if (n := len(p.read_text().splitlines())) > 800}
+    assert long == {}
+
+
 def test_scripts_never_import_each_other():
     scripts = {p.stem for p in (ROOT / "scripts").glob("*.py")}
     for path in (ROOT / "scripts").glob("*.py"):
