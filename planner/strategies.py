@@ -80,59 +80,76 @@ def _search_four(
             return los[j] - ANGLE_TOL <= psi <= his[j] + ANGLE_TOL
         return los[j] < psi < his[j]
 
-    best: dict[int, tuple[float, int]] = {}
-    parent: dict[int, int | None] = {}
-    heap = []
-    for j in range(len(lifted)):
-        if contains(j, start) and (seed is None or lifted[j][2] == seed):
-            key = (-math.inf, 0)
-            best[j] = (math.inf, 0)
-            parent[j] = None
-            heapq.heappush(heap, (*key, j))
-    done = set()
-    while heap:
-        neg_w, hops, j = heapq.heappop(heap)
-        if j in done:
-            continue
-        done.add(j)
-        width = -neg_w
-        if contains(j, goal):
-            chain = []
-            cur: int | None = j
-            while cur is not None:
-                chain.append(lifted[cur])
-                cur = parent[cur]
-            chain.reverse()
-            # The chain's true bottleneck (the search compared quantized ones).
-            width = min(
-                (
-                    max(min(hi, goal) - max(lo, start), 0.0)
-                    for (_, hi, _), (lo, _, _) in zip(chain, chain[1:], strict=False)
-                ),
-                default=math.inf,
-            )
-            return width, chain
-        a = np.maximum(los, start)
-        b = np.minimum(his[j], goal)
-        ov = b - a
+    seeds = [
+        ((-math.inf, 0), j, None)
+        for j in range(len(lifted))
+        if contains(j, start) and (seed is None or lifted[j][2] == seed)
+    ]
+
+    def expand(j: int, key: tuple, _payload):
+        width, hops = -key[0], key[1]
+        ov = np.minimum(his[j], goal) - np.maximum(los, start)
         # Progress on both ends; the held node (maximal or not) may also hand off to a pair
         # whose interval holds its own.
         ok = his > his[j] + ANGLE_TOL
-        if seed is None or parent[j] is not None:
+        if seed is None or hops > 0:
             ok &= los > los[j] + ANGLE_TOL
         ok &= ov > ANGLE_TOL if not closed else ov > -ANGLE_TOL
         for k in np.flatnonzero(ok):
-            k = int(k)
-            if k in done:
-                continue
             # Widths in whole nanoradians (as the three-finger search): chains equal up to
             # rounding are told apart by their hand-offs and then their order, not by last bits.
             w = min(width, _quantized(max(float(ov[k]), 0.0)))
-            cand = (w, hops + 1)
-            if k not in best or (cand[0], -cand[1]) > (best[k][0], -best[k][1]):
-                best[k] = cand
-                parent[k] = j
-                heapq.heappush(heap, (-w, hops + 1, k))
+            yield int(k), (-w, hops + 1), None, None
+
+    found = _widest_path(seeds, expand, lambda j: contains(j, goal))
+    if found is None:
+        return None
+    j, parent = found
+    chain = []
+    cur: int | None = j
+    while cur is not None:
+        chain.append(lifted[cur])
+        cur = parent[cur][0] if parent[cur] else None
+    chain.reverse()
+    # The chain's true bottleneck (the search compared quantized ones).
+    width = min(
+        (
+            max(min(hi, goal) - max(lo, start), 0.0)
+            for (_, hi, _), (lo, _, _) in zip(chain, chain[1:], strict=False)
+        ),
+        default=math.inf,
+    )
+    return width, chain
+
+
+def _widest_path(seeds, expand, is_goal):
+    """The search core of every strategy: Dijkstra's algorithm over states whose keys compare
+    smallest first (a widest-path search when a key starts with minus the chain's bottleneck).
+
+    ``seeds`` are ``(key, state, payload)`` to start from; ``expand(state, key, payload)``
+    yields ``(next_state, key, payload, link)``; the first state popped that ``is_goal`` ends
+    the search. Ties of equal keys go to the smaller state, then payload (both orderable).
+    Returns ``(state, parent)``, ``parent[s]`` being ``(previous state, link)`` or None for a
+    seed, or None when no goal is reachable."""
+    heap, best, parent, done = [], {}, {}, set()
+    for key, state, payload in seeds:
+        best[state] = key
+        parent[state] = None
+        heapq.heappush(heap, (key, state, payload))
+    while heap:
+        key, state, payload = heapq.heappop(heap)
+        if state in done:
+            continue
+        done.add(state)
+        if is_goal(state):
+            return state, parent
+        for nxt, cand, nxt_payload, link in expand(state, key, payload):
+            if nxt in done:
+                continue
+            if nxt not in best or cand < best[nxt]:
+                best[nxt] = cand
+                parent[nxt] = (state, link)
+                heapq.heappush(heap, (cand, nxt, nxt_payload))
     return None
 
 
@@ -298,47 +315,16 @@ def _three_finger_plan(
         lo, hi = r.psi[0] + TWO_PI * m, r.psi[1] + TWO_PI * m
         return lo < psi < hi or (closed and lo - ANGLE_TOL <= psi <= hi + ANGLE_TOL)
 
-    heap = []
-    best: dict[tuple[int, int], tuple] = {}
-    parent: dict[tuple[int, int], tuple | None] = {}
+    seeds = []
     for idx, r in enumerate(regions):
         m = _lift_index(start, r.psi[0])
         if held is not None and not _holds(r, held):
             continue
         if lifted_contains(r, m, start):
-            key = (-math.inf, 0, 0.0)
-            best[(idx, m)] = key
-            parent[(idx, m)] = None
-            heapq.heappush(heap, (key, (idx, m), start))
-    done = set()
-    while heap:
-        key, state, psi_in = heapq.heappop(heap)
-        if state in done:
-            continue
-        done.add(state)
+            seeds.append(((-math.inf, 0, 0.0), (idx, m), start))
+
+    def expand(state, key: tuple, psi_in: float):
         idx, m = state
-        r = regions[idx]
-        if lifted_contains(r, m, goal):
-            chain = []
-            cur = state
-            while cur is not None:
-                chain.append(cur)
-                cur = parent[cur][0] if parent[cur] else None
-            chain.reverse()
-            # The chain's true bottleneck (its key holds the quantized one).
-            width = min((parent[c][1].overlap for c in chain[1:]), default=math.inf)
-            return _three_finger_segments(
-                poly,
-                graph,
-                chain,
-                parent,
-                start,
-                goal,
-                finger_radius,
-                closed,
-                width,
-                None if held is None else held[1],
-            )
         for t in graph.transitions_from(idx):
             psi_t = t.psi + TWO_PI * m
             if not lo_w <= psi_t <= hi_w:
@@ -347,16 +333,37 @@ def _three_finger_plan(
             m2 = _lift_index(psi_t, target.psi[0])
             if not lifted_contains(target, m2, psi_t):
                 m2 += 1 if psi_t > target.psi[1] + TWO_PI * m2 else -1
-            nxt = (t.target, m2)
-            if nxt in done:
-                continue
             w = min(-key[0], _quantized(t.overlap))
             cand = (-w, key[1] + 1, _quantized(key[2] + abs(psi_t - psi_in)))
-            if nxt not in best or cand < best[nxt]:
-                best[nxt] = cand
-                parent[nxt] = (state, t, psi_t)
-                heapq.heappush(heap, (cand, nxt, psi_t))
-    return None
+            yield (t.target, m2), cand, psi_t, (t, psi_t)
+
+    def is_goal(state) -> bool:
+        return lifted_contains(regions[state[0]], state[1], goal)
+
+    found = _widest_path(seeds, expand, is_goal)
+    if found is None:
+        return None
+    state, parent = found
+    chain = []
+    cur = state
+    while cur is not None:
+        chain.append(cur)
+        cur = parent[cur][0] if parent[cur] else None
+    chain.reverse()
+    # The chain's true bottleneck (its key holds the quantized one).
+    width = min((parent[c][1][0].overlap for c in chain[1:]), default=math.inf)
+    return _three_finger_segments(
+        poly,
+        graph,
+        chain,
+        parent,
+        start,
+        goal,
+        finger_radius,
+        closed,
+        width,
+        None if held is None else held[1],
+    )
 
 
 def _holds(region: Region, held) -> bool:
@@ -373,13 +380,13 @@ def _three_finger_segments(
     for j, state in enumerate(chain):
         r = regions[state[0]]
         if j + 1 < len(chain):
-            _, t, psi_t = parent[chain[j + 1]]
+            _, (t, psi_t) = parent[chain[j + 1]]
             psi_next, focus_next = psi_t, np.asarray(t.focus)
         else:
             psi_next, focus_next = goal, None
         fa = focus_prev if focus_prev is not None else r.focus_at(psi_prev)
         fb = focus_next if focus_next is not None else r.focus_at(psi_next)
-        kept = parent[state][1].kept_edge if j > 0 else None
+        kept = parent[state][1][0].kept_edge if j > 0 else None
         kind = "start" if j == 0 else "three_finger"
         segments.append(_segment(r, fa, fb, psi_prev, psi_next, kind, kept))
         psi_prev, focus_prev = psi_next, focus_next
