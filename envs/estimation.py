@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 from stable_support.planner import ConvexPolygon
+from stable_support.planner.support import focus_of_tips
 
 __all__ = ["SupportEstimator"]
 
@@ -66,14 +67,9 @@ class SupportEstimator:
         return float(np.linalg.solve(self._info, self._vec)[2])
 
     def focus(self, tips_body: np.ndarray, edges: tuple[int, int]) -> np.ndarray | None:
-        """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``: the
-        meeting point of the edges' normal lines through the tips (None if nearly parallel)."""
-        n = self.polygon.normals[list(edges)]
-        m = np.column_stack([n[0], -n[1]])
-        if abs(np.linalg.det(m)) < 1e-3:
-            return None
-        a, _ = np.linalg.solve(m, tips_body[1] - tips_body[0])
-        return tips_body[0] + a * n[0]
+        """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``
+        (``stable_support.planner.support.focus_of_tips``; None if nearly parallel)."""
+        return focus_of_tips(self.polygon, edges, tips_body)
 
     def update(self, focus: np.ndarray, theta: float, omega: float, dt: float) -> None:
         """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),

@@ -44,7 +44,7 @@ class EpisodeSpec:
     Attributes:
         polygon: the body the planner assumes.
         start, goal: the task's orientations (rad, unwrapped).
-        plan, trajectory: the task's initial plan and its finger trajectory.
+        trajectory: the task's initial plan's finger trajectory (its ``plan``).
         n_fingers: number of fingers.
         dt: the control period (s).
         max_finger_speed: finger speed at action 1 (m/s).
@@ -54,7 +54,6 @@ class EpisodeSpec:
     polygon: ConvexPolygon
     start: float
     goal: float
-    plan: Plan
     trajectory: FingerTrajectory
     n_fingers: int
     dt: float
@@ -71,7 +70,6 @@ class EpisodeSpec:
             polygon=u.polygon,
             start=float(u.start),
             goal=float(u.goal),
-            plan=u.plan,
             trajectory=u.trajectory,
             n_fingers=int(u.n_fingers),
             dt=float(u.dt),
@@ -190,9 +188,8 @@ class _HandOffGuard:
     def _hold_contacts(self, traj, hold) -> np.ndarray:
         """The planned world contacts of every finger at the end of a hand-off hold (kept per
         trajectory and hold)."""
-        key = (id(traj), hold[0])
-        if self._key != key:
-            self._key = key
+        if self._key is None or self._key[0] is not traj or self._key[1] != hold[0]:
+            self._key = (traj, hold[0])
             self._contacts_at = traj.at(hold[1]).fingers
         return self._contacts_at
 
@@ -209,9 +206,8 @@ class PlanExecutor:
     def __init__(self, spec: EpisodeSpec, settings: ExecutorSettings = ExecutorSettings()):
         self.spec = spec
         self.settings = settings
-        self.plan = spec.plan
         self.trajectory = spec.trajectory
-        self.history: list[Replan] = [Replan(0.0, "initial", spec.plan)]
+        self.history: list[Replan] = [Replan(0.0, "initial", spec.trajectory.plan)]
         self._lag = 0.0
         self._hold = 0.0
         self._offset = np.zeros(2)
@@ -226,12 +222,17 @@ class PlanExecutor:
         self._now = 0.0  # the plan time reached (s)
         self._t0 = 0.0  # the plan time at which the live trajectory starts
 
-    def replan(self, plan: Plan, trajectory: FingerTrajectory, reason: str) -> None:
-        """Hand over to ``plan`` (its ``trajectory`` starting now, at trajectory time 0)."""
+    @property
+    def plan(self) -> Plan:
+        """The live plan: the live trajectory's."""
+        return self.trajectory.plan
+
+    def replan(self, trajectory: FingerTrajectory, reason: str) -> None:
+        """Hand over to ``trajectory`` (and its plan), which starts now, at its time 0."""
         self._t0 = self._now
-        self.plan, self.trajectory = plan, trajectory
+        self.trajectory = trajectory
         self._geoms = {}
-        self.history.append(Replan(self._t0, reason, plan))
+        self.history.append(Replan(self._t0, reason, trajectory.plan))
 
     @property
     def support_offset(self) -> np.ndarray:

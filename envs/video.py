@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from stable_support.planner import cross2, rotation_matrix
 from stable_support.planner.checks import check_number, check_output_file
+from stable_support.planner.support import nearest_edge
 
 __all__ = [
     "Overlays",
@@ -46,6 +47,7 @@ __all__ = [
 _Y = 0.0  # the motion plane
 _FRONT = -0.012  # overlays sit just in front of the prism's face (which is at y = -0.01)
 _MARKER_FRONT = _FRONT - 0.004  # finger markers in front of every other overlay
+FORCE_SCALE = 0.008  # m: a force arrow's length per weight of the object
 FORCE_CAP = 0.03  # m: the longest force arrow
 TOUCHING_RGBA = (0.1, 0.3, 0.85, 1.0)
 FREE_RGBA = (0.5, 0.55, 0.65, 1.0)
@@ -68,7 +70,7 @@ class Overlays:
     goal_ghost: bool = True
     force_arrows: bool = True
     finger_markers: bool = True
-    force_scale: float = 0.008  # arrow length per weight of the object (m), at most FORCE_CAP
+    force_scale: float = FORCE_SCALE  # arrow length per weight (m), at most FORCE_CAP
     com_marker: bool = True
 
     def draw(self, scene, env) -> None:
@@ -117,11 +119,10 @@ class Overlays:
             ray = tip - eye
             at = eye + ray * ((_MARKER_FRONT - eye[1]) / ray[1]) if abs(ray[1]) > 1e-9 else tip
             add.sphere(at, max(0.004, 1.3 * u.physics.tip_radius(j)), rgba)
-        import mujoco
-
+        geom_type = add.mj.mjtObj.mjOBJ_GEOM
         for g in range(scene.ngeom):
             geom = scene.geoms[g]
-            if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and int(geom.objid) in colours:
+            if geom.objtype == geom_type and int(geom.objid) in colours:
                 geom.rgba[:] = colours[int(geom.objid)]
 
     def _force_arrows(self, add, u) -> None:
@@ -310,13 +311,18 @@ LEGEND = (
     ("line", (215, 25, 25), "their lines of action"),
     ("line", (50, 50, 50), "line of gravity through the COM"),
     ("dot", _rgb(COM_RGBA), "centre of mass"),
-    ("line", _rgb(ARROW_RGBA), "contact force, 8 mm per weight"),
-    ("line", _rgb(CAPPED_ARROW_RGBA), f"force capped at {FORCE_CAP * 100:g} cm (> 3.75 weights)"),
+    ("line", _rgb(ARROW_RGBA), f"contact force, {FORCE_SCALE * 1000:g} mm per weight"),
+    (
+        "line",
+        _rgb(CAPPED_ARROW_RGBA),
+        f"force capped at {FORCE_CAP * 100:g} cm (> {FORCE_CAP / FORCE_SCALE:g} weights)",
+    ),
     ("line", (25, 150, 65), "goal orientation"),
     ("dot", _rgb(TOUCHING_RGBA), "finger tip touching the body"),
     ("dot", _rgb(FREE_RGBA), "finger tip free"),
 )
-"""What the overlays' colours mean, drawn in the frame's lower left corner."""
+"""What the overlays' colours mean, drawn in the frame's lower left corner (for the default
+``Overlays``: its ``force_scale`` is ``FORCE_SCALE``)."""
 
 
 def add_legend(frame: np.ndarray, entries=LEGEND) -> np.ndarray:
@@ -327,9 +333,9 @@ def add_legend(frame: np.ndarray, entries=LEGEND) -> np.ndarray:
     draw = ImageDraw.Draw(img)
     font = _legend_font(frame.shape[0])
     height = font.getbbox("Ag")[3] + 4
-    y = frame.shape[0] - 6 - height * len(entries)
-    width = max(draw.textlength(text, font=font) for *_, text in entries)
-    draw.rectangle((4, y - 4, 30 + width, frame.shape[0] - 4), fill=(255, 255, 255))
+    box_w, box_h = legend_size(frame.shape[0], entries)
+    y = frame.shape[0] - box_h + 4
+    draw.rectangle((4, y - 4, box_w - 4, frame.shape[0] - 4), fill=(255, 255, 255))
     for mark, rgb, text in entries:
         mid = y + height // 2
         if mark == "dot":
@@ -362,13 +368,8 @@ def caption_lines(env) -> list[str]:
         focus, contacts = found
         poly = env.polygon
         rot = rotation_matrix(th)
-        # The edge a contact is on: the one whose line (offset by the tip) passes nearest.
-        edges = sorted(
-            {
-                int(np.argmin(np.abs(poly.normals @ (rot.T @ (p - [x, z])) + poly.distances)))
-                for p, _ in contacts
-            }
-        )
+        # The edge a contact point is on: the one whose segment passes nearest.
+        edges = sorted({nearest_edge(poly, rot.T @ (p - [x, z])) for p, _ in contacts})
         side = "below" if focus[1] < z else "above"
         lines.append(f"{_edges_text(poly, edges)}, force focus {side} the COM")
     return lines

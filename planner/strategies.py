@@ -247,8 +247,8 @@ def _four_finger_plan(
     seed = None
     if held is not None:
         seed = next((j for j, n in enumerate(graph.nodes) if n.edges == held[0]), None)
-        if seed is None:
-            return None
+        if seed is None or not any(_holds(r, held) for r in graph.nodes[seed].regions):
+            return None  # the held pair, or its held focus, is in no region: no plan from it
     sign = 1.0 if goal >= start else -1.0
     if sign > 0:
         nodes = graph.nodes

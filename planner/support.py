@@ -22,7 +22,7 @@ from .planning import plan_rotation
 from .polygon import ConvexPolygon
 from .regions import equilibrium_orientation
 
-__all__ = ["SupportState", "plan_from"]
+__all__ = ["SupportState", "focus_of_tips", "nearest_edge", "plan_from"]
 
 _FOCUS_ORIENTATION_TOL = math.radians(5.0)
 """How far (rad) the held focus's equilibrium orientation may lie from the observed one for
@@ -73,7 +73,7 @@ class SupportState:
             )
         body = (tips - [x, z]) @ rotation_matrix(theta)  # R(theta)^T applied to each row
         contacts = tuple(
-            (int(f), _nearest_edge(poly, body[f], finger_radius)) for f in np.flatnonzero(touching)
+            (int(f), nearest_edge(poly, body[f], finger_radius)) for f in np.flatnonzero(touching)
         )
         edges = focus = None
         used = sorted({e for _, e in contacts})
@@ -84,9 +84,7 @@ class SupportState:
                 edges = None
         if edges is not None:
             by_edge = {e: body[f] for f, e in contacts}
-            focus = _meet(
-                by_edge[edges[0]], poly.normals[edges[0]], by_edge[edges[1]], poly.normals[edges[1]]
-            )
+            focus = focus_of_tips(poly, edges, np.array([by_edge[edges[0]], by_edge[edges[1]]]))
         return cls(
             theta=theta,
             edges=edges,
@@ -95,8 +93,9 @@ class SupportState:
         )
 
 
-def _nearest_edge(poly: ConvexPolygon, q: np.ndarray, radius: float) -> int:
-    """The edge whose segment lies nearest to a tip centre ``q`` (body frame)."""
+def nearest_edge(poly: ConvexPolygon, q: np.ndarray, radius: float = 0.0) -> int:
+    """The edge whose segment, offset outward by ``radius``, passes nearest to ``q`` (body
+    frame, m): the edge a tip centre (``radius`` its tip's) or a contact point (0) is on."""
     a = poly.vertices
     b = np.concatenate([a[1:], a[:1]])
     ab = b - a
@@ -105,10 +104,17 @@ def _nearest_edge(poly: ConvexPolygon, q: np.ndarray, radius: float) -> int:
     return int(np.argmin(np.abs(dist - radius)))
 
 
-def _meet(p: np.ndarray, n: np.ndarray, q: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Where the line through ``p`` along ``n`` meets the line through ``q`` along ``m``."""
-    s, _ = np.linalg.solve(np.column_stack([n, -m]), q - p)
-    return p + s * n
+def focus_of_tips(poly: ConvexPolygon, edges, tips: np.ndarray) -> np.ndarray | None:
+    """The force focus (body frame) of tip centres ``tips`` (2, 2) on ``edges``: where the
+    edges' inward normal lines through the tips meet (paper sec. 2), or None where the normals
+    are nearly parallel. A tip centre lies on its contact's normal line, so round tips give the
+    same focus as their contact points."""
+    n = poly.normals[list(edges)]
+    m = np.column_stack([n[0], -n[1]])
+    if abs(np.linalg.det(m)) < 1e-3:
+        return None
+    a, _ = np.linalg.solve(m, tips[1] - tips[0])
+    return tips[0] + a * n[0]
 
 
 def plan_from(

@@ -502,10 +502,9 @@ def _check_start(start, n_fingers: int) -> np.ndarray:
 def _check_held_fingers(held, n_fingers: int) -> tuple[int, int]:
     if held is None:
         return (0, 1)
-    try:
-        a, b = (check_integer("held", f, lo=0, hi=n_fingers - 1) for f in held)
-    except TypeError:
-        raise ValueError(f"held must be two finger indices, got {held!r}") from None
+    if isinstance(held, (str, bytes)) or not hasattr(held, "__len__") or len(held) != 2:
+        raise ValueError(f"held must be two finger indices, got {held!r}")
+    a, b = (check_integer("held", f, lo=0, hi=n_fingers - 1) for f in held)
     if a == b:
         raise ValueError(f"held must be two different fingers, got {held!r}")
     return a, b

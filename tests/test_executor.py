@@ -48,7 +48,8 @@ def test_an_executor_runs_from_its_spec_alone():
     obs, _ = env.reset(seed=0)
     spec = EpisodeSpec.of(env)
     ex = PlanExecutor(spec)
-    assert ex.plan is spec.plan and ex.history[0].reason == "initial"
+    assert ex.plan is spec.trajectory.plan is env.unwrapped.plan
+    assert ex.history[0].reason == "initial"
     now = ex.advance_clock(0.0)
     targets = ex.targets(np.asarray(obs), now + spec.dt)
     assert targets.shape == (spec.n_fingers, 2) and np.isfinite(targets).all()
@@ -78,7 +79,8 @@ def test_a_plan_from_the_observed_support_takes_over_mid_episode_and_succeeds():
         plan, com=ex.trajectory.com, start=u.physics.finger_positions(), held=held
     )
     np.testing.assert_allclose(traj.at(0.0).theta, state.theta, atol=math.radians(5))
-    ex.replan(plan, traj, "observed support")
+    ex.replan(traj, "observed support")
+    assert ex.plan is plan
     assert [h.reason for h in ex.history] == ["initial", "observed support"]
     assert ex.history[1].time == pytest.approx(ex.now)
     assert env.unwrapped.plan is not plan  # the env keeps the task's initial plan

@@ -83,6 +83,23 @@ def test_an_unheld_state_plans_as_from_scratch():
     )
 
 
+@pytest.mark.parametrize("strategy", ["four_finger", "three_finger"])
+def test_a_held_focus_outside_its_regions_asks_for_a_regrasp(strategy):
+    state = SupportState(theta=START, edges=(0, 1), focus=(0.5, 0.5))  # far outside the body
+    with pytest.raises(
+        NoPlanError, match=r"edge pair \(0, 1\) with its focus at .* holds no stable support"
+    ):
+        plan_rotation(
+            POLY,
+            START,
+            GOAL,
+            strategy=strategy,
+            finger_radius=R,
+            held=state.edges,
+            held_focus=state.focus,
+        )
+
+
 def test_a_pair_that_holds_nothing_there_asks_for_a_regrasp():
     # (2, 3) supports only 151-215 deg.
     with pytest.raises(NoPlanError, match=r"edge pair \(2, 3\) holds no stable support .* regrasp"):
@@ -164,6 +181,7 @@ def test_velocity_at_is_the_motion_of_at_and_keeps_the_speed_limit():
         ({"held": (0, 7)}, "held"),
         ({"start": np.zeros((3, 2))}, r"shape \(4, 2\)"),
         ({"start": np.full((4, 2), np.nan)}, "start"),
+        ({"held": (0, 1, 2)}, "held must be two finger indices"),
     ],
 )
 def test_bad_trajectory_starts_name_the_problem(kwargs, match):
