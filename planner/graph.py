@@ -9,7 +9,6 @@ planner's entry point, ``plan_rotation``, in ``planning``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -21,7 +20,6 @@ from .polygon import ConvexPolygon
 from .regions import (
     Region,
     batch_transitions,
-    intersection_corners,
     permissible_regions,
     unsupportable_orientations,
 )
@@ -125,10 +123,7 @@ class ThreeFingerGraph:
         pairs, kept = _candidate_pairs(regions, self._partners)
         if not len(pairs):
             return {}
-        hits, scalar = batch_transitions(list(regions), pairs, regions[0].closed)
-        for j in scalar:
-            hit = _transition(regions[pairs[j, 0]], regions[pairs[j, 1]], int(kept[j]))
-            hits[j] = None if hit is None else hit[:3]
+        hits = batch_transitions(list(regions), pairs, regions[0].closed)
         return {
             (int(a), int(b)): (*hit, int(k))
             for (a, b), k, hit in zip(pairs, kept, hits, strict=True)
@@ -251,51 +246,3 @@ def three_finger_graph(
         for a in members:
             partners.setdefault(a, set()).update(b for b in members if b != a)
     return ThreeFingerGraph(regions, partners)
-
-
-def _drawn_intersection_corners(ra: Region, rb: Region) -> np.ndarray | None:
-    """The vertices of the drawn shapes' intersection (its largest piece), or None."""
-    inter = ra.shape.intersection(rb.shape)
-    if inter.is_empty or inter.area <= 1e-14:
-        return None
-    if inter.geom_type != "Polygon":
-        inter = max(inter.geoms, key=lambda g: g.area)
-    return np.asarray(inter.exterior.coords[:-1])
-
-
-def _transition(ra: Region, rb: Region, kept: int):
-    """The hand-off psi and focus in the planar intersection of two regions, or None.
-
-    The intersection's psi range comes from its exact corners (``intersection_corners``);
-    above the centre of mass, where a stability disk cuts a region (no convex body containing
-    its centre of mass has one), from the drawn shapes instead.
-    """
-    pts = intersection_corners(ra, rb)
-    if pts is None:
-        pts = _drawn_intersection_corners(ra, rb)
-    if pts is None or not len(pts):
-        return None
-    pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 1e-12]
-    if not len(pts):
-        return None
-    psis = ra.orientations(pts)
-    lo, hi = float(psis.min()), float(psis.max())
-    if hi - lo <= ANGLE_TOL:
-        return None
-    # The bisector of the intersection's psi range, then the midpoint of the common chord; the
-    # exact tests confirm the focus (the shapes are inscribed approximations).
-    for frac in (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8):
-        psi = lo + frac * (hi - lo)
-        ca, cb = ra.chord(psi), rb.chord(psi)
-        if ca is None or cb is None:
-            continue
-        # Both chords lie on the same ray from the centre of mass; intersect their extents.
-        w = ra.side * np.array([-math.sin(psi), -math.cos(psi)])
-        r0 = max(float(ca[0] @ w), float(cb[0] @ w))
-        r1 = min(float(ca[1] @ w), float(cb[1] @ w))
-        if r1 <= r0:
-            continue
-        focus = 0.5 * (r0 + r1) * w
-        if ra.contains(focus) and rb.contains(focus):
-            return psi, (float(focus[0]), float(focus[1])), hi - lo, kept
-    return None

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .checks import check_bool
-from .geometry import cross2, gravity_direction
+from .geometry import TWO_PI, cross2, gravity_direction
 from .polygon import ConvexPolygon
 from .regions import ABOVE, BELOW, PairGeometry, Side, pair_geometry
 
@@ -72,15 +72,26 @@ def contact_points(
     """(2, 2) body-frame tip centres that put the force focus at ``focus`` on ``edges``
     (the bracket of paper eq. 17): ``-(d_j + R) n_j + (c . t_j) t_j`` for each edge j, the
     focus's projection onto the edge line offset outward by the tip radius R. ``focus`` may
-    be (m, 2): the result is then (m, 2, 2). The arithmetic is element-wise, so that one focus
-    and many give the same bits."""
+    be (m, 2), and ``edges`` (m, 2), one pair per focus: the result is then (m, 2, 2)."""
     focus = np.asarray(focus, dtype=float)
-    idx = list(edges)
-    n, t = poly.normals[idx], poly.tangents[idx]
-    d = poly.distances[idx] + finger_radius
+    idx = np.asarray(edges, dtype=int)
+    n, t = poly.normals[idx], poly.tangents[idx]  # (..., 2, 2)
+    d = poly.distances[idx] + finger_radius  # (..., 2)
     c = focus[..., None, :]  # (..., 1, 2)
-    along = c[..., 0] * t[:, 0] + c[..., 1] * t[:, 1]  # (..., 2): c . t_j
-    return -d[:, None] * n + along[..., None] * t
+    along = c[..., 0] * t[..., 0] + c[..., 1] * t[..., 1]  # (..., 2): c . t_j
+    return -d[..., None] * n + along[..., None] * t
+
+
+def path_orientations(
+    psi_start: np.ndarray, rotation: np.ndarray, side: np.ndarray, foci: np.ndarray, s: np.ndarray
+) -> np.ndarray:
+    """Eq. 12's orientation of foci at path fractions ``s`` of segments (arrays broadcast
+    together): ``atan2(-side c_x, -side c_y)``, unwrapped to the representative nearest the
+    linear interpolation ``psi_start + s rotation`` (``Segment.psi_at_fraction``)."""
+    foci = np.asarray(foci, dtype=float)
+    lin = psi_start + s * rotation
+    d = np.arctan2(-side * foci[..., 0], -side * foci[..., 1]) - lin
+    return lin + (d - np.rint(d / TWO_PI) * TWO_PI)
 
 
 class NoPlanError(ValueError):
@@ -127,9 +138,7 @@ class Segment:
         """The equilibrium orientation (eq. 12) of the focus at path fraction s, unwrapped
         within the segment's psi range."""
         c = self.focus_at_fraction(s)
-        lin = self.psi_start + s * self.rotation
-        psi = math.atan2(-self.side * c[0], -self.side * c[1])
-        return lin + math.remainder(psi - lin, 2 * math.pi)
+        return float(path_orientations(self.psi_start, self.rotation, self.side, c, s))
 
     def fraction_at(self, psi: float, clip: bool = True) -> float:
         """The path fraction at which the focus's orientation is psi (inverse of eq. 12).
@@ -401,8 +410,8 @@ class Plan:
         if self.include_boundaries:
             # A hand-off may sit on an unstable equilibrium boundary (sec. 5): the ends may lie
             # on the closed region.
-            for end in (0, samples - 1):
-                ok[end] = ok[end] or _in_closed_region(geom, seg.side, path[end])
+            ends = [0, samples - 1]
+            ok[ends] |= geom.stable_mask(path[ends], side=seg.side, closed_tol=1e-9)
         if not ok.all():
             bad = int(np.flatnonzero(~ok)[0])
             raise PlanValidationError(
@@ -557,19 +566,3 @@ def _check_fields(plan: Plan) -> None:
             raise PlanValidationError(
                 f"segment {j}: kept_edge {seg.kept_edge!r} is not one of its edges {edges}"
             )
-
-
-def _in_closed_region(geom: PairGeometry, side: int, focus: np.ndarray) -> bool:
-    """Membership of the closed region (boundaries included), with a small tolerance."""
-    tol = 1e-9
-    c = np.asarray(focus, dtype=float)
-    lam_mu = geom.cone_coordinates(c)
-    if side == BELOW and not (lam_mu <= tol).all():
-        return False
-    if side != BELOW and not (lam_mu >= -tol).all():
-        return False
-    t = geom.tangents @ c
-    if not ((t >= geom.extents[:, 0] - tol) & (t <= geom.extents[:, 1] + tol)).all():
-        return False
-    excess = float(c @ c - 0.5 * (c @ geom.virtual_vertex))
-    return excess <= tol if side == BELOW else excess >= -tol

@@ -28,7 +28,7 @@ from .geometry import TWO_PI
 from .graph import FourFingerGraph, Node, ThreeFingerGraph, four_finger_graph, three_finger_graph
 from .intervals import ANGLE_TOL
 from .plan import STRATEGY_TRAITS, NoPlanError, Plan, Segment
-from .regions import Region, margins_at
+from .regions import Region, chords_at, margins_at
 
 __all__ = ["STRATEGY_REGISTRY", "Strategy", "get_strategy", "quantized"]
 
@@ -153,32 +153,44 @@ def _widest_path(seeds, expand, is_goal):
     return None
 
 
-def _region_for(node: Node, a: float, b: float, closed: bool, focus=None):
-    """The node's region covering [a, b] whose chords are longest at both ends, and the
-    midpoints of its chords there (``Region.focus_at`` of a and b). With ``focus`` (the held
-    focus at a), the region that contains it, from that focus."""
-    best, score = None, -1.0
-    for r in node.regions:
-        ca, cb = r.chord(a), r.chord(b)
-        if ca is None or cb is None:
-            continue
-        if focus is not None:
-            if not r.contains(focus):
+def _regions_for(spans: list) -> list:
+    """For each ``(node, a, b, focus)`` of ``spans``, the node's region covering [a, b] whose
+    chords are longest at both ends, and the midpoints of its chords there (``Region.focus_at``
+    of a and b); with ``focus`` (the held focus at a), the region that contains it, from that
+    focus. Every candidate's chords are found at once (``chords_at``)."""
+    regions = [r for node, *_ in spans for r in node.regions]
+    psis = [x for node, a, b, _ in spans for x in [a] * len(node.regions)]
+    psis += [x for node, a, b, _ in spans for x in [b] * len(node.regions)]
+    lo, hi, ok = chords_at(regions + regions, np.array(psis))
+    m = len(regions)
+    length = np.hypot(*(hi - lo).T)
+    out, row = [], 0
+    for node, a, b, focus in spans:
+        best, score = None, -1.0
+        for r in node.regions:
+            j, row = row, row + 1
+            if not (ok[j] and ok[m + j]):
                 continue
-            ca = (focus, focus)
-        if len(node.regions) == 1:  # no other to compare with
-            best = (r, ca, cb)
-            break
-        s = min(float(np.linalg.norm(ca[1] - ca[0])), float(np.linalg.norm(cb[1] - cb[0])))
-        if s > score + _LENGTH_QUANTUM:  # a tie up to rounding keeps the first region
-            best, score = (r, ca, cb), s
-    if best is None:
-        raise NoPlanError(
-            f"no single region of edge pair {node.edges} covers "
-            f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}] deg"
-        )
-    region, ca, cb = best
-    return region, 0.5 * ca[0] + 0.5 * ca[1], 0.5 * cb[0] + 0.5 * cb[1]
+            mid_b = 0.5 * lo[m + j] + 0.5 * hi[m + j]
+            if focus is not None:
+                if not r.contains(focus):
+                    continue
+                mid_a, len_a = np.asarray(focus, dtype=float), 0.0
+            else:
+                mid_a, len_a = 0.5 * lo[j] + 0.5 * hi[j], float(length[j])
+            if len(node.regions) == 1:  # no other to compare with
+                best = (r, mid_a, mid_b)
+                break
+            s = min(len_a, float(length[m + j]))
+            if s > score + _LENGTH_QUANTUM:  # a tie up to rounding keeps the first region
+                best, score = (r, mid_a, mid_b), s
+        if best is None:
+            raise NoPlanError(
+                f"no single region of edge pair {node.edges} covers "
+                f"[{math.degrees(a):.2f}, {math.degrees(b):.2f}] deg"
+            )
+        out.append(best)
+    return out
 
 
 def _segment(
@@ -268,14 +280,16 @@ def _four_finger_plan(
         lo, hi = sorted((sign * max(lo_j, s0), sign * min(hi_i, g0)))
         links.append((graph.nodes[i], graph.nodes[j], lo, hi))
     cuts = [start, *_hand_off_psis(links), goal]
-    segments = []
-    for j, (_, _, idx) in enumerate(chain):
-        node = graph.nodes[idx]
-        a, b = cuts[j], cuts[j + 1]
-        focus = held[1] if held is not None and j == 0 else None
-        region, fa, fb = _region_for(node, a, b, closed, focus)
-        kind = "start" if j == 0 else "four_finger"
-        segments.append(_segment(region, fa, fb, a, b, kind))
+    spans = [
+        (graph.nodes[idx], cuts[j], cuts[j + 1], held[1] if held is not None and j == 0 else None)
+        for j, (_, _, idx) in enumerate(chain)
+    ]
+    segments = [
+        _segment(region, fa, fb, a, b, "start" if j == 0 else "four_finger")
+        for j, ((region, fa, fb), (_, a, b, _)) in enumerate(
+            zip(_regions_for(spans), spans, strict=True)
+        )
+    ]
     return _make_plan(poly, segments, start, goal, "four_finger", finger_radius, closed, width)
 
 

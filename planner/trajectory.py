@@ -28,8 +28,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .checks import check_integer, check_number, check_points
-from .geometry import TWO_PI, rotation_matrix
-from .plan import STRATEGY_TRAITS, Plan, Segment
+from .geometry import rotation_matrix
+from .plan import STRATEGY_TRAITS, Plan, Segment, contact_points, path_orientations
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
@@ -227,31 +227,15 @@ def _contacts_rows(
     poly, segs, rows: np.ndarray, s: np.ndarray, com: np.ndarray, radius: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """World tip centres (m, 2, 2) and orientations (m,): row r at path fraction ``s[r]`` of
-    segment ``segs[rows[r]]``, eq. 12's psi and eq. 17's contacts with the element-wise
-    arithmetic of ``Segment.psi_at_fraction`` and ``contact_points``, every row at once."""
+    segment ``segs[rows[r]]``: eq. 12's psi (``path_orientations``) and eq. 17's contacts
+    (``contact_points``), every row at once."""
     c0 = np.array([seg.focus_start for seg in segs], dtype=float)[rows]
     c1 = np.array([seg.focus_end for seg in segs], dtype=float)[rows]
-    psi0, turn, side = np.array([(seg.psi_start, seg.rotation, -seg.side) for seg in segs]).T
+    psi0, turn, side = np.array([(seg.psi_start, seg.rotation, seg.side) for seg in segs]).T
     edges = np.array([seg.edges for seg in segs])[rows]  # (m, 2)
     foci = (1.0 - s)[:, None] * c0 + s[:, None] * c1
-    lin = psi0[rows] + s * turn[rows]
-    # eq. 12 as Segment.psi_at_fraction has it, with its bits: math.atan2 (numpy's differs in
-    # the last bit), then math.remainder element-wise. IEEE's remainder d - n 2 pi is exact,
-    # and so is n * TWO_PI for |n| < 8 (TWO_PI ends in three zero bits); further turns away
-    # (a start of many turns) take math.remainder itself.
-    xs, ys = (side[rows] * foci[:, 0]).tolist(), (side[rows] * foci[:, 1]).tolist()
-    d = np.fromiter(map(math.atan2, xs, ys), float, len(xs)) - lin
-    n = np.rint(d / TWO_PI)
-    rem = d - n * TWO_PI
-    far = np.flatnonzero(np.abs(n) >= 8)
-    if far.size:
-        rem[far] = [math.remainder(v, TWO_PI) for v in d[far].tolist()]
-    psis = lin + rem
-    # contact_points row by row: -(d_j + R) n_j + (c . t_j) t_j, element-wise as there.
-    nrm, tan = poly.normals[edges], poly.tangents[edges]  # (m, 2, 2)
-    dist = poly.distances[edges] + radius
-    along = foci[:, None, 0] * tan[..., 0] + foci[:, None, 1] * tan[..., 1]
-    body = -dist[..., None] * nrm + along[..., None] * tan
+    psis = path_orientations(psi0[rows], turn[rows], side[rows], foci, s)
+    body = contact_points(poly, edges, foci, radius)
     world = _to_world(body, np.cos(psis)[:, None], np.sin(psis)[:, None], com)
     return world, psis
 

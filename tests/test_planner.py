@@ -221,42 +221,51 @@ def test_random_three_finger_plans_are_valid(poly, start, rotation):
     plan.validate()
 
 
+def _hand_off_candidates(regions):
+    """Pairs ``a < b`` of regions on one side sharing exactly one edge (the three-finger
+    hand-off's candidates, sec. 4.2), found from the regions alone."""
+    return [
+        (a, b)
+        for a in range(len(regions))
+        for b in range(a + 1, len(regions))
+        if regions[a].side == regions[b].side
+        and len(set(regions[a].edges) & set(regions[b].edges)) == 1
+    ]
+
+
 @pytest.mark.slow
-def test_batched_three_finger_hand_offs_equal_the_scalar_ones():
-    """The three-finger graph's hand-offs, computed for all region pairs at once, are the
-    one-pair-at-a-time ``_transition`` (exact intersection corners) to rounding: the same pairs
-    hand off, psi, focus and overlap within 1e-11."""
+def test_three_finger_hand_offs_hold_the_body_on_both_pairs():
+    """Every transition of the three-finger graph is a focus both regions hold at the hand-off
+    orientation: inside both (exact tests), on the line of force there (eq. 12, within
+    1e-9 rad), at a psi in both regions' intervals, keeping the edge they share; and the
+    regions that hand off overlap in area (shapely's drawn shapes meet)."""
     from stable_support.planner import random_convex_polygon, three_finger_graph
-    from stable_support.planner.graph import _candidate_pairs, _transition
 
     rng = np.random.default_rng(21)
-    total = hits = 0
+    total = 0
     for k in range(12):
         poly = random_convex_polygon(rng, (3, 12))
         closed = k % 3 == 2
         regions = permissible_regions(poly, 0.003 * (k % 2), closed, (None, 8.0)[k % 2])
         graph = three_finger_graph(poly, 0.003 * (k % 2), closed, regions)
-        for a, b in _candidate_pairs(tuple(regions), graph._partners)[0]:
-            ra, rb = regions[a], regions[b]
-            want = _transition(ra, rb, (set(ra.edges) & set(rb.edges)).pop())
-            got = graph._pair(int(a), int(b))
+        for t in graph.transitions:
+            ra, rb = graph.regions[t.source], graph.regions[t.target]
+            focus = np.asarray(t.focus)
+            assert ra.contains(focus) and rb.contains(focus)
+            for r in (ra, rb):
+                assert abs(r.orientation(focus) - r.unwrap_psi(t.psi)) < 1e-9
+                assert r.psi[0] - 1e-12 <= r.unwrap_psi(t.psi) <= r.psi[1] + 1e-12
+            assert {t.kept_edge} == set(ra.edges) & set(rb.edges)
+            assert ra.shape.intersection(rb.shape).area > 0
             total += 1
-            assert (want is None) == (got is None), (k, a, b)
-            if want is not None:
-                hits += 1
-                assert got[3] == want[3]
-                np.testing.assert_allclose(
-                    got[:1] + got[1] + got[2:3], want[:1] + want[1] + want[2:3], rtol=0, atol=1e-11
-                )
-    assert total > 300 and 0 < hits < total
+    assert total > 100
 
 
 @pytest.mark.slow
 def test_exact_intersection_corners_bound_the_drawn_intersection():
     """The exact corners of two regions' intersection lie in both (closed) regions, and their
     psi range holds the drawn shapes' one, wider by no more than the circle's polygon error."""
-    from stable_support.planner import random_convex_polygon, three_finger_graph
-    from stable_support.planner.graph import _candidate_pairs, _drawn_intersection_corners
+    from stable_support.planner import random_convex_polygon
     from stable_support.planner.regions import intersection_corners
 
     rng = np.random.default_rng(8)
@@ -264,13 +273,13 @@ def test_exact_intersection_corners_bound_the_drawn_intersection():
     for _ in range(10):
         poly = random_convex_polygon(rng, (4, 10))
         regions = permissible_regions(poly, 0.003)
-        graph = three_finger_graph(poly, 0.003, False, regions)
-        for a, b in _candidate_pairs(tuple(regions), graph._partners)[0]:
+        for a, b in _hand_off_candidates(regions):
             ra, rb = regions[a], regions[b]
             exact = intersection_corners(ra, rb)
-            drawn = _drawn_intersection_corners(ra, rb)
-            if drawn is None or not len(exact):
+            inter = ra.shape.intersection(rb.shape)
+            if inter.geom_type != "Polygon" or inter.area <= 1e-14 or not len(exact):
                 continue
+            drawn = np.asarray(inter.exterior.coords[:-1])
             scale = poly.circumradius
             assert (ra.depth(exact) > -1e-12 * scale).all() and (
                 rb.depth(exact) > -1e-12 * scale

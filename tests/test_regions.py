@@ -302,58 +302,38 @@ def test_region_orientation_spans_are_below_pi(poly):
         assert reg.closed
 
 
-@pytest.mark.slow
-def test_vectorised_chords_agree_with_the_scalar_ones():
-    """Region.foci_at (all psis at once, element-wise arithmetic) gives Region.focus_at's foci
-    to rounding, and the same existence except where psi sits on an interval's end."""
+def test_region_bases_are_the_contact_strips_within_the_equilibrium_cone():
+    """Each region's base polygon is the contact parallelogram (both tips on their edges)
+    within the equilibrium cone of its side (eq. 13, narrowed by a force bound's window): its
+    area is that of shapely's independent intersection of the strips and the cone (drawn
+    with 2000 rays, relative error far below 1e-6), and its vertices lie in both strips."""
     from stable_support.planner import random_convex_polygon
-
-    rng = np.random.default_rng(3)
-    total = mismatched = 0
-    worst = 0.0
-    for k in range(12):
-        poly = random_convex_polygon(rng, (3, 10))
-        for closed in (False, True):
-            for r in permissible_regions(poly, 0.003 * (k % 2), closed):
-                psis = np.linspace(r.psi[0] - 0.2, r.psi[1] + 0.2, 30)
-                foci, ok = r.foci_at(psis)
-                for p, f, o in zip(psis, foci, ok, strict=True):
-                    ref = r.focus_at(float(p))
-                    total += 1
-                    if (ref is None) != (not o):
-                        mismatched += 1
-                    elif ref is not None:
-                        worst = max(worst, float(np.abs(ref - f).max()))
-    assert total > 5000
-    assert mismatched <= total // 1000
-    assert worst < 1e-9
-
-
-def test_batched_cone_clipping_is_the_scalar_clipping_bit_for_bit():
-    """Every pair's contact parallelogram is clipped to its equilibrium cone for all pairs at
-    once; each result is exactly the one-at-a-time Sutherland-Hodgman clip (empty ones too)."""
-    from dataclasses import replace
-
-    from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import ABOVE, BELOW, force_windows
-    from stable_support.planner.regions.pair import _pair_geometries
-    from stable_support.planner.regions.region import _contact_cone_polygon, _contact_cone_polygons
 
     rng = np.random.default_rng(5)
-    total = empty = 0
-    for k in range(40):
-        poly = random_convex_polygon(rng, (3, 16))
-        items = []
-        for full in _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2)):
-            for window in force_windows(full, (3.0, 8.0, None)[k % 3]):
-                geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
-                items += [(geom, ABOVE), (geom, BELOW)]
-        for (geom, side), batched in zip(items, _contact_cone_polygons(items), strict=True):
-            alone = _contact_cone_polygon(geom, side)
-            assert batched.shape == alone.shape and np.array_equal(batched, alone)
+    total = 0
+    for k in range(30):
+        poly = random_convex_polygon(rng, (3, 12))
+        bound = (3.0, 8.0, None)[k % 3]
+        for reg in permissible_regions(poly, 0.003 * (k % 2), max_force_ratio=bound):
+            geom = reg.geometry
+            # Past the parallelogram's corners (far for nearly parallel edges).
+            big = 10.0 * max(poly.circumradius, np.abs(geom.contact_parallelogram).max())
+            strips = shapely.box(-big, -big, big, big)
+            for t, (a, b) in zip(geom.tangents, geom.extents, strict=True):
+                n = np.array([-t[1], t[0]])
+                strip = [a * t - big * n, b * t - big * n, b * t + big * n, a * t + big * n]
+                strips = strips.intersection(shapely.Polygon(strip).convex_hull)
+            lo, hi = geom.window_psi
+            rays = np.linspace(lo, hi, 2001)
+            ends = reg.side * big * np.column_stack([-np.sin(rays), -np.cos(rays)])
+            cone = shapely.Polygon([(0.0, 0.0), *ends])
+            want = strips.intersection(cone).area
+            assert shapely.Polygon(reg.base).area == pytest.approx(want, rel=1e-6, abs=1e-15)
+            along = reg.base @ geom.tangents.T
+            assert (along >= geom.extents[:, 0] - 1e-12 * big).all()
+            assert (along <= geom.extents[:, 1] + 1e-12 * big).all()
             total += 1
-            empty += len(alone) == 0
-    assert total > 2000 and 0 < empty < total
+    assert total > 500
 
 
 @pytest.mark.slow
@@ -381,40 +361,32 @@ def test_exact_margins_are_the_distance_to_the_region_boundary(poly, radius, see
         assert (reg.margins(foci) > 0).all()
 
 
-def test_regions_computed_at_once_are_the_scalar_ones_bit_for_bit():
-    """``permissible_regions`` finds every pair's corners and psi extent for all pairs at once;
-    each region equals the one-at-a-time ``_region`` exactly (psi bits, sides, bases)."""
-    from dataclasses import replace
-
-    from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import force_windows
-    from stable_support.planner.regions.pair import _pair_geometries
-    from stable_support.planner.regions.region import (
-        _contact_cone_polygons,
-        _region,
-        _regions_at_once,
-    )
+def test_a_region_is_the_same_computed_alone_or_with_every_pair():
+    """``region_of`` of one pair, computed alone (caches cleared), is the region
+    ``permissible_regions`` lists for it: the same sides, psi within 1e-12 rad and base
+    polygons within 1e-12 m (one kernel, batches of different sizes)."""
+    from stable_support.planner import clear_planning_caches, random_convex_polygon
+    from stable_support.planner.regions import region_of
 
     rng = np.random.default_rng(13)
     total = 0
-    for k in range(40):
-        poly = random_convex_polygon(rng, (3, 16))
-        scale, closed = 2.0 * poly.circumradius, k % 4 == 3
-        items = []
-        for full in _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2)):
-            for window in force_windows(full, (3.0, 8.0, None)[k % 3]):
-                geom = full if window == (0.0, full.psi_span) else replace(full, window=window)
-                items += [(geom, ABOVE), (geom, BELOW)]
-        bases = _contact_cone_polygons(items)
-        alone = [_region(g, s, closed, scale, b) for (g, s), b in zip(items, bases, strict=True)]
-        alone = [r for r in alone if r is not None]
-        together = [r for r in _regions_at_once(items, bases, closed, scale) if r is not None]
-        assert len(together) == len(alone)
-        for a, b in zip(together, alone, strict=True):
-            assert (a.edges, a.side, a.psi, a.closed) == (b.edges, b.side, b.psi, b.closed)
-            assert np.array_equal(a.base, b.base)
-        total += len(alone)
-    assert total > 2000
+    for k in range(25):
+        poly = random_convex_polygon(rng, (3, 12))
+        radius, closed = 0.003 * (k % 2), k % 4 == 3
+        listed = {(r.edges, r.side): r for r in permissible_regions(poly, radius, closed)}
+        for e in poly.independent_pairs():
+            for side in (ABOVE, BELOW):
+                clear_planning_caches()
+                alone = region_of(poly, e, side, radius, closed)
+                want = listed.get((e, side))
+                assert (alone is None) == (want is None), (k, e, side)
+                if want is None:
+                    continue
+                assert alone.closed == want.closed
+                np.testing.assert_allclose(alone.psi, want.psi, rtol=0, atol=1e-12)
+                np.testing.assert_allclose(alone.base, want.base, rtol=0, atol=1e-12)
+                total += 1
+    assert total > 300
 
 
 def test_margins_of_many_regions_at_once_are_the_ones_of_each():
@@ -441,56 +413,67 @@ def test_margins_of_many_regions_at_once_are_the_ones_of_each():
     assert 0 < hit < total
 
 
-def test_region_of_is_the_scalar_region_however_it_is_found():
-    """``region_of`` gives the one-pair ``_region`` of ``pair_geometry`` bit for bit, whether
+def test_region_of_is_the_listed_region_however_it_is_found():
+    """``region_of`` gives the region ``permissible_regions`` lists (no force bound), whether
     computed with other pairs (``regions_of``) or taken from ``permissible_regions``'s pass
     over a force-bounded polygon (pairs the bound leaves whole)."""
     from stable_support.planner import clear_planning_caches, random_convex_polygon
     from stable_support.planner.regions import region_of, regions_of
-    from stable_support.planner.regions.build import _PAIR_CACHE
-    from stable_support.planner.regions.region import _region
 
     def same(a, b):
         if a is None or b is None:
             return a is None and b is None
-        return (a.edges, a.side, a.psi, a.closed) == (b.edges, b.side, b.psi, b.closed) and (
-            np.array_equal(a.base, b.base)
+        return (a.edges, a.side, a.closed) == (b.edges, b.side, b.closed) and (
+            np.allclose(a.psi, b.psi, rtol=0, atol=1e-12)
+            and a.base.shape == b.base.shape
+            and np.allclose(a.base, b.base, rtol=0, atol=1e-12)
         )
 
     rng = np.random.default_rng(9)
-    checked = filled = 0
+    checked = 0
     for k in range(20):
         poly = random_convex_polygon(rng, (3, 10))
         radius, closed = 0.003 * (k % 2), k % 3 == 2
         keys = [(e, s) for e in poly.independent_pairs() for s in (ABOVE, BELOW)]
-        scale = 2.0 * poly.circumradius
-        want = [_region(pair_geometry(poly, e, radius), s, closed, scale) for e, s in keys]
+        clear_planning_caches()
+        listed = {(r.edges, r.side): r for r in permissible_regions(poly, radius, closed)}
+        want = [listed.get(key) for key in keys]
         clear_planning_caches()
         assert all(map(same, regions_of(poly, keys, radius, closed), want))
         clear_planning_caches()
         permissible_regions(poly, radius, closed, (None, 4.0)[k % 2])
-        filled += len(_PAIR_CACHE)
         found = [region_of(poly, e, s, radius, closed) for e, s in keys]
         assert all(map(same, found, want))
         checked += sum(w is not None for w in want)
-    assert checked > 300 and filled > 300
+    assert checked > 300
 
 
-def test_force_windows_of_all_pairs_at_once_are_each_pairs_own():
-    """The force bound's windows are found for all pairs at once (one stacked solve); each
-    pair's are exactly ``force_windows`` of that pair alone, and some bounds cut."""
+def test_force_windows_hold_the_orientations_whose_forces_meet_the_bound():
+    """``force_windows`` keeps exactly the orientations of the equilibrium range where the
+    contact forces of eq. 2 sum to at most the bound: sampled 400 times a pair, inside every
+    window the force ratio is within it, outside all windows above it (away from the window
+    ends by 1e-9 rad), and some bounds cut."""
     from stable_support.planner import random_convex_polygon
-    from stable_support.planner.regions import force_windows
-    from stable_support.planner.regions.pair import _force_windows_all, _pair_geometries
+    from stable_support.planner.regions import force_windows, pair_geometry
 
     rng = np.random.default_rng(21)
     cut = total = 0
-    for k in range(60):
-        poly = random_convex_polygon(rng, (3, 16))
-        geoms = _pair_geometries(poly, poly.independent_pairs(), 0.003 * (k % 2))
-        bound = (2.0, 3.0, 8.0, None)[k % 4]
-        for geom, windows in zip(geoms, _force_windows_all(geoms, bound), strict=True):
-            assert windows == force_windows(geom, bound)
+    for k in range(40):
+        poly = random_convex_polygon(rng, (3, 12))
+        bound = (2.0, 3.0, 8.0)[k % 3]
+        for e in poly.independent_pairs():
+            geom = pair_geometry(poly, e, 0.003 * (k % 2))
+            windows = force_windows(geom, bound)
+            off = np.linspace(1e-6, geom.psi_span - 1e-6, 400)
+            ratio = geom.force_ratio(geom.psi_lo + off)
+            inside = np.zeros(len(off), dtype=bool)
+            near = np.zeros(len(off), dtype=bool)
+            for lo, span in windows:
+                inside |= (off >= lo) & (off <= lo + span)
+                near |= (np.abs(off - lo) < 1e-9) | (np.abs(off - lo - span) < 1e-9)
+            assert (ratio[inside & ~near] <= bound * (1 + 1e-9)).all()
+            assert (ratio[~inside & ~near] > bound * (1 - 1e-9)).all()
             total += 1
             cut += windows != [(0.0, geom.psi_span)]
-    assert total > 1000 and 0 < cut < total
+        assert force_windows(geom, None) == [(0.0, geom.psi_span)]
+    assert total > 500 and 0 < cut < total

@@ -126,61 +126,13 @@ def test_random_trajectories(poly, start, rotation, ccw, strategy):
 
 
 @pytest.mark.parametrize("turns", [0, 3, 1000])
-def test_contacts_of_many_fractions_are_the_scalar_maths_bit_for_bit(turns):
-    """The trajectory's table takes eq. 12's orientation and eq. 17's contacts for all path
-    fractions at once; each is, bit for bit, ``Segment.psi_at_fraction`` and
-    ``contact_points`` of that fraction alone, also for a start many turns away (where the
-    remainder falls back to ``math.remainder``)."""
-    from stable_support.planner import contact_points
-    from stable_support.planner.trajectory import _contacts_rows
-
+def test_trajectory_many_turns_away_holds_eq_17(turns):
+    """A plan that starts many turns away from 0 executes as one near 0 does: the tips sit at
+    eq. 17's contacts throughout its rotations (``_check``), and its segments' orientations
+    run from their start to their end within 1e-9 rad."""
     start = -45 * DEG + turns * 2 * math.pi
     plan = plan_rotation(FIG12, start, start + 250 * DEG, finger_radius=0.003)
-    com = np.array([0.01, 0.3])
-    fractions = np.linspace(0.0, 1.0, 97)
+    _check(finger_trajectory(plan, com=(0.01, 0.3)), dt=0.01)
     for seg in plan.segments:
-        rows = np.zeros(len(fractions), dtype=int)
-        world, psis = _contacts_rows(FIG12, (seg,), rows, fractions, com, 0.003)
-        for s, got_psi, got in zip(fractions, psis, world, strict=True):
-            psi = seg.psi_at_fraction(float(s))
-            assert got_psi == psi
-            body = contact_points(FIG12, seg.edges, seg.focus_at_fraction(float(s)), 0.003)
-            c, sn = math.cos(psi), math.sin(psi)
-            want = com + np.column_stack(
-                [body[:, 0] * c - body[:, 1] * sn, body[:, 0] * sn + body[:, 1] * c]
-            )
-            np.testing.assert_array_equal(got, want)
-
-
-def test_rotation_tables_of_all_segments_at_once_are_each_segments_own():
-    """The trajectory computes every segment's rotation table together; each (fractions, step
-    durations, end contacts) is bit for bit the table of that segment computed alone, with
-    and without refined steps."""
-    from stable_support.planner import random_convex_polygon
-    from stable_support.planner.trajectory import _PSI_STEP, _rotation_tables
-
-    rng = np.random.default_rng(4)
-    checked = refined = 0
-    for k in range(30):
-        poly = random_convex_polygon(rng, (3, 10))
-        start = float(rng.uniform(-3, 3))
-        try:
-            plan = plan_rotation(
-                poly,
-                start,
-                start + float(rng.uniform(-7, 7)),
-                strategy=("four_finger", "three_finger")[k % 2],
-                finger_radius=0.003,
-                max_force_ratio=8.0,
-            )
-        except NoPlanError:
-            continue
-        com, args = np.array([0.01, 0.3]), (0.003, 0.4, 0.1)
-        together = _rotation_tables(poly, plan.segments, com, *args)
-        for seg, got in zip(plan.segments, together, strict=True):
-            want = _rotation_tables(poly, (seg,), com, *args)[0]
-            for a, b in zip(got, want, strict=True):
-                assert a.shape == b.shape and np.array_equal(a, b)
-            refined += len(got[0]) > max(8, math.ceil(abs(seg.rotation) / _PSI_STEP)) + 1
-            checked += 1
-    assert checked > 40 and refined > 0
+        assert abs(seg.psi_at_fraction(0.0) - seg.psi_start) < 1e-9
+        assert abs(seg.psi_at_fraction(1.0) - seg.psi_end) < 1e-9

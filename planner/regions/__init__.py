@@ -30,7 +30,7 @@ at once), ``shapes`` (the planar primitives under them).
 
 from ..geometry import gravity_direction
 from .build import clear_region_cache, permissible_regions, region_of, regions_of
-from .kernels import batch_transitions, intersection_corners, margins_at
+from .kernels import batch_transitions, chords_at, intersection_corners, margins_at
 from .pair import ABOVE, BELOW, PairGeometry, Side, force_windows, pair_geometry
 from .queries import (
     equilibrium_orientation,
@@ -47,6 +47,7 @@ __all__ = [
     "PairGeometry",
     "Region",
     "batch_transitions",
+    "chords_at",
     "clear_region_cache",
     "equilibrium_orientation",
     "force_windows",

@@ -118,16 +118,27 @@ class PairGeometry:
         psi = np.arctan2(-side * focus[..., 0], -side * focus[..., 1])
         return self.psi_lo + wrap_pi(psi - self.psi_lo)
 
+    @cached_property
+    def _rows(self) -> dict:
+        """This pair as a stack of one row, as the ``_rows_*`` kernels read it: a scalar query
+        is a batch of one."""
+        lo, hi = self.window_psi
+        return {
+            "tangents": self.tangents[None],
+            "extents": self.extents[None],
+            "normals": self.normals[None],
+            "vertex": self.virtual_vertex[None],
+            "psi_lo": np.array([self.psi_lo]),
+            "lo": np.array([lo]),
+            "hi": np.array([hi]),
+            "windowed": np.array([self.window != (0.0, math.pi)]),
+        }
+
     def in_psi_range(self, psi: float, closed: bool = False) -> bool:
         """Whether psi (any representative mod 2 pi) is in the usable range: the equilibrium
         range of eq. 13, narrowed to ``window``."""
         lo, hi = self.window_psi
-        d = float(psi - lo) % TWO_PI  # np.mod's arithmetic, bit for bit
-        if d > math.pi + (hi - lo) / 2:
-            d -= TWO_PI
-        if closed:
-            return -ANGLE_TOL <= d <= hi - lo + ANGLE_TOL
-        return 0.0 < d < hi - lo
+        return bool(_in_window(np.float64(psi), lo, hi, closed))
 
     def chord(self, psi: float, side: int, closed: bool = False) -> tuple[float, float] | None:
         """The permissible foci on the line of force at ``psi``: ``(rho_lo, rho_hi)`` or None.
@@ -136,107 +147,42 @@ class PairGeometry:
         ``r = side * rho`` in eq. 12. None when the line of force misses the region. ``closed``
         admits the equilibrium-range end points (the unstable boundaries, paper sec. 5).
         """
-        found = self._chord(psi, side, closed)
-        return None if found is None else found[:2]
-
-    @cached_property
-    def _extent_pairs(self) -> list[list[float]]:
-        return self.extents.tolist()
-
-    def _chord(self, psi: float, side: int, closed: bool):
-        """``chord`` and the direction ``w = side * g_hat(psi)`` it was measured along."""
-        if not self.in_psi_range(psi, closed=closed):
-            return None
-        g = gravity_direction(psi)
-        w = side * g
-        lo, hi = 0.0, math.inf
-        # Both tangents' t_j . w at once: np.vecdot is, bit for bit, each row's @.
-        taus = np.vecdot(self.tangents, w).tolist()
-        for (a, b), tau in zip(self._extent_pairs, taus, strict=True):
-            if abs(tau) < 1e-15:
-                if not a < 0.0 < b:
-                    return None
-                continue
-            r1, r2 = a / tau, b / tau
-            if r1 > r2:
-                r1, r2 = r2, r1
-            lo, hi = max(lo, r1), min(hi, r2)
-        q = 0.5 * float(self.virtual_vertex @ g)  # eq. 16: r < V . g_hat / 2
-        if side == BELOW:
-            hi = min(hi, q)
-        else:
-            lo = max(lo, -q)
-        if not lo < hi:
-            return None
-        return lo, hi, w
+        lo, hi, ok = self.chords(np.array([psi], dtype=float), side, closed)
+        return (float(lo[0]), float(hi[0])) if ok[0] else None
 
     def chords(
         self, psis: np.ndarray, side: int, closed: bool = False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``chord`` for an array of orientations at once: ``(rho_lo, rho_hi, valid)``, each
-        (m,), with ``valid`` False where ``chord`` gives None. The arithmetic is element-wise
-        where ``chord`` uses dot products, so values may differ from it in the last bit."""
-        lo_w, hi_w = self.window_psi
-        one = {
-            "tangents": self.tangents[None],
-            "extents": self.extents[None],
-            "vertex": self.virtual_vertex[None],
-            "lo": lo_w,
-            "hi": hi_w,
-            "side": float(side),
-        }
-        return _rows_chords(one, np.asarray(psis, dtype=float), closed)
+        (m,), with ``valid`` False where ``chord`` gives None."""
+        one = dict(self._rows, side=float(side))
+        one["lo"], one["hi"] = one["lo"][0], one["hi"][0]
+        return _rows_chords(one, np.asarray(psis, dtype=float).reshape(-1), closed)
 
-    def stable_mask(self, focus: np.ndarray, side: int | None = None) -> np.ndarray:
+    def stable_mask(
+        self, focus: np.ndarray, side: int | None = None, closed_tol: float | None = None
+    ) -> np.ndarray:
         """Exact strict permissibility of foci (``(..., 2)`` array) for this pair.
 
         ``side`` restricts the test to one region (BELOW or ABOVE); None accepts either.
+        ``closed_tol`` tests the closed region (boundaries included) within that tolerance.
         """
         c = np.asarray(focus, dtype=float)
-        lam_mu = self.cone_coordinates(c)
-        below = (lam_mu < 0).all(axis=-1)
-        above = (lam_mu > 0).all(axis=-1)
-        t = c @ self.tangents.T
-        contact = ((t > self.extents[:, 0]) & (t < self.extents[:, 1])).all(axis=-1)
-        # eq. 16 multiplied by r: |c|^2 < V.c / 2 below the COM, |c|^2 > V.c / 2 above it.
-        excess = np.sum(c * c, axis=-1) - 0.5 * (c @ self.virtual_vertex)
-        ok_below = below & (excess < 0)
-        ok_above = above & (excess > 0)
-        if side == BELOW:
-            ok = ok_below
-        elif side == ABOVE:
-            ok = ok_above
-        else:
-            ok = ok_below | ok_above
-        return ok & contact
+        flat = c.reshape(-1, 2)
+        sides = (BELOW, ABOVE) if side is None else (side,)
+        ok = np.zeros(len(flat), dtype=bool)
+        for s in sides:
+            ok |= _rows_permissible(self._rows, flat, float(s), closed_tol)
+        return ok.reshape(c.shape[:-1])
 
 
 def pair_geometry(
     poly: ConvexPolygon, edges: tuple[int, int], finger_radius: float = 0.0
 ) -> PairGeometry:
     """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
-    i, k = poly.edge_pair(*_two_edges(edges))
+    pair = poly.edge_pair(*_two_edges(edges))
     finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
-    idx = [i, k]
-    tangents = poly.tangents[idx]
-    starts = poly.vertices[idx]
-    ends = poly.vertices[[(i + 1) % poly.n, (k + 1) % poly.n]]
-    extents = np.stack([np.sum(tangents * starts, axis=1), np.sum(tangents * ends, axis=1)], axis=1)
-    alpha = poly.normal_angles
-    psi_lo = float(np.mod(math.pi / 2 - alpha[k], TWO_PI))
-    span = float(np.mod(alpha[k] - alpha[i], TWO_PI))
-    geom = PairGeometry(
-        edges=(i, k),
-        normals=poly.normals[idx].copy(),
-        tangents=tangents.copy(),
-        extents=extents,
-        distances=poly.distances[idx] + finger_radius,
-        virtual_vertex=poly.virtual_vertex(i, k, finger_radius),
-        psi_lo=psi_lo,
-        psi_span=span,
-        finger_radius=finger_radius,
-    )
-    return geom
+    return _pair_geometries(poly, [pair], finger_radius)[0]
 
 
 def _pair_geometries(
@@ -310,6 +256,32 @@ def _rows_chords(g: dict, psis: np.ndarray, closed: bool):
     return lo, hi, valid & (lo < hi)
 
 
+def _rows_permissible(g: dict, c: np.ndarray, side, closed_tol: float | None = None) -> np.ndarray:
+    """Whether focus ``c[r]`` satisfies row r's contact, equilibrium-cone and stability
+    constraints on ``side`` (eqs. 13, 16; a float or one per row): strictly, or with
+    ``closed_tol`` the closed constraints within that tolerance. Rows of one pair broadcast
+    against many foci."""
+    n = g["normals"]  # rows' (n_i, n_k): c = lam n_i + mu n_k
+    det = n[:, 0, 0] * n[:, 1, 1] - n[:, 1, 0] * n[:, 0, 1]
+    lam = (c[:, 0] * n[:, 1, 1] - n[:, 1, 0] * c[:, 1]) / det
+    mu = (n[:, 0, 0] * c[:, 1] - c[:, 0] * n[:, 0, 1]) / det
+    t, ext, v = g["tangents"], g["extents"], g["vertex"]
+    tc = t[:, :, 0] * c[:, None, 0] + t[:, :, 1] * c[:, None, 1]
+    # eq. 16 multiplied by r: |c|^2 < V.c / 2 below the COM, |c|^2 > V.c / 2 above it.
+    excess = c[:, 0] ** 2 + c[:, 1] ** 2 - 0.5 * (c[:, 0] * v[:, 0] + c[:, 1] * v[:, 1])
+    below = np.asarray(side) > 0
+    if closed_tol is None:
+        cone = np.where(below, (lam < 0) & (mu < 0), (lam > 0) & (mu > 0))
+        contact = ((tc > ext[:, :, 0]) & (tc < ext[:, :, 1])).all(axis=1)
+        stable = np.where(below, excess < 0, excess > 0)
+    else:
+        tol = closed_tol
+        cone = np.where(below, (lam <= tol) & (mu <= tol), (lam >= -tol) & (mu >= -tol))
+        contact = ((tc >= ext[:, :, 0] - tol) & (tc <= ext[:, :, 1] + tol)).all(axis=1)
+        stable = np.where(below, excess <= tol, excess >= -tol)
+    return cone & contact & stable
+
+
 def force_windows(geom: PairGeometry, max_force_ratio: float | None) -> list[tuple[float, float]]:
     """The parts ``(lo, span)`` (offsets from ``psi_lo``) of the equilibrium range where the
     contact forces of eq. 2 sum to at most ``max_force_ratio`` times the weight.
@@ -319,16 +291,13 @@ def force_windows(geom: PairGeometry, max_force_ratio: float | None) -> list[tup
     ``arccos(max_force_ratio / |a|)`` around ``beta``, which can split the range in two (edges with
     nearly opposite normals squeeze hardest in the middle of their range).
     """
-    if max_force_ratio is None:
-        return [(0.0, geom.psi_span)]
-    a = np.linalg.solve(geom.normals, np.ones(2))  # N^T a = (1, 1), N's rows the normals
-    return _windows_cut(geom, a, float(np.hypot(*a)), max_force_ratio)
+    return _force_windows_all([geom], max_force_ratio)[0]
 
 
 def _force_windows_all(
     geoms: list[PairGeometry], max_force_ratio: float | None
 ) -> list[list[tuple[float, float]]]:
-    """``force_windows`` of every pair at once (the same 2x2 solve per pair, over a stack)."""
+    """``force_windows`` of every pair at once (one 2x2 solve per pair, over a stack)."""
     if max_force_ratio is None or not geoms:
         return [[(0.0, g.psi_span)] for g in geoms]
     a = np.linalg.solve(np.array([g.normals for g in geoms]), np.ones((len(geoms), 2, 1)))[..., 0]

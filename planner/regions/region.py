@@ -1,4 +1,4 @@
-"""``Region``: one permissible force-focus region of an edge pair (Fig. 7), and how regions are built from their pairs' geometry, one pair or all at once."""
+"""``Region``: one permissible force-focus region of an edge pair (Fig. 7), how regions are built from their pairs' geometry (all at once), and the row kernels of the queries on them: a scalar query is a batch of one."""
 
 from __future__ import annotations
 
@@ -9,20 +9,18 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from ..geometry import TWO_PI, gravity_direction, next_rows, stack_last, wrap_pi
+from ..geometry import TWO_PI, stack_last, wrap_pi
 from ..intervals import ANGLE_TOL
-from .pair import ABOVE, BELOW, PairGeometry, _above_needs_cut
+from .pair import ABOVE, BELOW, PairGeometry, _above_needs_cut, _rows_permissible
 from .shapes import (
     _UNIT_CIRCLE,
-    _area,
-    _circle_crossings,
-    _clip_halfplane,
     _clip_halfplanes,
-    _disk_corners,
     _disk_outline,
     _next_vertices,
     _padded,
     _parallelograms,
+    _rows_area,
+    _rows_disk_corners,
 )
 
 
@@ -73,39 +71,17 @@ class Region:
         return self.psi[1] - self.psi[0]
 
     @cached_property
-    def _edge_lines(self) -> tuple[np.ndarray, np.ndarray]:
-        """The base polygon's edges as ``(points, inward unit normals)``, each (k, 2)."""
-        base = self.base
-        edge = next_rows(base) - base
-        length = np.hypot(edge[:, 0], edge[:, 1])
-        keep = length > 0.0  # clipping may repeat a vertex
-        inward = np.column_stack([-edge[keep, 1], edge[keep, 0]]) / length[keep, None]
-        return base[keep], inward
+    def _rows(self) -> dict:
+        """The region as a stack of one row (``_stack_geometry``): its scalar queries are
+        batches of one through the same kernels as the planner's batched queries."""
+        return _stack_geometry([self])
 
     def depth(self, foci: np.ndarray) -> np.ndarray:
         """Signed depth (m) of (N, 2) foci: for a focus inside the region its exact distance to
-        the region's boundary, negative or zero outside (then not a distance).
-
-        The region is the base polygon (contact strips and equilibrium cone, exact) intersected
-        with the stability disk of eq. 16 below the centre of mass (centre ``V / 4``, radius
-        ``l / 4``), or less that disk above it. For an inner point the distance to the boundary
-        of an intersection is the smaller of the distances to each part's complement: the
-        distance to the nearest edge line of the base (convex), and ``l/4 - |c - V/4|`` (below)
-        or ``|c - V/4| - l/4`` (above, where the disk reaches the cone). No polygon
-        approximation of the circle enters.
-        """
-        p = np.asarray(foci, dtype=float).reshape(-1, 2)
-        points, inward = self._edge_lines
-        d = (
-            (p[:, None, 0] - points[None, :, 0]) * inward[None, :, 0]
-            + (p[:, None, 1] - points[None, :, 1]) * inward[None, :, 1]
-        ).min(axis=1)
-        geom = self.geometry
-        if self.side == BELOW or _above_needs_cut(geom):
-            cx, cy = 0.25 * geom.virtual_vertex
-            off = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - 0.25 * geom.l
-            d = np.minimum(d, -off if self.side == BELOW else off)
-        return d
+        the region's boundary, negative or zero outside (then not a distance); see
+        ``_rows_depth``."""
+        p = np.asarray(foci, dtype=float).reshape(1, -1, 2)
+        return _rows_depth(self._rows, p)[0]
 
     def margins(self, foci: np.ndarray) -> np.ndarray:
         """Exact distance (m) from each of (N, 2) foci to the region's boundary, 0 for foci on
@@ -115,13 +91,8 @@ class Region:
     def contains(self, focus: np.ndarray) -> bool | np.ndarray:
         """Exact strict membership of a focus (or an ``(N, 2)`` array of foci)."""
         c = np.asarray(focus, dtype=float)
-        geom = self.geometry
-        res = geom.stable_mask(c, side=self.side)
-        if geom.window != (0.0, math.pi):
-            lo, hi = geom.window_psi
-            d = geom.orientation_of(c, self.side) - lo
-            res = res & (d > 0) & (d < hi - lo)
-        return bool(res) if res.ndim == 0 else res
+        res = _rows_contain(self._rows, c.reshape(-1, 2))
+        return bool(res[0]) if c.ndim == 1 else res.reshape(c.shape[:-1])
 
     def psi_in(self, psi: float) -> bool:
         """Whether the line of force at psi (any representative mod 2 pi) meets the region."""
@@ -138,26 +109,23 @@ class Region:
 
         The paper's implementation (sec. 5) picks the midpoint of this chord as the focus.
         """
-        ch = self.geometry._chord(psi, self.side, self.closed)
-        if ch is None:
-            return None
-        lo, hi, w = ch
-        return lo * w, hi * w
+        foci, ok = self.foci_at(np.array([psi], dtype=float), (0.0, 1.0))
+        return (foci[0, 0], foci[1, 0]) if ok[0] else None
 
     def focus_at(self, psi: float, fraction: float = 0.5) -> np.ndarray | None:
         """The focus a ``fraction`` of the way along the chord at psi (0.5: its midpoint)."""
-        ch = self.chord(psi)
-        if ch is None:
-            return None
-        return (1.0 - fraction) * ch[0] + fraction * ch[1]
+        foci, ok = self.foci_at(np.array([psi], dtype=float), fraction)
+        return foci[0] if ok[0] else None
 
-    def foci_at(self, psis: np.ndarray, fraction: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-        """``focus_at`` for an array of orientations: the foci (m, 2) and where they exist (m,)
-        (see ``PairGeometry.chords`` on the last bit)."""
+    def foci_at(self, psis: np.ndarray, fraction=0.5) -> tuple[np.ndarray, np.ndarray]:
+        """``focus_at`` for an array of orientations: the foci (m, 2) and where they exist (m,).
+        ``fraction`` may be a tuple of fractions: then the foci are (len(fraction), m, 2)."""
         psis = np.asarray(psis, dtype=float)
         lo, hi, valid = self.geometry.chords(psis, self.side, closed=self.closed)
-        w = self.side * np.stack([-np.sin(psis), -np.cos(psis)], axis=-1)
-        foci = (1.0 - fraction) * (lo[:, None] * w) + fraction * (hi[:, None] * w)
+        w = self.side * stack_last(-np.sin(psis), -np.cos(psis))
+        fr = np.asarray(fraction, dtype=float)[..., None, None]
+        with np.errstate(invalid="ignore"):  # inf ends where the line misses the region
+            foci = (1.0 - fr) * (lo[:, None] * w) + fr * (hi[:, None] * w)
         return foci, valid
 
     def orientation(self, focus: np.ndarray) -> float:
@@ -191,26 +159,16 @@ def _window_psis(geoms: list[PairGeometry]) -> np.ndarray:
     return stack_last(lo, lo + np.minimum(w[:, 1], span - w[:, 0]))
 
 
-def _contact_cone_polygon(geom: PairGeometry, side: int) -> np.ndarray:
-    """Vertices (CCW) of the contact parallelogram clipped to the equilibrium cone of ``side``."""
-    corners = geom.contact_parallelogram
-    # The foci of side at psi lie along w(psi) = side * g_hat(psi), which turns clockwise as psi
-    # grows; the usable range [a, b] is the cone from w(b) counter-clockwise to w(a):
-    # w(b) x c >= 0 and c x w(a) >= 0. For the whole range these are the normals' lines
-    # (the equilibrium constraint of Fig. 5).
-    a, b = geom.window_psi
-    wa, wb = side * gravity_direction(a), side * gravity_direction(b)
-    pts = _clip_halfplane(corners, np.array([-wb[1], wb[0]]), 0.0)
-    if len(pts):
-        pts = _clip_halfplane(pts, np.array([wa[1], -wa[0]]), 0.0)
-    return pts
-
-
 def _contact_cone_polygons(
     items: list[tuple[PairGeometry, int]], window: np.ndarray | None = None
 ) -> list[np.ndarray]:
-    """``_contact_cone_polygon(geom, side)`` for every ``(geom, side)`` of ``items`` at once
-    (the two half-plane clips done for all of them together), value for value."""
+    """Each ``(geom, side)``'s base polygon, CCW: its contact parallelogram clipped to the
+    equilibrium cone of ``side``, for all of ``items`` at once.
+
+    The foci of side at psi lie along ``w(psi) = side * g_hat(psi)``, which turns clockwise as
+    psi grows; the usable range ``[a, b]`` is the cone from ``w(b)`` counter-clockwise to
+    ``w(a)``: ``w(b) x c >= 0`` and ``c x w(a) >= 0``. For the whole range these are the
+    normals' lines (the equilibrium constraint of Fig. 5)."""
     if not items:
         return []
     geoms = [geom for geom, _ in items]
@@ -227,29 +185,6 @@ def _contact_cone_polygons(
     pts, counts = _clip_halfplanes(corners, np.full(len(items), 4), first)
     pts, counts = _clip_halfplanes(pts, counts, second)
     return [pts[r, : counts[r]].copy() for r in range(len(items))]
-
-
-def _region(
-    geom: PairGeometry, side: int, closed: bool, scale: float, base: np.ndarray | None = None
-) -> Region | None:
-    if base is None:
-        base = _contact_cone_polygon(geom, side)
-    if len(base) < 3 or _area(base) <= 1e-12 * scale * scale:
-        return None
-    if side == BELOW:
-        corners = _disk_corners(base, 0.25 * geom.virtual_vertex, 0.25 * geom.l)
-    elif not _above_needs_cut(geom):
-        corners = base
-    else:
-        corners = _region_outline(geom, side, base)
-    # Exact psi extent: the region's extreme lines of force pass through its exact corners
-    # (along a circle through the origin the direction seen from the origin is monotonic, so
-    # arcs are never extreme). Positive angular width implies positive area for convex sets.
-    corners = corners[np.hypot(corners[:, 0], corners[:, 1]) > 1e-12 * scale]
-    if not len(corners):
-        return None
-    psis = geom.orientation_of(corners, side) - geom.psi_lo
-    return _region_from_extent(geom, side, closed, base, psis.min(), psis.max())
 
 
 def _region_from_extent(
@@ -297,46 +232,42 @@ def _regions_at_once(
     scale: float,
     window: np.ndarray | None = None,
 ) -> list[Region | None]:
-    """``_region`` of every ``(geom, side)`` (None where there is none), with its base polygon, the corners and their
-    orientations computed for all at once, value for value (``np.vecdot`` is the 2-vector
-    ``@`` of ``_circle_params``, the rest element-wise as there). Regions above the centre of
-    mass cut by their disk take the scalar path."""
+    """The region of every ``(geom, side)`` of ``items`` (None where there is none), from its
+    base polygon (``_contact_cone_polygons``), all at once: the exact corners (the base's
+    vertices, within the stability disk below the centre of mass, and the circle's crossings
+    of its edges), their orientations and the extent they span (``_region_from_extent``)."""
     if not items:
         return []
     geoms = [g for g, _ in items]
     sides = [s for _, s in items]
     pts, counts = _padded(bases)
-    # _area of every base: its terms element-wise, summed left to right as Python's sum.
-    q, valid = _next_vertices(pts, counts)
-    term = np.where(valid, pts[..., 0] * q[..., 1] - pts[..., 1] * q[..., 0], 0.0)
-    total = term[:, 0].copy()
-    for c in range(1, term.shape[1]):
-        total += term[:, c]
-    usable = (counts >= 3) & ~(0.5 * total <= 1e-12 * scale * scale)
+    usable = (counts >= 3) & ~(_rows_area(pts, counts) <= 1e-12 * scale * scale)
     vertex = np.array([g.virtual_vertex for g in geoms])
     normals = np.array([g.normals for g in geoms])
     # _above_needs_cut of every pair (np.vecdot is exactly the 2-vector @).
     cut = (np.vecdot(vertex, normals[:, 0]) > 0.0) | (np.vecdot(vertex, normals[:, 1]) > 0.0)
     above = np.array(sides, dtype=int) == ABOVE
-    alone = np.flatnonzero(usable & above & cut).tolist()
     out: list[Region | None] = [None] * len(items)
-    for j in alone:
-        out[j] = _region(geoms[j], sides[j], closed, scale, bases[j])
+    # Above the centre of mass, where the stability disk cuts the cone (no convex body
+    # containing its centre of mass has such a pair), the corners are the drawn outline's.
+    for j in np.flatnonzero(usable & above & cut).tolist():
+        geom = geoms[j]
+        corners = _region_outline(geom, sides[j], bases[j])
+        corners = corners[np.hypot(corners[:, 0], corners[:, 1]) > 1e-12 * scale]
+        if len(corners):
+            psis = geom.orientation_of(corners, sides[j]) - geom.psi_lo
+            out[j] = _region_from_extent(geom, sides[j], closed, bases[j], psis.min(), psis.max())
     keep = np.flatnonzero(usable & ~(above & cut))
     if len(keep):
-        pts, counts, q, valid = pts[keep], counts[keep], q[keep], valid[keep]
+        pts, counts = pts[keep], counts[keep]
         side = np.array(sides, dtype=float)[keep]
-        below = side > 0
         centre = 0.25 * vertex[keep]
         radius = 0.25 * np.hypot(vertex[keep, 0], vertex[keep, 1])
-        d = pts - centre[:, None, :]
-        inside = np.sum(d * d, axis=2) <= (radius * radius)[:, None]
-        corners, masks = [pts], [valid & (~below[:, None] | inside)]
-        for x, ok in _circle_crossings(pts, q, valid & below[:, None], centre, radius):
-            corners.append(x)
-            masks.append(ok)
-        corners = np.concatenate(corners, axis=1)
-        mask = np.concatenate(masks, axis=1)
+        corners, mask = _rows_disk_corners(pts, counts, centre, radius)
+        # Above the centre of mass the disk does not cut: the base's vertices are the corners.
+        m, above_rows = pts.shape[1], side < 0
+        mask[above_rows, :m] = _next_vertices(pts, counts)[1][above_rows]
+        mask[above_rows, m:] = False
         mask &= np.hypot(corners[..., 0], corners[..., 1]) > 1e-12 * scale
         psi_lo = np.array([geoms[j].psi_lo for j in keep.tolist()])[:, None]
         psi = np.arctan2(-side[:, None] * corners[..., 0], -side[:, None] * corners[..., 1])
@@ -351,3 +282,78 @@ def _regions_at_once(
                 geoms[j], sides[j], closed, bases[j], lows[r], highs[r], window[r]
             )
     return out
+
+
+def _stack_geometry(regions: list[Region]) -> dict:
+    """The regions' geometry stacked into arrays (one row per region), as the ``_rows_*``
+    kernels read it, with their base polygons padded (``base``, ``count``), their stability
+    disks (``centre``, ``radius``) and psi midpoints (``mid``)."""
+    geoms = [r.geometry for r in regions]
+    window = np.array([g.window_psi for g in geoms])
+    vertex = np.array([g.virtual_vertex for g in geoms])
+    base, count = _padded([r.base for r in regions])
+    return {
+        "tangents": np.array([g.tangents for g in geoms]),
+        "extents": np.array([g.extents for g in geoms]),
+        "normals": np.array([g.normals for g in geoms]),
+        "vertex": vertex,
+        "psi_lo": np.array([g.psi_lo for g in geoms]),
+        "lo": window[:, 0],
+        "hi": window[:, 1],
+        "windowed": np.array([g.window != (0.0, math.pi) for g in geoms]),
+        "side": np.array([float(r.side) for r in regions]),
+        "cut": np.array(
+            [r.side == ABOVE and _above_needs_cut(g) for r, g in zip(regions, geoms, strict=True)]
+        ),
+        "mid": np.array([0.5 * (r.psi[0] + r.psi[1]) for r in regions]),
+        "centre": 0.25 * vertex,
+        "radius": 0.25 * np.hypot(vertex[:, 0], vertex[:, 1]),
+        "base": base,
+        "count": count,
+    }
+
+
+def _rows_contain(g: dict, c: np.ndarray) -> np.ndarray:
+    """``Region.contains`` of one focus per row (row r's focus ``c[r]`` in row r's region; a
+    stack of one region broadcasts against many foci): the pair's constraints on the region's
+    side, and the psi window where a force bound narrows it."""
+    side = g["side"]
+    ok = _rows_permissible(g, c, side)
+    psi = np.arctan2(-side * c[:, 0], -side * c[:, 1])
+    psi = g["psi_lo"] + wrap_pi(psi - g["psi_lo"])
+    d = psi - g["lo"]
+    return ok & (~g["windowed"] | ((d > 0) & (d < g["hi"] - g["lo"])))
+
+
+def _rows_depth(g: dict, p: np.ndarray) -> np.ndarray:
+    """Signed depth (m) of foci ``p[r]`` ((R, K, 2)) in region r of the stack ``g``: for a
+    focus inside the region its exact distance to the region's boundary, negative or zero
+    outside (then not a distance).
+
+    The region is the base polygon (contact strips and equilibrium cone, exact) intersected
+    with the stability disk of eq. 16 below the centre of mass (centre ``V / 4``, radius
+    ``l / 4``), or less that disk above it. For an inner point the distance to the boundary of
+    an intersection is the smaller of the distances to each part's complement: the distance to
+    the nearest edge line of the base (convex), and ``l/4 - |c - V/4|`` (below) or
+    ``|c - V/4| - l/4`` (above, where the disk reaches the cone). No polygon approximation of
+    the circle enters.
+    """
+    points, count = g["base"], g["count"]
+    # The base's edges of non-zero length (clipping may repeat a vertex) as points and
+    # inward unit normals.
+    edge = _next_vertices(points, count)[0] - points
+    length = np.hypot(edge[..., 0], edge[..., 1])
+    real = (np.arange(points.shape[1])[None, :] < count[:, None]) & (length > 0.0)
+    inward = np.empty_like(edge)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inward[..., 0], inward[..., 1] = -edge[..., 1] / length, edge[..., 0] / length
+        d = (p[:, :, None, 0] - points[:, None, :, 0]) * inward[:, None, :, 0] + (
+            p[:, :, None, 1] - points[:, None, :, 1]
+        ) * inward[:, None, :, 1]
+        d = np.where(real[:, None, :], d, np.inf).min(axis=2)
+        centre = g["centre"]
+        off = np.hypot(p[..., 0] - centre[:, None, 0], p[..., 1] - centre[:, None, 1])
+        off = off - g["radius"][:, None]
+    below = g["side"][:, None] > 0
+    disk = below | g["cut"][:, None]
+    return np.where(disk, np.minimum(d, np.where(below, -off, off)), d)

@@ -32,24 +32,6 @@ def _in_window(psis: np.ndarray, lo_w, hi_w, closed: bool) -> np.ndarray:
     return (d > 0.0) & (d < hi_w - lo_w)
 
 
-def _clip_halfplane(pts: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
-    """Sutherland-Hodgman: keep the part of a convex polygon with ``normal . x >= offset``."""
-    nx, ny = float(normal[0]), float(normal[1])
-    xy = pts.tolist()
-    f = [nx * x + ny * y - offset for x, y in xy]
-    out = []
-    n = len(xy)
-    for idx in range(n):
-        jdx = (idx + 1) % n
-        if f[idx] >= 0:
-            out.append(xy[idx])
-        if (f[idx] >= 0) != (f[jdx] >= 0):
-            u = f[idx] / (f[idx] - f[jdx])
-            (x0, y0), (x1, y1) = xy[idx], xy[jdx]
-            out.append([x0 + u * (x1 - x0), y0 + u * (y1 - y0)])
-    return np.array(out, dtype=float).reshape(-1, 2)
-
-
 def _parallelograms(t: np.ndarray, ext: np.ndarray) -> np.ndarray:
     """(n, 4, 2) CCW corners of n pairs' contact parallelograms from their (n, 2, 2) unit
     tangents and tangent extents: each corner solves ``t_j . c = ext[j, end_j]`` for both
@@ -71,12 +53,11 @@ def _parallelograms(t: np.ndarray, ext: np.ndarray) -> np.ndarray:
 def _clip_halfplanes(
     pts: np.ndarray, counts: np.ndarray, normals: np.ndarray, offsets: np.ndarray | None = None
 ):
-    """``_clip_halfplane`` of many convex polygons at once, value for value: polygon r is
+    """Sutherland-Hodgman for many convex polygons at once: polygon r is
     ``pts[r, :counts[r]]``, kept where ``normals[r] . x >= offsets[r]`` (0 by default).
     Returns the clipped polygons the same way (one more vertex for a convex polygon; where
     rounding makes a nearly straight run of vertices cross the line more than twice, one more
-    per extra crossing), with the same arithmetic in the same order as the scalar version, so
-    that the results are bit for bit its own."""
+    per extra crossing)."""
     n, m = pts.shape[:2]
     off = 0.0 if offsets is None else offsets[:, None]
     f = normals[:, 0][:, None] * pts[..., 0] + normals[:, 1][:, None] * pts[..., 1] - off
@@ -104,39 +85,11 @@ def _clip_halfplanes(
     return out, count
 
 
-def _circle_params(p: np.ndarray, q: np.ndarray, centre: np.ndarray, radius: float) -> list[float]:
-    """Parameters s in [0, 1] where the segment p + s (q - p) crosses a circle, ascending."""
-    d = q - p
-    f = p - centre
-    a = float(d @ d)
-    if a == 0.0:
-        return []
-    b = 2.0 * float(f @ d)
-    c = float(f @ f) - radius * radius
-    disc = b * b - 4 * a * c
-    if disc <= 0:
-        return []
-    sq = math.sqrt(disc)
-    return [s for s in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)) if 0.0 <= s <= 1.0]
-
-
-def _disk_corners(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """Exact corners of (convex polygon) ∩ (disk): vertices inside and circle crossings."""
-    d = poly - centre
-    out = [poly[np.sum(d * d, axis=1) <= radius * radius]]
-    m = len(poly)
-    for idx in range(m):
-        p, q = poly[idx], poly[(idx + 1) % m]
-        for s in _circle_params(p, q, centre, radius):
-            out.append((p + s * (q - p))[None, :])
-    return np.concatenate(out)
-
-
 def _disk_outline(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """CCW outline of (convex CCW polygon) ∩ (disk), arcs drawn by the inscribed 1024-gon.
 
     The intersection of convex sets is convex, so it is the convex hull of the exact corners
-    and the circle's sample points inside the polygon.
+    (``_rows_disk_corners``, a batch of one) and the circle's sample points inside the polygon.
     """
     edge = next_rows(poly) - poly
     inward = np.column_stack([-edge[:, 1], edge[:, 0]])
@@ -144,32 +97,14 @@ def _disk_outline(poly: np.ndarray, centre: np.ndarray, radius: float) -> np.nda
     inside = (((circle[:, None, :] - poly[None, :, :]) * inward[None, :, :]).sum(axis=2) >= 0).all(
         axis=1
     )
-    cloud = np.concatenate([_disk_corners(poly, centre, radius), circle[inside]])
+    corners, mask = _rows_disk_corners(
+        poly[None], np.array([len(poly)]), np.asarray(centre)[None], np.array([radius])
+    )
+    cloud = np.concatenate([corners[0][mask[0]], circle[inside]])
     hull = shapely.MultiPoint(cloud).convex_hull
     if hull.geom_type != "Polygon":
         return np.empty((0, 2))
     return np.asarray(shapely.orient_polygons(hull).exterior.coords[:-1])
-
-
-def _clip_convex(pts: np.ndarray, clip: np.ndarray) -> np.ndarray:
-    """The part of convex polygon ``pts`` inside convex CCW polygon ``clip`` (Sutherland-Hodgman
-    against each of its edges' lines)."""
-    m = len(clip)
-    for idx in range(m):
-        p, q = clip[idx], clip[(idx + 1) % m]
-        normal = np.array([p[1] - q[1], q[0] - p[0]])
-        if not normal.any() or not len(pts):
-            continue
-        pts = _clip_halfplane(pts, normal, float(normal @ p))
-    return pts
-
-
-def _area(pts: np.ndarray) -> float:
-    xy = pts.tolist()
-    n = len(xy)
-    return 0.5 * sum(
-        xy[i][0] * xy[(i + 1) % n][1] - xy[i][1] * xy[(i + 1) % n][0] for i in range(n)
-    )
 
 
 def _padded(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -194,7 +129,7 @@ def _circle_crossings(
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Where the edges ``pts -> q`` (rows of padded polygons, ``valid`` ones) cross their row's
     circle: for each of the two roots, the points and where they are crossings. Value for value
-    ``_circle_params`` array-wise (``np.vecdot`` is exactly its 2-vector ``@``)."""
+    array-wise: ``s`` solves ``|p + s (q - p) - centre|^2 = radius^2`` in [0, 1]."""
     dv = q - pts
     f = pts - centre[:, None, :]
     a = np.vecdot(dv, dv)
@@ -231,3 +166,19 @@ def _rows_area(pts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     q, valid = _next_vertices(pts, counts)
     term = pts[..., 0] * q[..., 1] - pts[..., 1] * q[..., 0]
     return 0.5 * np.where(valid, term, 0.0).sum(axis=1)
+
+
+def _rows_disk_corners(
+    pts: np.ndarray, counts: np.ndarray, centre: np.ndarray, radius: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact corners of (convex polygon) ∩ (disk) for padded polygons, each with its own disk:
+    the vertices inside the disk and the circle's crossings of the edges, as (rows, k, 2)
+    points and a (rows, k) mask of the corners among them."""
+    q, valid = _next_vertices(pts, counts)
+    d = pts - centre[:, None, :]
+    inside = np.sum(d * d, axis=2) <= (radius * radius)[:, None]
+    corners, masks = [pts], [valid & inside]
+    for x, ok in _circle_crossings(pts, q, valid, centre, radius):
+        corners.append(x)
+        masks.append(ok)
+    return np.concatenate(corners, axis=1), np.concatenate(masks, axis=1)
