@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 from stable_support.planner import ConvexPolygon
-from stable_support.planner.support import focus_of_tips
+from stable_support.planner.state import focus_of_tips
 
 __all__ = ["SupportEstimator"]
 
@@ -68,7 +68,7 @@ class SupportEstimator:
 
     def focus(self, tips_body: np.ndarray, edges: tuple[int, int]) -> np.ndarray | None:
         """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``
-        (``stable_support.planner.support.focus_of_tips``; None if nearly parallel)."""
+        (``stable_support.planner.state.focus_of_tips``; None if nearly parallel)."""
         return focus_of_tips(self.polygon, edges, tips_body)
 
     def update(self, focus: np.ndarray, theta: float, omega: float, dt: float) -> None:

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from stable_support.planner import cross2, rotation_matrix
 from stable_support.planner.checks import check_number, check_output_file
-from stable_support.planner.support import nearest_edge
+from stable_support.planner.state import nearest_edge
 
 __all__ = [
     "Overlays",

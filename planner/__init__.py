@@ -3,7 +3,7 @@
 Modules by kind: ``geometry`` (planar primitives), ``intervals`` (orientation intervals on the
 circle), ``checks`` (argument checks every layer uses), ``polygon``, ``regions`` (sec. 3),
 ``graph`` (sec. 4's planning graphs), ``strategies`` (their searches, in a registry),
-``planning`` (``plan_rotation``), ``plan``, ``support`` (the support held now, and plans from it) and
+``planning`` (``plan_rotation``), ``plan``, ``state`` (the support held now, and plans from it), ``supports`` (what holds the body through a segment) and
 ``trajectory`` (eq. 17).
 """
 
@@ -25,7 +25,8 @@ from .regions import (
     supportable_orientations,
     unsupportable_orientations,
 )
-from .support import SupportState, plan_from
+from .state import SupportState, plan_from
+from .supports import PairSupport, Support
 from .trajectory import FingerTrajectory, TrajectoryPoint, finger_trajectory
 
 __all__ = [
@@ -47,6 +48,8 @@ __all__ = [
     "Region",
     "Segment",
     "Side",
+    "PairSupport",
+    "Support",
     "SupportState",
     "ThreeFingerGraph",
     "FingerTrajectory",

@@ -19,9 +19,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .checks import check_bool
-from .geometry import TWO_PI, cross2, gravity_direction
+from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
-from .regions import ABOVE, BELOW, PairGeometry, Side, pair_geometry
+from .regions import ABOVE, BELOW, Side
+from .supports import PairSupport, Support, contact_points
 
 __all__ = [
     "HAND_OFF_KINDS",
@@ -66,34 +67,6 @@ def strategy_for_fingers(n_fingers: int) -> str:
     return max(fits)[1] if fits else min(needs)[1]
 
 
-def contact_points(
-    poly: ConvexPolygon, edges: tuple[int, int], focus: np.ndarray, finger_radius: float = 0.0
-) -> np.ndarray:
-    """(2, 2) body-frame tip centres that put the force focus at ``focus`` on ``edges``
-    (the bracket of paper eq. 17): ``-(d_j + R) n_j + (c . t_j) t_j`` for each edge j, the
-    focus's projection onto the edge line offset outward by the tip radius R. ``focus`` may
-    be (m, 2), and ``edges`` (m, 2), one pair per focus: the result is then (m, 2, 2)."""
-    focus = np.asarray(focus, dtype=float)
-    idx = np.asarray(edges, dtype=int)
-    n, t = poly.normals[idx], poly.tangents[idx]  # (..., 2, 2)
-    d = poly.distances[idx] + finger_radius  # (..., 2)
-    c = focus[..., None, :]  # (..., 1, 2)
-    along = c[..., 0] * t[..., 0] + c[..., 1] * t[..., 1]  # (..., 2): c . t_j
-    return -d[..., None] * n + along[..., None] * t
-
-
-def path_orientations(
-    psi_start: np.ndarray, rotation: np.ndarray, side: np.ndarray, foci: np.ndarray, s: np.ndarray
-) -> np.ndarray:
-    """Eq. 12's orientation of foci at path fractions ``s`` of segments (arrays broadcast
-    together): ``atan2(-side c_x, -side c_y)``, unwrapped to the representative nearest the
-    linear interpolation ``psi_start + s rotation`` (``Segment.psi_at_fraction``)."""
-    foci = np.asarray(foci, dtype=float)
-    lin = psi_start + s * rotation
-    d = np.arctan2(-side * foci[..., 0], -side * foci[..., 1]) - lin
-    return lin + (d - np.rint(d / TWO_PI) * TWO_PI)
-
-
 class NoPlanError(ValueError):
     """No stably supported rotation connects the start and the goal; the message says why."""
 
@@ -113,6 +86,10 @@ class Segment:
         psi_start, psi_end: the body orientation at the ends, unwrapped radians.
         hand_off: how the segment is entered, one of ``HAND_OFF_KINDS``.
         kept_edge: for a three-finger hand-off, the edge whose contact is kept; else None.
+        kept: the edges whose contacts the hand-off keeps, where it keeps several (then
+            ``kept_edge`` is None); by default derived from ``kept_edge``.
+        support: what holds the body (``supports.Support``); by default the paper's
+            ``PairSupport(edges, side)``.
     """
 
     edges: tuple[int, int]
@@ -123,6 +100,22 @@ class Segment:
     psi_end: float
     hand_off: str = "start"
     kept_edge: int | None = None
+    kept: tuple[int, ...] | None = field(default=None, compare=False)
+    support: Support | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.support is None:
+            object.__setattr__(self, "support", PairSupport(tuple(self.edges), self.side))
+
+    @property
+    def kept_contacts(self) -> tuple[int, ...]:
+        """The contacts (edges) held through the hand-off into this segment: none for the
+        start and a four-finger hand-off, ``kept_edge`` for a three-finger one, or ``kept``
+        where a hand-off keeps several. The others of the segment before are released and
+        the others of this one received."""
+        if self.kept is not None:
+            return tuple(self.kept)
+        return () if self.kept_edge is None else (self.kept_edge,)
 
     @property
     def rotation(self) -> float:
@@ -137,8 +130,7 @@ class Segment:
     def psi_at_fraction(self, s: float) -> float:
         """The equilibrium orientation (eq. 12) of the focus at path fraction s, unwrapped
         within the segment's psi range."""
-        c = self.focus_at_fraction(s)
-        return float(path_orientations(self.psi_start, self.rotation, self.side, c, s))
+        return float(self.support.orientations(self, np.float64(s)))
 
     def fraction_at(self, psi: float, clip: bool = True) -> float:
         """The path fraction at which the focus's orientation is psi (inverse of eq. 12).
@@ -381,11 +373,6 @@ class Plan:
         poly = self.polygon
         direction = np.sign(self.goal - self.start)
         for j, seg in enumerate(segs):
-            geom = pair_geometry(poly, seg.edges, self.finger_radius)
-            if tuple(seg.edges) != geom.edges:
-                raise PlanValidationError(
-                    f"segment {j}: edges {seg.edges} are not ordered n_i x n_k > 0"
-                )
             if j > 0 and abs(segs[j - 1].psi_end - seg.psi_start) > _PSI_TOL:
                 raise PlanValidationError(f"segments {j - 1} and {j} do not meet at the same psi")
             if j == 0 and seg.hand_off != "start":
@@ -398,32 +385,13 @@ class Plan:
                 and np.sign(seg.rotation) == -direction
             ):
                 raise PlanValidationError(f"segment {j} rotates against the task")
-            self._check_segment_foci(j, seg, geom, samples)
+            problem = seg.support.problem(
+                poly, seg, self.finger_radius, self.include_boundaries, samples
+            )
+            if problem is not None:
+                raise PlanValidationError(f"segment {j}: {problem}")
             if seg.hand_off == "three_finger":
                 self._check_three_finger(j, segs[j - 1], seg)
-
-    def _check_segment_foci(self, j: int, seg: Segment, geom: PairGeometry, samples: int) -> None:
-        s = np.linspace(0.0, 1.0, samples)
-        c0, c1 = np.asarray(seg.focus_start), np.asarray(seg.focus_end)
-        path = (1 - s)[:, None] * c0 + s[:, None] * c1
-        ok = geom.stable_mask(path, side=seg.side)
-        if self.include_boundaries:
-            # A hand-off may sit on an unstable equilibrium boundary (sec. 5): the ends may lie
-            # on the closed region.
-            ends = [0, samples - 1]
-            ok[ends] |= geom.stable_mask(path[ends], side=seg.side, closed_tol=1e-9)
-        if not ok.all():
-            bad = int(np.flatnonzero(~ok)[0])
-            raise PlanValidationError(
-                f"segment {j}: focus {path[bad].tolist()} at fraction {s[bad]:.3f} is not permissible"
-            )
-        for name, c, psi in (("start", c0, seg.psi_start), ("end", c1, seg.psi_end)):
-            got = float(geom.orientation_of(c, seg.side))
-            if abs(math.remainder(got - psi, 2 * math.pi)) > 1e-7:
-                raise PlanValidationError(
-                    f"segment {j}: the {name} focus balances at {math.degrees(got):.4f} deg, "
-                    f"not at psi_{name} = {math.degrees(psi):.4f} deg"
-                )
 
     def _check_three_finger(self, j: int, prev: Segment, seg: Segment) -> None:
         shared = set(prev.edges) & set(seg.edges)
@@ -450,9 +418,8 @@ class Plan:
         (eq. 2: it depends on psi alone)."""
         out = []
         for seg in self.segments:
-            geom = pair_geometry(self.polygon, seg.edges, self.finger_radius)
             psi = np.linspace(seg.psi_start, seg.psi_end, samples)
-            out.append(float(geom.force_ratio(psi).max()))
+            out.append(float(seg.support.force_ratio(self.polygon, psi, self.finger_radius).max()))
         return tuple(out)
 
     @property
@@ -468,30 +435,16 @@ class Plan:
         the plan's own pairs' regions are computed."""
         from .regions import regions_of
 
-        keys = list(dict.fromkeys((tuple(seg.edges), seg.side) for seg in self.segments))
-        found: dict = {key: [] for key in keys}
-        if regions is not None:
-            for r in regions:
-                found.setdefault((r.edges, r.side), []).append(r)
-        else:
+        if regions is None:
+            keys = [
+                (seg.support.edges, seg.support.side)
+                for seg in self.segments
+                if isinstance(seg.support, PairSupport)
+            ]
+            keys = list(dict.fromkeys(keys))
             own = regions_of(self.polygon, keys, self.finger_radius, self.include_boundaries)
-            for key, r in zip(keys, own, strict=True):
-                found[key] = [r] if r is not None else []
-        out = []
-        for seg in self.segments:
-            key = (tuple(seg.edges), seg.side)
-            if not found[key]:
-                out.append(0.0)
-                continue
-            # focus_at_fraction of every fraction at once (the same element-wise arithmetic).
-            s = np.linspace(0.0, 1.0, samples)[:, None]
-            path = (1.0 - s) * np.asarray(seg.focus_start) + s * np.asarray(seg.focus_end)
-            region = found[key][0]
-            if len(found[key]) > 1:
-                mid = path[samples // 2][None, :]
-                region = max(found[key], key=lambda r: float(r.depth(mid)[0]))
-            out.append(float(region.margins(path).min()))
-        return tuple(out)
+            regions = [r for r in own if r is not None]
+        return tuple(seg.support.margin(seg, regions, samples) for seg in self.segments)
 
     # -- display -------------------------------------------------------------------------------
 

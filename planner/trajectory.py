@@ -29,7 +29,8 @@ import numpy as np
 
 from .checks import check_integer, check_number, check_points
 from .geometry import rotation_matrix
-from .plan import STRATEGY_TRAITS, Plan, Segment, contact_points, path_orientations
+from .plan import STRATEGY_TRAITS, Plan, Segment
+from .supports import PairSupport
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
@@ -42,8 +43,8 @@ class _Leg(NamedTuple):
     trajectory makes dozens).
 
     kinds: ``"line"`` (p0 -> p1 at constant speed), ``"arc"`` (around ``centre`` from angle a0
-    to a1 at radius ``radius``) or ``"contact"`` (on edge ``edge`` of segment ``segment`` while the
-    body rotates). ``in_contact`` marks line legs on which the finger holds the body still
+    to a1 at radius ``radius``) or ``"contact"`` (at contact ``slot`` of segment ``segment``'s
+    support, on edge ``edge``, while the body rotates). ``in_contact`` marks line legs on which the finger holds the body still
     during a hand-off.
     """
 
@@ -58,6 +59,7 @@ class _Leg(NamedTuple):
     a1: float = 0.0
     segment: int = -1
     edge: int = -1
+    slot: int = -1
     in_contact: bool = False
 
 
@@ -112,7 +114,7 @@ class FingerTrajectory:
     finger_radius: float
     keep_out_radius: float
     duration: float
-    assignments: tuple[tuple[int, int], ...]
+    assignments: tuple[tuple[int, ...], ...]
     legs: tuple[tuple[_Leg, ...], ...] = field(repr=False)
     rotations: tuple[_Rotation, ...] = field(repr=False)
     holds: tuple[tuple[float, float, float, int], ...] = field(repr=False)
@@ -137,9 +139,9 @@ class FingerTrajectory:
             return self.plan.start, 0
         return self.plan.goal, len(self.plan.segments) - 1
 
-    def _contact_body(self, seg: Segment, edge: int, fraction: float) -> np.ndarray:
-        focus = seg.focus_at_fraction(fraction)
-        return seg.contacts(self.plan.polygon, focus, self.finger_radius)[seg.edges.index(edge)]
+    def _contact_body(self, seg: Segment, slot: int, fraction: float) -> np.ndarray:
+        at = np.array([fraction])
+        return seg.support.contact_points(self.plan.polygon, seg, at, self.finger_radius)[0, slot]
 
     def at(self, t: float) -> TrajectoryPoint:
         """The trajectory at time t (clamped to [0, duration])."""
@@ -186,7 +188,7 @@ class FingerTrajectory:
         seg = self.plan.segments[leg.segment]
         rot = self._rotation_at(t)
         frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
-        body = self._contact_body(seg, leg.edge, frac)
+        body = self._contact_body(seg, leg.slot, frac)
         psi = seg.psi_at_fraction(frac)
         return _to_world(body, math.cos(psi), math.sin(psi), self.com), True
 
@@ -208,9 +210,12 @@ class FingerTrajectory:
 
 
 def _world_contacts(
-    plan: Plan, seg: Segment, focus, psi: float, com: np.ndarray, radius: float
+    plan: Plan, seg: Segment, fraction: float, psi: float, com: np.ndarray, radius: float
 ) -> np.ndarray:
-    return _to_world(seg.contacts(plan.polygon, focus, radius), math.cos(psi), math.sin(psi), com)
+    """(n, 2) the world tip centres of ``seg``'s support at path ``fraction``, the body at
+    orientation ``psi``."""
+    body = seg.support.contact_points(plan.polygon, seg, np.array([fraction]), radius)[0]
+    return _to_world(body, math.cos(psi), math.sin(psi), com)
 
 
 def _to_world(body: np.ndarray, cos, sin, com: np.ndarray) -> np.ndarray:
@@ -226,21 +231,25 @@ def _to_world(body: np.ndarray, cos, sin, com: np.ndarray) -> np.ndarray:
 def _contacts_rows(
     poly, segs, rows: np.ndarray, s: np.ndarray, com: np.ndarray, radius: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """World tip centres (m, 2, 2) and orientations (m,): row r at path fraction ``s[r]`` of
-    segment ``segs[rows[r]]``: eq. 12's psi (``path_orientations``) and eq. 17's contacts
-    (``contact_points``), every row at once."""
-    c0 = np.array([seg.focus_start for seg in segs], dtype=float)[rows]
-    c1 = np.array([seg.focus_end for seg in segs], dtype=float)[rows]
-    psi0, turn, side = np.array([(seg.psi_start, seg.rotation, seg.side) for seg in segs]).T
-    edges = np.array([seg.edges for seg in segs])[rows]  # (m, 2)
-    foci = (1.0 - s)[:, None] * c0 + s[:, None] * c1
-    psis = path_orientations(psi0[rows], turn[rows], side[rows], foci, s)
-    body = contact_points(poly, edges, foci, radius)
+    """World tip centres (m, n, 2) and orientations (m,): row r at path fraction ``s[r]`` of
+    segment ``segs[rows[r]]`` (all with supports of n contacts), every row at once where the
+    supports are the paper's pairs (``PairSupport.rows``), each segment's rows together
+    otherwise."""
+    supports = [seg.support for seg in segs]
+    if all(isinstance(x, PairSupport) for x in supports):
+        psis, body = PairSupport.rows(poly, segs, rows, s, radius)
+    else:
+        body = np.empty((len(rows), len(supports[0].contacts), 2))
+        psis = np.empty(len(rows))
+        for j in np.unique(rows).tolist():
+            sel = rows == j
+            psis[sel] = supports[j].orientations(segs[j], s[sel])
+            body[sel] = supports[j].contact_points(poly, segs[j], s[sel], radius)
     world = _to_world(body, np.cos(psis)[:, None], np.sin(psis)[:, None], com)
     return world, psis
 
 
-_Table = tuple  # (fractions (k,), step durations (k - 1,), contacts at the end (2, 2))
+_Table = tuple  # (fractions (k,), step durations (k - 1,), contacts at the end (n, 2))
 
 
 def _within(ends: np.ndarray) -> np.ndarray:
@@ -252,10 +261,23 @@ def _within(ends: np.ndarray) -> np.ndarray:
 
 
 def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
-    """Every segment's rotation table (see ``_Builder.rotation``), all computed together: the
-    contacts of all segments' fractions in one pass, then of all the refined ones in another.
-    Row by row the arithmetic is the one-segment version's, so each table is bit for bit the
-    one it would be alone."""
+    """Every segment's rotation table (see ``_Builder.rotation``), those of supports with the
+    same number of contacts computed together (``_tables_of``)."""
+    groups: dict[int, list[int]] = {}
+    for j, seg in enumerate(segs):
+        groups.setdefault(len(seg.support.contacts), []).append(j)
+    out: list = [None] * len(segs)
+    for idx in groups.values():
+        tables = _tables_of(poly, [segs[j] for j in idx], com, radius, omega, vmax)
+        for j, table in zip(idx, tables, strict=True):
+            out[j] = table
+    return out
+
+
+def _tables_of(poly, segs, com, radius, omega, vmax) -> list[_Table]:
+    """The rotation tables of segments whose supports have the same number of contacts, all
+    computed together: the contacts of all segments' fractions in one pass, then of all the
+    refined ones in another. Row by row the arithmetic is the one-segment version's."""
     fr = [
         np.linspace(0.0, 1.0, max(8, math.ceil(abs(seg.rotation) / _PSI_STEP)) + 1) for seg in segs
     ]
@@ -282,7 +304,7 @@ def _rotation_tables(poly, segs, com, radius, omega, vmax) -> list[_Table]:
         old = np.insert(k == 0, at, True)  # the table's own fractions, computed already
         rows = np.insert(rows[first][starts], at, np.arange(len(segs)))
         new_pts, new_psis = _contacts_rows(poly, segs, rows[~old], fractions[~old], com, radius)
-        all_pts, all_psis = np.empty((len(fractions), 2, 2)), np.empty(len(fractions))
+        all_pts, all_psis = np.empty((len(fractions), *pts.shape[1:])), np.empty(len(fractions))
         all_pts[old], all_pts[~old] = pts, new_pts
         all_psis[old], all_psis[~old] = psis, new_psis
         pts, psis = all_pts, all_psis
@@ -380,7 +402,7 @@ class _Builder:
         psi = seg.psi_end
         receivers = [f for f in assignments[j + 1] if f not in assignments[j]]
         releasers = [f for f in assignments[j] if f not in assignments[j + 1]]
-        targets = _world_contacts(plan, nxt, nxt.focus_start, psi, self.com, self.radius)
+        targets = _world_contacts(plan, nxt, 0.0, psi, self.com, self.radius)
         # Receivers: along the circle to where the approach line leaves it (they may have set
         # off during the rotation), then in along the edge normal.
         arrive = t
@@ -388,7 +410,7 @@ class _Builder:
         for f in receivers:
             slot = assignments[j + 1].index(f)
             q = targets[slot]
-            n_w = _world_normal(plan, nxt.edges[slot], psi)
+            n_w = _world_normal(plan, nxt.support.contacts[slot], psi)
             entry = q - _exit_distance(q, -n_w, self.com, self.keep_out) * n_w
             entry_points[f] = q
             arrive = max(arrive, self.travel_on_circle(f, entry, self.free_at[f]))
@@ -397,7 +419,7 @@ class _Builder:
         touched = {}
         for f in receivers:
             slot = assignments[j + 1].index(f)
-            n_w = _world_normal(plan, nxt.edges[slot], psi)
+            n_w = _world_normal(plan, nxt.support.contacts[slot], psi)
             q = entry_points[f]
             near = self.line(f, q - self.guard * n_w, arrive, self.v_app)
             touched[f] = self.line(f, q, near, self.v_contact)
@@ -408,7 +430,7 @@ class _Builder:
         for f in releasers:
             slot = assignments[j].index(f)
             p = self.pos[f]
-            n_w = _world_normal(plan, seg.edges[slot], psi)
+            n_w = _world_normal(plan, seg.support.contacts[slot], psi)
             out = p - _exit_distance(p, -n_w, self.com, self.keep_out) * n_w
             self.hold(f, t, touch)
             self.free_at[f] = self.line(f, out, touch, self.v_app)
@@ -422,7 +444,7 @@ class _Builder:
             self.holds.append((t, done, psi, j + 1))
         return done
 
-    def rotation(self, j: int, seg: Segment, fingers: tuple[int, int], t0: float) -> float:
+    def rotation(self, j: int, seg: Segment, fingers: tuple[int, ...], t0: float) -> float:
         """Carry the body through segment j with its contact fingers; returns the end time.
 
         The table runs over the focus path fraction s (in which eq. 17's contacts are smooth,
@@ -440,37 +462,43 @@ class _Builder:
         times = t0 + np.concatenate([[0.0], np.cumsum(dt)])
         t1 = float(times[-1])
         for slot, f in enumerate(fingers):
-            self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=seg.edges[slot]))
+            edge = seg.support.contacts[slot]
+            self.legs[f].append(_Leg(t0, t1, "contact", segment=j, edge=edge, slot=slot))
             self.pos[f] = end[slot].copy()
         self.rotations.append(_Rotation(t0, t1, j, times, fractions))
         return t1
 
 
 def _assign(
-    plan: Plan, n_fingers: int, first: tuple[int, int] = (0, 1)
-) -> tuple[tuple[int, int], ...]:
-    """Finger indices on (edge i, edge k) of each segment; ``first`` holds segment 0. Four
-    fingers: the other pair (the two lowest others) takes every second segment. Three: the
-    free finger (the lowest other) takes each hand-off's new edge."""
+    plan: Plan, n_fingers: int, first: tuple[int, ...] = (0, 1)
+) -> tuple[tuple[int, ...], ...]:
+    """Finger indices on the contacts of each segment's support; ``first`` holds segment 0.
+
+    A hand-off is the difference of two contact sets: the fingers on the contacts the next
+    segment keeps (``Segment.kept_contacts``) stay, the others of the segment before are
+    released, and each new contact is received by the first finger of the hand (``first``,
+    then the lowest others, as many as the strategy needs) that is not on the body. Four
+    fingers: the pairs take turns; three: the free finger takes each new edge."""
+    need = STRATEGY_TRAITS[plan.strategy].n_fingers
     others = [f for f in range(n_fingers) if f not in first]
-    out = []
-    if STRATEGY_TRAITS[plan.strategy].kept_contacts == 0:  # pairs take turns
-        for j, _ in enumerate(plan.segments):
-            out.append(tuple(first) if j % 2 == 0 else (others[0], others[1]))
-        return tuple(out)
-    hand = (first[0], first[1], others[0])
-    on_edge = {plan.segments[0].edges[0]: first[0], plan.segments[0].edges[1]: first[1]}
-    out.append(tuple(first))
-    for seg in plan.segments[1:]:
-        kept = seg.kept_edge
-        kept_finger = on_edge[kept]
-        busy = {kept_finger}
-        released = [f for e, f in on_edge.items() if e != kept][0]
-        busy.add(released)
-        free = [f for f in hand if f not in busy][0]
-        new_edge = [e for e in seg.edges if e != kept][0]
-        on_edge = {kept: kept_finger, new_edge: free}
-        out.append((on_edge[seg.edges[0]], on_edge[seg.edges[1]]))
+    hand = list(first) + others[: max(need - len(first), 0)]
+    out = [tuple(first)]
+    for j, (prev, seg) in enumerate(zip(plan.segments, plan.segments[1:], strict=False)):
+        on_edge = dict(zip(prev.support.contacts, out[-1], strict=True))
+        free = [f for f in hand if f not in out[-1]]
+        kept = seg.kept_contacts
+        fingers = []
+        for e in seg.support.contacts:
+            if e in kept:
+                fingers.append(on_edge[e])
+            elif free:
+                fingers.append(free.pop(0))
+            else:
+                raise ValueError(
+                    f"segment {j + 1} needs more fingers than the hand's {len(hand)} "
+                    f"({plan.strategy!r} plan on {n_fingers} fingers)"
+                )
+        out.append(tuple(fingers))
     return tuple(out)
 
 
@@ -498,7 +526,7 @@ def _parked_start(plan, first, n_fingers, com, radius, keep_out) -> np.ndarray:
     """The first pair at its contacts; every other finger parked above the body, spread over
     the keep-out circle."""
     seg = plan.segments[0]
-    contacts = _world_contacts(plan, seg, seg.focus_start, seg.psi_start, com, radius)
+    contacts = _world_contacts(plan, seg, 0.0, seg.psi_start, com, radius)
     out = np.empty((n_fingers, 2))
     parked = [f for f in range(n_fingers) if f not in first]
     for rank, f in enumerate(parked):

@@ -189,3 +189,120 @@ def test_bad_trajectory_starts_name_the_problem(kwargs, match):
 
     with pytest.raises(ValueError, match=match):
         finger_trajectory(plan_rotation(POLY, START, GOAL, finger_radius=R), **kwargs)
+
+
+class _RigidGrip:
+    """A support of three contacts written here, outside the planner: tips held still in the
+    body frame at ``points`` on ``contacts`` while the body turns linearly from the segment's
+    psi_start to psi_end (fingers moving consistently with the body). Its check is the real
+    equilibrium of three frictionless contacts: the three normal forces that balance the
+    weight (3x3: force and moment about the COM) are all positive."""
+
+    def __init__(self, poly, contacts, points):
+        self.poly, self.contacts, self.points = poly, tuple(contacts), np.asarray(points)
+
+    def orientations(self, path, s):
+        return path.psi_start + np.asarray(s, dtype=float) * (path.psi_end - path.psi_start)
+
+    def contact_points(self, poly, path, s, finger_radius):
+        return np.broadcast_to(self.points, (len(np.atleast_1d(s)), *self.points.shape)).copy()
+
+    def forces(self, psi):
+        n = self.poly.normals[list(self.contacts)]  # inward normals: the tips push along them
+        arm = self.points + R * n  # the touch points: tip centres moved in by R
+        moment = arm[:, 0] * n[:, 1] - arm[:, 1] * n[:, 0]
+        weight = -np.array([-math.sin(psi), -math.cos(psi)])  # m g = 1 against gravity
+        return np.linalg.solve(np.vstack([n.T, moment]), np.append(weight, 0.0))
+
+    def problem(self, poly, path, finger_radius, closed, samples):
+        for psi in np.linspace(path.psi_start, path.psi_end, samples):
+            f = self.forces(psi)
+            if not (f > 0).all():
+                return f"a contact force is {f.min():.3g} m g at {math.degrees(psi):.2f} deg"
+        return None
+
+    def force_ratio(self, poly, psis, finger_radius):
+        return np.array([self.forces(p).sum() for p in np.atleast_1d(psis)])
+
+    def margin(self, path, regions, samples):
+        return 0.0
+
+    def to_dict(self):
+        return {"contacts": list(self.contacts), "points": self.points.tolist()}
+
+
+def test_a_support_of_three_contacts_runs_through_the_unchanged_trajectory_builder():
+    """A support type the planner does not know (``_RigidGrip``, three contacts) slots into a
+    plan between two pair segments (2 -> 3 -> 2, keeping two contacts each way) and runs
+    through ``finger_trajectory`` as it stands: the third finger is received at the 2 -> 3
+    hand-off and released at the 3 -> 2 one while the kept two stay, the three tips ride
+    rigidly with the body through the three-contact segment (1e-9 m), and the plan's checks
+    and measures ask the new support (its force check refuses a grip that pulls)."""
+    from stable_support.planner import (
+        Plan,
+        PlanValidationError,
+        Segment,
+        Support,
+        finger_trajectory,
+    )
+
+    base = plan_rotation(POLY, START, START + math.radians(20), finger_radius=R)
+    first = base.segments[0]
+    e0, e1 = first.edges
+    e2 = next(e for e in range(POLY.n) if e not in (e0, e1))
+    held = first.contacts(POLY, np.asarray(first.focus_end), R)
+    mid = 0.5 * (POLY.vertices[e2] + POLY.vertices[(e2 + 1) % POLY.n])
+    grip = _RigidGrip(POLY, (e0, e1, e2), [held[0], held[1], mid - R * POLY.normals[e2]])
+    assert isinstance(grip, Support)
+    psi1 = first.psi_end
+    three = Segment(
+        edges=(e0, e1),
+        side=first.side,
+        focus_start=first.focus_end,
+        focus_end=first.focus_end,
+        psi_start=psi1,
+        psi_end=psi1 + math.radians(10),
+        hand_off="three_finger",
+        kept=(e0, e1),
+        support=grip,
+    )
+    last = Segment(
+        edges=(e0, e1),
+        side=first.side,
+        focus_start=first.focus_end,
+        focus_end=first.focus_end,
+        psi_start=three.psi_end,
+        psi_end=three.psi_end,
+        hand_off="three_finger",
+        kept=(e0, e1),
+    )
+    plan = Plan(POLY, (first, three, last), first.psi_start, last.psi_end, "three_finger", R)
+    traj = finger_trajectory(plan, com=(0.0, 0.1))
+    assert traj.assignments == ((0, 1), (0, 1, 2), (0, 1))
+    rot = next(r for r in traj.rotations if r.segment == 1)
+    for t in np.linspace(rot.t0, rot.t1, 7):
+        point = traj.at(t)
+        c, s = math.cos(point.theta), math.sin(point.theta)
+        want = np.array([0.0, 0.1]) + grip.points @ np.array([[c, s], [-s, c]])
+        np.testing.assert_allclose(point.fingers[:3], want, rtol=0, atol=1e-9)
+        assert point.in_contact[:3].all()
+    hand_off_1, hand_off_2 = (h for h in traj.holds if h[3] in (1, 2))
+    before, after = traj.at(hand_off_1[0]), traj.at(hand_off_1[1])
+    np.testing.assert_allclose(before.fingers[:2], after.fingers[:2], atol=1e-12)
+    assert not before.in_contact[2] and after.in_contact[2]
+    before, after = traj.at(hand_off_2[0]), traj.at(hand_off_2[1])
+    assert before.in_contact[2] and not after.in_contact[2]
+    sweep = np.linspace(three.psi_start, three.psi_end, 5)
+    assert plan.force_ratios(samples=5)[1] == grip.force_ratio(POLY, sweep, R).max()
+    assert plan.margins()[1] == 0.0 and plan.margins()[0] > 0.0
+    pulling = _RigidGrip(POLY, (e0, e1, e2), [held[0], held[1], -mid])
+    bad = Plan(
+        POLY,
+        (first, Segment(**{**three.__dict__, "support": pulling}), last),
+        first.psi_start,
+        last.psi_end,
+        "three_finger",
+        R,
+    )
+    with pytest.raises(PlanValidationError, match="segment 1: a contact force is"):
+        bad.validate()
