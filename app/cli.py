@@ -30,6 +30,7 @@ from stable_support.planner import (
     unsupportable_orientations,
 )
 from stable_support.planner.checks import check_output_file
+from stable_support.planner.plan import STRATEGIES
 from stable_support.planner.regions import BELOW
 
 DEMO_START, DEMO_GOAL = -45.0, 180.0  # the paper's Fig. 12 rotation, degrees
@@ -273,7 +274,7 @@ def _task_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--strategy",
-        choices=["four_finger", "three_finger"],
+        choices=list(STRATEGIES),
         default="four_finger",
         help="hand-off strategy: four fingers (sec. 4.1) or three keeping one contact (sec. 4.2)",
     )
