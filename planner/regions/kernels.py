@@ -59,9 +59,11 @@ def chords_at(regions: list[Region], psis: np.ndarray) -> tuple[np.ndarray, np.n
     psis = np.asarray(psis, dtype=float).reshape(-1)
     if not regions:
         return np.empty((0, 2)), np.empty((0, 2)), np.zeros(0, dtype=bool)
-    keys = ("tangents", "extents", "vertex", "lo", "hi", "side")
-    rows = [r._rows for r in regions]
-    g = {k: np.concatenate([row[k] for row in rows]) for k in keys}
+    rows = [r.geometry._rows for r in regions]  # the pairs' rows: lighter than the regions'
+    g = {k: np.concatenate([row[k] for row in rows]) for k in ("tangents", "extents", "vertex")}
+    g["lo"] = np.concatenate([row["lo"] for row in rows])
+    g["hi"] = np.concatenate([row["hi"] for row in rows])
+    g["side"] = np.array([float(r.side) for r in regions])
     closed = regions[0].closed
     lo, hi, ok = _rows_chords(g, psis, closed)
     w = g["side"][:, None] * stack_last(-np.sin(psis), -np.cos(psis))
