@@ -25,6 +25,7 @@ from .observation import ObservationLayout
 __all__ = [
     "CommandLaw",
     "DeadbeatVelocity",
+    "DelayCompensatingVelocity",
     "EpisodeSpec",
     "ExecutorSettings",
     "PlanExecutor",
@@ -104,7 +105,15 @@ class Replan(NamedTuple):
 
 
 class CommandLaw:
-    """Turns finger targets into the env's actions (fractions of the speed limit)."""
+    """Turns finger targets into the env's actions (fractions of the speed limit).
+    ``lookahead`` is how far ahead of now (s) the target of an action should lie: one
+    control period for a law without delay."""
+
+    dt: float
+
+    @property
+    def lookahead(self) -> float:
+        return self.dt
 
     def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
         """The flat float32 action that moves tips at ``current`` (n, 2) towards ``target``."""
@@ -122,6 +131,89 @@ class DeadbeatVelocity(CommandLaw):
     def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
         velocity = (target - current) / self.dt
         return np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()
+
+
+class DelayCompensatingVelocity(CommandLaw):
+    """A velocity law that tolerates an unknown command latency: it learns the delay from its
+    own commands and the sensed tips, and predicts where the tips will be when the command it
+    sends now starts to act.
+
+    The nominal finger integrates its velocity command over the control period. Command
+    ``u_i`` sent at period i then acts over ``[i + tau, i + 1 + tau]`` (periods) for a delay
+    ``tau``, so the tips move ``dt ((1 - f) u_{k-n} + f u_{k-n-1})`` during period k, with
+    ``tau = n + f``. Over the last ``window`` periods the law fits ``tau`` on a grid of
+    ``resolution`` periods up to ``max_delay`` (least squares of the sensed motion against its
+    own past commands; a new value is taken only where it halves the residual, and only while
+    the commands vary: a still hand tells nothing). It then sends
+
+        u_k = (target(k + 1 + tau) - (p_k + dt sum_i u_i clip(i + 1 + tau - k, 0, 1))) / dt,
+
+    the deadbeat velocity from the predicted position (a Smith predictor on its own past
+    commands) towards the target one period past the delay; ``lookahead`` is that target's
+    time ahead of now (s). With no delay this is ``DeadbeatVelocity`` exactly. The law knows
+    only its own commands and the sensed tips, never the perturbation drawn.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        max_finger_speed: float,
+        max_delay: float = 5.0,
+        resolution: float = 0.05,
+        window: int = 15,
+    ):
+        self.dt = float(dt)
+        self.max_finger_speed = float(max_finger_speed)
+        self.window = int(window)
+        self.delay = 0.0  # the estimate (control periods)
+        self._grid = np.arange(0.0, max_delay + 1e-9, resolution)
+        self._depth = int(math.ceil(max_delay)) + 2  # past commands a prediction reads
+        self._sent: list[np.ndarray] = []  # velocities sent (m/s), flat
+        self._sensed: list[np.ndarray] = []  # tips sensed at each call, flat
+
+    @property
+    def lookahead(self) -> float:
+        """One period past the estimated delay (s)."""
+        return (1.0 + self.delay) * self.dt
+
+    def _fit(self) -> None:
+        k = len(self._sent)
+        w = min(self.window, k - self._depth)
+        if w < 3:
+            return
+        sent = np.array(self._sent[-(w + self._depth) :])  # (w + depth, m)
+        moved = np.diff(np.array(self._sensed[-(w + 1) :]), axis=0) / self.dt  # (w, m)
+        if float(np.ptp(sent[-w:], axis=0).max()) < 1e-4 * self.max_finger_speed:
+            return  # the commands hardly vary: nothing to tell delays apart
+        n = np.floor(self._grid).astype(int)
+        f = self._grid - n
+        rows = np.arange(w)[None, :] + self._depth  # period kk of the window, in ``sent``
+        # (candidates, w, m): the motion each delay predicts.
+        pred = (1.0 - f)[:, None, None] * sent[rows - n[:, None]] + f[:, None, None] * sent[
+            rows - n[:, None] - 1
+        ]
+        err = ((pred - moved[None]) ** 2).sum(axis=(1, 2))
+        best = int(np.argmin(err))
+        now = int(np.argmin(np.abs(self._grid - self.delay)))
+        if err[best] < 0.5 * err[now]:
+            self.delay = float(self._grid[best])
+
+    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
+        flat = np.asarray(current, dtype=float).ravel()
+        self._sensed.append(flat.copy())
+        if self._sent:
+            self._fit()
+        pending = np.zeros_like(flat)
+        for back, u in enumerate(reversed(self._sent[-self._depth :]), start=1):
+            share = min(max(self.delay + 1.0 - back, 0.0), 1.0)  # i = k - back
+            if share:
+                pending += share * u
+        velocity = (np.asarray(target, dtype=float).ravel() - flat - self.dt * pending) / self.dt
+        action = np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32)
+        self._sent.append(action.astype(float) * self.max_finger_speed)
+        if len(self._sent) > self.window + self._depth + 1:
+            del self._sent[0], self._sensed[0]
+        return action
 
 
 class _HandOffGuard:

@@ -233,6 +233,14 @@ class Physics:
             if count > 0:
                 step(m, d, count)
 
+    def step_setpoints(self, points: np.ndarray, counts: np.ndarray) -> None:
+        """Run ``counts[k]`` steps with the finger set points at ``points[k]`` (n, 2), for each
+        k in turn."""
+        m, d = self.model, self.data
+        for point, count in zip(points, counts.tolist(), strict=True):
+            self.set_fingers(point)
+            mujoco.mj_step(m, d, nstep=int(count))
+
     # -- state -----------------------------------------------------------------------------------
 
     def get_state(self) -> tuple[np.ndarray, dict]:

@@ -9,7 +9,14 @@ import math
 import numpy as np
 from stable_support.planner.checks import check_bool, check_number, check_pair
 
-from .executor import DeadbeatVelocity, EpisodeSpec, ExecutorSettings, PlanExecutor
+from .executor import (
+    CommandLaw,
+    DeadbeatVelocity,
+    DelayCompensatingVelocity,
+    EpisodeSpec,
+    ExecutorSettings,
+    PlanExecutor,
+)
 
 __all__ = ["ScriptedPlanPolicy"]
 
@@ -38,6 +45,11 @@ class ScriptedPlanPolicy:
     * **Guarded hand-offs** (``guarded``): a receiving finger that feels the body before its
       planned contact stops there; the releasers let go only once every receiver feels it
       (one that feels nothing reaches further in along its edge normal).
+    * **Latency** (``delay_compensation``): the command law learns the delay between its
+      commands and the sensed tips and sends each command from where the tips will be when it
+      acts, for the target one period past the delay (``DelayCompensatingVelocity``); without
+      it, the deadbeat law (``DeadbeatVelocity``) oscillates at one period of delay and
+      diverges at two.
     * **Residual lag**: the lag ``psi_plan - theta_observed`` and the COM's offset from the hold
       point are low-pass filtered (time constant ``filter_time``), since the supported body is
       a lightly damped oscillator that a fast correction would excite. The contact fingers of a
@@ -63,8 +75,10 @@ class ScriptedPlanPolicy:
         time_warp: bool = True,
         warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0)),
         guarded: bool = True,
+        delay_compensation: bool = True,
     ):
         self.env = env.unwrapped
+        self.delay_compensation = check_bool("delay_compensation", delay_compensation)
         closed_loop = check_bool("closed_loop", closed_loop)
         lo, hi = check_pair("warp_band", warp_band, 0.0, math.pi, unit="rad")
         if lo >= hi:
@@ -90,14 +104,15 @@ class ScriptedPlanPolicy:
         """Forget the episode's executor: the next call starts a new one from the env's
         current episode (this happens by itself when the env's episode restarts)."""
         self.executor: PlanExecutor | None = None
-        self._law: DeadbeatVelocity | None = None
+        self._law: CommandLaw | None = None
 
     def _executor_for(self, elapsed: float) -> PlanExecutor:
         ex = self.executor
         if ex is None or elapsed == 0.0 or elapsed < ex.last_elapsed:
             spec = EpisodeSpec.of(self.env)
             ex = self.executor = PlanExecutor(spec, self.settings)
-            self._law = DeadbeatVelocity(spec.dt, spec.max_finger_speed)
+            law = DelayCompensatingVelocity if self.delay_compensation else DeadbeatVelocity
+            self._law = law(spec.dt, spec.max_finger_speed)
         return ex
 
     @property
@@ -129,4 +144,4 @@ class ScriptedPlanPolicy:
         now = ex.advance_clock(elapsed)
         layout = ex.spec.layout
         current = obs[layout.fingers].reshape(-1, 2) + obs[layout.com]
-        return self._law.action(ex.targets(obs, now + ex.spec.dt), current)
+        return self._law.action(ex.targets(obs, now + self._law.lookahead), current)

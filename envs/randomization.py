@@ -22,7 +22,8 @@ RANGES = {
     "finger_jitter": (0.0, 0.002, "m"),
     "jitter_bandwidth": (0.1, 100.0, "Hz"),
     "obs_noise": ((0.0, 0.01, "m"), (0.0, 0.1, "rad")),
-    "action_delay": (0, 10, "whole control periods"),
+    "action_delay": (0.0, 0.2, "s"),
+    "finger_friction": (0.0, 2.0, "Coulomb coefficient"),
 }
 
 _REMOVED = {
@@ -61,10 +62,14 @@ class DomainRandomization:
       pose (COM x and z; theta, and with it sin, cos and the angle error), as a camera's pose
       estimate has it, drawn afresh for every observation. The finger entries are relative to
       the observed COM.
-    * ``action_delay`` (control periods, an integer): each action takes effect this many
-      control periods after it is sent, as a controller's and a servo bus's latency delay it
-      (at the default 50 Hz, 1 is 20 ms); the fingers hold still for the episode's first
-      ones. The observation is not delayed (``stable_support.envs.actuation``).
+    * ``action_delay`` (s): each command reaches the fingers this long after it is sent,
+      rounded to whole MuJoCo steps (1 ms by default), as a controller's and a servo bus's
+      latency delay it (at the default 50 Hz, 0.02 is one control period); the fingers hold
+      still for the episode's first ones. The observation is not delayed
+      (``stable_support.envs.actuation``). The scripted policy is not told it.
+    * ``finger_friction`` (Coulomb coefficient mu between the tips and the object): above 0
+      the tip contacts become ``condim 3`` with this sliding friction (PTFE on plastic about
+      0.05-0.2, rubber 0.5-1); 0 keeps them frictionless (``condim 1``), the paper's model.
 
     Every value is checked against ``RANGES``; a value outside it, a boolean or NaN raises a
     ``ValueError`` that names the key and the range.
@@ -79,15 +84,13 @@ class DomainRandomization:
     finger_jitter: float = 0.0
     jitter_bandwidth: float = 5.0
     obs_noise: tuple[float, float] | None = None
-    action_delay: int = 0
+    action_delay: float = 0.0
+    finger_friction: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
             rng = RANGES[f.name]
-            if f.name == "action_delay":
-                object.__setattr__(self, f.name, _integer(f.name, v, *rng))
-                continue
             if f.name in ("contact_timeconst", "obs_noise"):
                 if v is None:
                     continue
@@ -139,21 +142,6 @@ def _number(name: str, v: object, lo: float, hi: float, unit: str) -> float:
     return float(v)
 
 
-def _integer(name: str, v: object, lo: int, hi: int, unit: str) -> int:
-    ok = (
-        not isinstance(v, (bool, np.bool_))
-        and isinstance(v, (int, np.integer, float, np.floating))
-        and math.isfinite(v)
-        and float(v).is_integer()
-        and lo <= v <= hi
-    )
-    if not ok:
-        raise ValueError(
-            f"domain_randomization.{name} must be an integer in [{lo}, {hi}] ({unit}), got {v!r}"
-        )
-    return int(v)
-
-
 def _pair(name: str, v: object, rng) -> tuple[float, float]:
     if name == "contact_timeconst":
         lo, hi, unit = rng
@@ -176,7 +164,17 @@ def _pair(name: str, v: object, rng) -> tuple[float, float]:
 class ModelRandomizer:
     """Applies a DomainRandomization to a compiled model, restoring nominal values first."""
 
-    FIELDS = ("body_mass", "body_inertia", "body_ipos", "geom_size", "geom_rbound", "geom_solref")
+    FIELDS = (
+        "body_mass",
+        "body_inertia",
+        "body_ipos",
+        "geom_size",
+        "geom_rbound",
+        "geom_solref",
+        "geom_condim",
+        "geom_friction",
+        "geom_priority",
+    )
 
     def __init__(self, model: mujoco.MjModel, finger_radius: float, n_fingers: int):
         self.model = model
@@ -221,5 +219,12 @@ class ModelRandomizer:
             m.geom_solref[self.tips, 0] = tc
             m.geom_solref[self.object_geom, 0] = tc
             drawn["contact_timeconst"] = tc
+        if dr.finger_friction > 0:
+            # The tips' priority makes their condim and friction the tip-object contacts' (of
+            # equal priority MuJoCo would take the larger friction: the object's default 1).
+            m.geom_priority[self.tips] = 1
+            m.geom_condim[self.tips] = 3
+            m.geom_friction[self.tips, 0] = dr.finger_friction
+            drawn["finger_friction"] = dr.finger_friction
         mujoco.mj_setConst(m, data)  # derived quantities (subtree masses, ...) follow the edits
         return drawn

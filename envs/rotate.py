@@ -190,7 +190,9 @@ class StableSupportRotateEnv(gym.Env):
             config.max_finger_speed,
             _flat_workspace(n),
             self._noise,
-            delay=0 if dr is None else dr.action_delay,
+            delay_steps=0 if dr is None else round(dr.action_delay / self.physics.timestep),
+            frame_skip=config.frame_skip,
+            pieces=config.command_substeps,
         )
         self.elapsed = 0.0
         self.randomization: dict = {}
@@ -278,9 +280,8 @@ class StableSupportRotateEnv(gym.Env):
         if self._needs_reset:
             raise gym.error.ResetNeeded(self._needs_reset)
         a = _checked_action(action, self._action_shape)
-        start, end = self.actuation.before_step(a, self.np_random)
-        cfg, physics, dt = self.config, self.physics, self._dt
-        physics.step_fingers(start, end, cfg.frame_skip, cfg.command_substeps)
+        physics, dt = self.physics, self._dt
+        self.actuation.apply(physics, a, self.np_random)
         self.elapsed += dt
         obs = self._observe()
         ev = self.task.evaluate(physics, dt, physics.take_faults(), a)

@@ -143,6 +143,11 @@ REALISTIC = {
     "finger_jitter": 1e-4,
     "tip_radius_mismatch": 5e-4,
 }
+REALISTIC_2 = {**REALISTIC, "action_delay": 0.02, "finger_friction": 0.1}
+"""The second realistic set: the first with one control period (20 ms) of latency and
+low-friction tips (mu = 0.1, as PTFE)."""
+REALISTIC_X2 = {key: 2 * value for key, value in REALISTIC.items()}
+"""The first realistic set at twice its sizes."""
 
 # Each task starts with a little pose noise (0.02 rad, 0.2 mm), so that evaluation seeds differ.
 NOISE = 0.02

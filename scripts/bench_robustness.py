@@ -35,7 +35,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import REALISTIC, finish, header  # noqa: E402
+from _common import REALISTIC, REALISTIC_2, REALISTIC_X2, finish, header  # noqa: E402
 
 MARKER = "## Robustness envelope"
 FIG12_MARKER = "## Robustness on the Fig. 12 task"
@@ -50,7 +50,13 @@ SWEEPS = {
     "mass_scale": ("mass_scale", [0.1, 0.2, 0.3, 0.4], "%", 100),
     "obs_position_noise": ("obs_noise", [0.0005, 0.001, 0.002], "mm", 1e3),
     "obs_angle_noise": ("obs_noise", [0.5 * DEG, 1 * DEG, 2 * DEG], "deg", 1 / DEG),
+    "action_delay": ("action_delay", [0.01, 0.02, 0.03, 0.04], "ms", 1e3),
+    "finger_friction": ("finger_friction", [0.1, 0.2, 0.3, 0.5, 1.0], "mu", 1),
 }
+SETS = {"realistic": REALISTIC, "realistic_2": REALISTIC_2, "realistic_x2": REALISTIC_X2}
+PHASES = ("start", "segment", "hand_off", "final_hold")
+"""Where in the plan an episode failed: before the first rotation, during a segment's
+rotation, in a hand-off hold, or after the plan's end (the final hold)."""
 BASELINE_ENV = {"command_substeps": 1, "min_margin": 0.0, "max_force_ratio": None}
 BASELINE_POLICY = {"estimate_support": False, "time_warp": False, "guarded": False}
 
@@ -61,8 +67,8 @@ def points(names: list[str]) -> list[dict]:
     for name in names:
         if name == "nominal":
             out.append({"name": "nominal", "value": 0.0, "shown": "-", "dr": None})
-        elif name == "realistic":
-            out.append({"name": "realistic", "value": 0.0, "shown": "set", "dr": REALISTIC})
+        elif name in SETS:
+            out.append({"name": name, "value": 0.0, "shown": "set", "dr": SETS[name]})
         else:
             key, values, unit, scale = SWEEPS[name]
             for v in values:
@@ -92,16 +98,26 @@ def episode(job: tuple) -> dict:
     traj, u = env.unwrapped.trajectory, env.unwrapped
     info: dict = {}
     lag = 0.0
+    calls = 0.0
     while True:
-        obs, _, terminated, truncated, info = env.step(policy(obs))
+        t0 = time.perf_counter()
+        action = policy(obs)
+        calls += time.perf_counter() - t0
+        obs, _, terminated, truncated, info = env.step(action)
         if not info["dropped"]:
             lag = max(lag, abs(traj.theta_at(policy.clock)[0] - float(u.data.qpos[2])))
         if terminated or truncated:
             break
+    steps = max(1, round(u.elapsed / u.dt))
+    replans = len(policy.executor.history) - 1 if policy.executor is not None else 0
     env.close()
     return {
         "seed": seed,
         "success": bool(info["is_success"]),
+        "termination": str(info["termination"]) or ("timeout" if truncated else ""),
+        "phase": _phase(policy, traj),
+        "replans": replans,
+        "policy_us": 1e6 * calls / steps,
         "dropped": bool(info["dropped"]),
         "final_error_deg": abs(math.degrees(float(info["angle_error"]))),
         "max_lag_deg": math.degrees(lag),
@@ -110,10 +126,33 @@ def episode(job: tuple) -> dict:
     }
 
 
+def _phase(policy, traj) -> str:
+    """Where on the live plan the episode ended (``PHASES``), from the executor's clock."""
+    ex = policy.executor
+    if ex is None:
+        return PHASES[0]
+    live = ex.trajectory
+    t = ex.trajectory_time(ex.now)
+    if t >= live.duration:
+        return "final_hold"
+    if any(h[0] <= t <= h[1] for h in live.holds):
+        return "hand_off"
+    first = min((r.t0 for r in live.rotations), default=0.0)
+    return "start" if t < first and len(ex.history) == 1 else "segment"
+
+
 def summarise(rows: list[dict]) -> dict:
     err = np.array([r["final_error_deg"] for r in rows])
+    failed = [r for r in rows if not r["success"]]
     return {
         "episodes": len(rows),
+        "terminations": {
+            name: sum(r.get("termination") == name for r in failed)
+            for name in sorted({r.get("termination", "") for r in failed})
+        },
+        "failure_phases": {p: sum(r.get("phase") == p for r in failed) for p in PHASES},
+        "replans": float(np.mean([r.get("replans", 0) for r in rows])),
+        "policy_us": float(np.median([r.get("policy_us", 0.0) for r in rows])),
         "success_rate": float(np.mean([r["success"] for r in rows])),
         "drop_rate": float(np.mean([r["dropped"] for r in rows])),
         "median_final_error_deg": float(np.median(err)),
@@ -187,18 +226,27 @@ def markdown(result: dict, argv: list[str] | None) -> str:
         f"finger_mode `{result['finger_mode']}`. Max lag: the largest orientation error against "
         "the plan during an episode (median over the episodes). "
         "`baseline` is the earlier executor on the same seeds (see the script's docstring). "
-        f"The realistic set is `{REALISTIC}`.",
+        f"The realistic set is `{REALISTIC}`; the second adds 20 ms of latency and mu = 0.1 "
+        f"(`{REALISTIC_2}`); x2 doubles the first.",
         "",
-        "| perturbation | size | baseline success | success | dropped | median final error (deg) | median max lag (deg) | largest force / weight |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "Failures: how the failed episodes ended (`dropped`, `strayed`, `contact_lost`, "
+        "`physics`, `timeout`) and where on the live plan (start, segment, hand-off, final "
+        "hold). Re-plans: per episode, on average. Policy: the median cost of one call (us).",
+        "",
+        "| perturbation | size | baseline success | success | dropped | failures | where | re-plans | policy (us) | median final error (deg) | median max lag (deg) | largest force / weight |",
+        "|---|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|",
     ]
     for p in result["points"]:
         cur = p["current"]
         base = p.get("baseline")
         b = f"{100 * base['success_rate']:.1f} %" if base else "-"
+        ends = ", ".join(f"{k} {v}" for k, v in cur.get("terminations", {}).items()) or "-"
+        where = ", ".join(f"{k} {v}" for k, v in cur.get("failure_phases", {}).items() if v)
         lines.append(
             f"| {p['name']} | {p['shown']} | {b} | **{100 * cur['success_rate']:.1f} %** | "
-            f"{100 * cur['drop_rate']:.1f} % | {cur['median_final_error_deg']:.3f} | "
+            f"{100 * cur['drop_rate']:.1f} % | {ends} | {where or '-'} | "
+            f"{cur.get('replans', 0.0):.2f} | {cur.get('policy_us', 0.0):.0f} | "
+            f"{cur['median_final_error_deg']:.3f} | "
             f"{cur['median_max_lag_deg']:.2f} | {cur['max_force_ratio']:.2f} |"
         )
     lines.append("")
@@ -248,8 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--points",
         nargs="+",
-        default=["nominal", *SWEEPS, "realistic"],
-        help=f"any of: nominal, realistic, {', '.join(SWEEPS)}",
+        default=["nominal", *SWEEPS, *SETS],
+        help=f"any of: nominal, {', '.join(SETS)}, {', '.join(SWEEPS)}",
     )
     parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument(
@@ -272,10 +320,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         parser.error("argument --episodes: must be >= 1")
     engines.check_arguments(parser, args)
-    unknown = [p for p in args.points if p not in ("nominal", "realistic", *SWEEPS)]
+    unknown = [p for p in args.points if p not in ("nominal", *SETS, *SWEEPS)]
     if unknown:
         parser.error(
-            f"argument --points: unknown {', '.join(unknown)}; choose from nominal, realistic, {', '.join(SWEEPS)}"
+            f"argument --points: unknown {', '.join(unknown)}; choose from nominal, {', '.join(SETS)}, {', '.join(SWEEPS)}"
         )
     result = run(
         points(args.points),
