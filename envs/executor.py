@@ -16,7 +16,16 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from stable_support.planner import ConvexPolygon, FingerTrajectory, Plan, rotation_matrix
+from stable_support.planner import (
+    ConvexPolygon,
+    FingerTrajectory,
+    NoPlanError,
+    Plan,
+    SupportState,
+    finger_trajectory,
+    plan_from,
+    rotation_matrix,
+)
 from stable_support.planner.regions import pair_geometry
 
 from .estimation import SupportEstimator
@@ -50,6 +59,10 @@ class EpisodeSpec:
         dt: the control period (s).
         max_finger_speed: finger speed at action 1 (m/s).
         layout: where each quantity sits in the observation.
+        planning: the task's planner settings (``plan_from``'s keyword arguments: strategy,
+            finger_radius, include_boundaries, max_force_ratio), for re-planning.
+        motion: the task's trajectory settings (``finger_trajectory``'s: angular_speed,
+            max_finger_speed, finger_radius).
     """
 
     polygon: ConvexPolygon
@@ -60,11 +73,14 @@ class EpisodeSpec:
     dt: float
     max_finger_speed: float
     layout: ObservationLayout
+    planning: dict | None = None
+    motion: dict | None = None
 
     @classmethod
     def of(cls, env) -> EpisodeSpec:
         """The spec of an env's current episode (after its reset)."""
         u = env.unwrapped
+        cfg = u.config
         if u.trajectory is None:
             raise RuntimeError("the env has no trajectory yet: call env.reset() first")
         return cls(
@@ -76,6 +92,17 @@ class EpisodeSpec:
             dt=float(u.dt),
             max_finger_speed=float(u.max_finger_speed),
             layout=u.layout,
+            planning={
+                "strategy": cfg.strategy,
+                "finger_radius": cfg.plan_finger_radius,
+                "include_boundaries": cfg.include_boundaries,
+                "max_force_ratio": cfg.max_force_ratio,
+            },
+            motion={
+                "angular_speed": cfg.angular_speed,
+                "max_finger_speed": cfg.max_finger_speed,
+                "finger_radius": cfg.finger_radius,
+            },
         )
 
 
@@ -94,6 +121,9 @@ class ExecutorSettings:
     time_warp: bool = True
     warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0))
     guarded: bool = True
+    replan: bool = True
+    stall_time: float = 0.6
+    replan_cooldown: float = 0.5
 
 
 class Replan(NamedTuple):
@@ -313,6 +343,9 @@ class PlanExecutor:
         self._theta = float(spec.start)
         self._now = 0.0  # the plan time reached (s)
         self._t0 = 0.0  # the plan time at which the live trajectory starts
+        self._ticks = 0  # control periods executed
+        self._stalled = 0  # consecutive periods the clock stood still
+        self._next_replan = 0  # the first period a re-plan may be tried again
 
     @property
     def plan(self) -> Plan:
@@ -324,7 +357,71 @@ class PlanExecutor:
         self._t0 = self._now
         self.trajectory = trajectory
         self._geoms = {}
+        self._lag = self._hold = 0.0
+        self._waiting = False
+        self._stalled = 0
+        self._guard = _HandOffGuard(self.spec)
         self.history.append(Replan(self._t0, reason, trajectory.plan))
+
+    def replan_from(self, obs: np.ndarray, reason: str) -> bool:
+        """Re-plan from what ``obs`` shows: the observed orientation and the pair the touching
+        fingers hold (``SupportState.observe``, ``plan_from``), the new trajectory starting
+        where the tips are with the holding fingers kept (``finger_trajectory``). Returns
+        whether a plan was found; without one (the body not held by two fingers on two edges,
+        or no plan from that support) the live plan goes on."""
+        spec = self.spec
+        if spec.planning is None or spec.motion is None:
+            return False
+        lay = spec.layout
+        theta, com, rel = self._observe(obs)
+        tips = rel + com
+        radius = spec.planning["finger_radius"]
+        state = SupportState.observe(
+            spec.polygon, (com[0], com[1], theta), tips, obs[lay.forces] > 0.0, radius
+        )
+        if state.edges is None:
+            return False
+        try:
+            plan = plan_from(spec.polygon, state, spec.goal, **spec.planning)
+            on_edge = {e: f for f, e in state.contacts}
+            held = tuple(on_edge[e] for e in plan.segments[0].edges)
+            traj = finger_trajectory(
+                plan,
+                n_fingers=spec.n_fingers,
+                com=self.trajectory.com,
+                start=tips,
+                held=held,
+                **spec.motion,
+            )
+        except (NoPlanError, KeyError, ValueError):
+            return False
+        self.replan(traj, reason)
+        return True
+
+    def _check_tube(self, obs: np.ndarray) -> None:
+        """Re-plan where execution has left the plan's tube: the clock stood still for
+        ``stall_time`` (the body lagging beyond the warp band, or a hand-off waiting for a
+        receiver that never feels the body), or the body ran ahead of the plan beyond the
+        band. A failed attempt is retried after ``replan_cooldown``; meanwhile the clock goes
+        on at the band's slowest rate, so that no clock stands still without end."""
+        cfg = self.settings
+        self._ticks += 1
+        if not cfg.replan or self._ticks < self._next_replan:
+            return
+        hi = cfg.warp_band[1]
+        stall = self._stalled * self.spec.dt >= cfg.stall_time
+        ahead = self._lag < -hi
+        if not (stall or ahead):
+            return
+        what = "waiting for a receiver" if self._waiting else "lagging"
+        reason = (
+            f"the body {math.degrees(-self._lag):.1f} deg ahead of the plan"
+            if ahead
+            else f"the clock stood still {self._stalled * self.spec.dt:.1f} s ({what}, lag "
+            f"{math.degrees(self._lag):.1f} deg)"
+        )
+        if not self.replan_from(obs, reason):
+            self._next_replan = self._ticks + max(1, round(cfg.replan_cooldown / self.spec.dt))
 
     @property
     def support_offset(self) -> np.ndarray:
@@ -356,8 +453,14 @@ class PlanExecutor:
         self._last_time = elapsed
         if self.settings.time_warp and elapsed != 0.0:
             lo, hi = self.settings.warp_band
-            rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
-            self._clock += 0.0 if self._waiting else self.spec.dt * rate
+            # A body ahead of the plan is not waited for: the plan catches up with it.
+            rate = float(np.clip((hi - max(self._lag, 0.0)) / (hi - lo), 0.0, 1.0))
+            if self._waiting:
+                rate = 0.0
+            self._stalled = self._stalled + 1 if rate == 0.0 else 0
+            if self._stalled * self.spec.dt >= 2.0 * self.settings.stall_time:
+                rate = 0.1  # still no way on: creep rather than stand still for ever
+            self._clock += self.spec.dt * rate
         self._now = self.clock_time(elapsed)
         return self._now
 
@@ -388,6 +491,8 @@ class PlanExecutor:
     def targets(self, obs: np.ndarray, t: float) -> np.ndarray:
         """(n, 2) world finger targets at plan time t given the observation."""
         cfg, dt = self.settings, self.spec.dt
+        if cfg.closed_loop:
+            self._check_tube(obs)
         traj = self.trajectory
         t = self.trajectory_time(t)
         pt = traj.at(t)

@@ -50,6 +50,12 @@ class ScriptedPlanPolicy:
       acts, for the target one period past the delay (``DelayCompensatingVelocity``); without
       it, the deadbeat law (``DeadbeatVelocity``) oscillates at one period of delay and
       diverges at two.
+    * **Re-planning** (``replan``): where execution leaves the plan's tube (the clock stood
+      still for ``stall_time``, 0.6 s, with the body lagging beyond the warp band or a
+      hand-off waiting for a receiver, or the body ran ahead of the plan beyond the band) the
+      executor plans afresh from the observed orientation and the pair the touching fingers
+      hold, and the new trajectory starts where the tips are (``PlanExecutor.replan_from``);
+      its ``history`` lists every plan with its reason. No clock stands still for ever.
     * **Residual lag**: the lag ``psi_plan - theta_observed`` and the COM's offset from the hold
       point are low-pass filtered (time constant ``filter_time``), since the supported body is
       a lightly damped oscillator that a fast correction would excite. The contact fingers of a
@@ -76,6 +82,7 @@ class ScriptedPlanPolicy:
         warp_band: tuple[float, float] = (math.radians(3.0), math.radians(8.0)),
         guarded: bool = True,
         delay_compensation: bool = True,
+        replan: bool = True,
     ):
         self.env = env.unwrapped
         self.delay_compensation = check_bool("delay_compensation", delay_compensation)
@@ -97,6 +104,7 @@ class ScriptedPlanPolicy:
             time_warp=check_bool("time_warp", time_warp) and closed_loop,
             warp_band=(lo, hi),
             guarded=check_bool("guarded", guarded) and closed_loop,
+            replan=check_bool("replan", replan) and closed_loop,
         )
         self.reset()
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 
+import numpy as np
+
 from .checks import check_bool, check_choice, check_number, check_points
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL
@@ -185,6 +187,7 @@ def plan_rotation(
     max_turns: float = MAX_TURNS,
     held: tuple[int, int] | None = None,
     held_focus=None,
+    objective: str = "robust",
 ) -> Plan:
     """Plan a stably supported rotation of ``poly`` from ``start`` to ``goal`` (radians).
 
@@ -213,6 +216,13 @@ def plan_rotation(
         held_focus: with ``held``, the force focus held now (body frame, m): the first
             segment starts there, in the region that contains it, instead of at a chord's
             midpoint.
+        objective: ``"robust"`` (the default) chooses among the widest plan and the ones found
+            with its weakest supports left out (``ROBUST_TRIES`` in turn) the plan whose
+            focus stays deepest inside its regions (the smallest exact margin along every
+            segment's path, counted up to ``MARGIN_ENOUGH``), then the smaller largest force
+            ratio, then the wider psi overlap: it never rests the body on a sliver region
+            where a wide one covers the rotation. ``"overlap"`` is the paper's criterion
+            alone: the widest psi overlap at the hand-offs (sec. 4).
 
     Raises:
         NoPlanError: naming the unsupportable orientations in the way, or saying that no chain
@@ -228,6 +238,7 @@ def plan_rotation(
     check_choice("strategy", strategy, STRATEGIES)
     spec = get_strategy(strategy)
     check_choice("direction", direction, DIRECTIONS)
+    check_choice("objective", objective, OBJECTIVES)
     if direction is None:  # the other directions turn by less than one turn
         check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
     closed = check_bool("include_boundaries", include_boundaries)
@@ -245,7 +256,28 @@ def plan_rotation(
                 _GRAPH_CACHE.popitem(last=False)
     else:
         _GRAPH_CACHE.move_to_end(key)
-    solve = lambda s, g: spec.plan(poly, graph, s, g, float(finger_radius), closed, hold)  # noqa: E731
+    radius = float(finger_radius)
+    solve = lambda s, g: spec.plan(poly, graph, s, g, radius, closed, hold)  # noqa: E731
+    if objective == "robust":
+        widest = solve
+
+        def without(banned: frozenset, s: float, g: float):
+            sub_key = None if key is None else (*key, banned)
+            sub = _GRAPH_CACHE.get(sub_key) if sub_key is not None else None
+            if sub is None:
+                kept = [r for r in regions if (r.edges, int(r.side)) not in banned]
+                if not kept:
+                    return None
+                sub = spec.build_graph(poly, radius, closed, kept)
+                if sub_key is not None:
+                    _GRAPH_CACHE[sub_key] = sub
+                    if len(_GRAPH_CACHE) > _GRAPH_CACHE_SIZE:
+                        _GRAPH_CACHE.popitem(last=False)
+            return spec.plan(poly, sub, s, g, radius, closed, hold)
+
+        solve = lambda s, g: _robust(  # noqa: E731
+            widest(s, g), lambda banned: without(banned, s, g), regions, hold
+        )
 
     if direction is None:
         gaps = graph.gaps if spec.monotone else None
@@ -263,6 +295,54 @@ def plan_rotation(
         goal,
         lambda g, note: _explain(poly, regions, start, g, strategy, closed, note),
     )
+
+
+OBJECTIVES = ("robust", "overlap")
+
+ROBUST_TRIES = 3
+"""How many times the robust objective leaves out the weakest support and plans again."""
+
+MARGIN_ENOUGH = 0.008
+"""Margins (m) the robust objective counts up to: past it a wider psi overlap matters more."""
+
+
+def _robust(plan, solve_without, regions, hold) -> Plan | None:
+    """The most robust of ``plan`` and the plans ``solve_without(banned)`` finds with the
+    supports (edge pair and side) of the weakest segment so far left out (``banned``), ``ROBUST_TRIES``
+    times at most (never the held pair): the deepest smallest margin up to
+    ``MARGIN_ENOUGH`` (in whole 0.1 mm, so that every machine picks the same), then the
+    smaller largest force ratio (whole 0.1), then the wider bottleneck."""
+    if plan is None:
+        return None
+
+    def score(p: Plan) -> tuple:
+        margin = min(min(p.margins(regions=regions)), MARGIN_ENOUGH)
+        return (
+            math.floor(margin / 1e-4 + 1e-9),
+            -math.ceil(p.max_force_ratio / 0.1 - 1e-9),
+            quantized(p.bottleneck),
+        )
+
+    best, best_score = plan, score(plan)
+    banned: set = set()
+    current = plan
+    for _ in range(ROBUST_TRIES):
+        # The weakest segment: the shallowest (up to MARGIN_ENOUGH), then the hardest squeeze.
+        margins = np.minimum(current.margins(regions=regions), MARGIN_ENOUGH)
+        forces = np.array(current.force_ratios())
+        weakest = current.segments[int(np.lexsort((-forces, margins))[0])]
+        key = (tuple(weakest.edges), int(weakest.side))
+        if hold is not None and key[0] == tuple(hold[0]) or key in banned:
+            break
+        banned.add(key)
+        found = solve_without(frozenset(banned))
+        if found is None:
+            break
+        current = found
+        found_score = score(found)
+        if found_score > best_score:
+            best, best_score = found, found_score
+    return best
 
 
 def _plan_by_direction(solve, direction: str, start: float, goal: float, explain) -> Plan:
