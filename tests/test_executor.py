@@ -92,3 +92,83 @@ def test_a_plan_from_the_observed_support_takes_over_mid_episode_and_succeeds():
     assert info["termination"] == "success"
     assert abs(info["angle_error"]) < math.radians(1)
     env.close()
+
+
+class _Controller:
+    """What a real controller is allowed of an env: its nominal task and settings, its clock
+    and its observation. Any other attribute (the physics, the drawn perturbation, the
+    randomisation config, the actuation) raises."""
+
+    ALLOWED = {
+        "elapsed",
+        "trajectory",
+        "polygon",
+        "start",
+        "goal",
+        "n_fingers",
+        "dt",
+        "max_finger_speed",
+        "layout",
+    }
+    SETTINGS = {
+        "strategy",
+        "plan_finger_radius",
+        "include_boundaries",
+        "max_force_ratio",
+        "angular_speed",
+        "max_finger_speed",
+        "finger_radius",
+    }
+
+    def __init__(self, env):
+        object.__setattr__(self, "_env", env.unwrapped)
+
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def config(self):
+        cfg, allowed = self._env.config, self.SETTINGS
+
+        class Settings:
+            def __getattr__(self, name):
+                if name not in allowed:
+                    raise AssertionError(f"the policy read config.{name}")
+                return getattr(cfg, name)
+
+        return Settings()
+
+    def __getattr__(self, name):
+        if name not in self.ALLOWED:
+            raise AssertionError(f"the policy read env.{name}")
+        return getattr(self._env, name)
+
+
+def test_the_scripted_policy_knows_only_what_a_real_controller_knows():
+    """Run through an env that lets it read only the nominal task and settings, the clock and
+    the observation, the scripted policy (its executor, estimator, re-planning and
+    delay-compensating law) drives a perturbed episode to its end, and acts exactly as it
+    does with the env itself: it never reads the physics, the drawn perturbation or the
+    randomisation config."""
+    dr = {
+        "mass_scale": 0.2,
+        "com_offset": 0.003,
+        "finger_bias": 0.001,
+        "finger_jitter": 1e-4,
+        "action_delay": 0.02,
+    }
+    actions = []
+    for guarded in (True, False):
+        env = gym.make("StableSupport/RotateRandom-v0", domain_randomization=dr)
+        obs, _ = env.reset(seed=123)
+        policy = ScriptedPlanPolicy(_Controller(env) if guarded else env)
+        run = []
+        for _ in range(400):
+            run.append(policy(obs))
+            obs, _, term, trunc, _ = env.step(run[-1])
+            if term or trunc:
+                break
+        actions.append(np.array(run))
+    assert len(actions[0]) > 100
+    np.testing.assert_array_equal(actions[0], actions[1])

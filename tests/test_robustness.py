@@ -85,7 +85,7 @@ def test_camera_noise_has_its_standard_deviation_and_keeps_fingers_consistent():
 
 
 def test_servo_fingers_deflect_by_force_over_stiffness():
-    env = gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=0.3, goal=0.4)
+    env = gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=1.0, goal=1.1)
     env.reset(seed=0)
     u = env.unwrapped
     for _ in range(50):  # hold still for a second
@@ -98,6 +98,24 @@ def test_servo_fingers_deflect_by_force_over_stiffness():
     # Hooke's law for the position servo: |tip - command| = F / k.
     np.testing.assert_allclose(deflection[held], forces[held] / SERVO_STIFFNESS, rtol=0.1)
     assert abs(u.object_pose()[1]) < 0.005  # still held near the hold point
+
+
+def test_servo_fingers_are_refused_a_squeeze_they_cannot_hold():
+    """Rotate-v0's own task (Fig. 12) starts at 14.8 times the weight, past what the servo
+    fingers hold: gym.make refuses the combination with the reason; a task of the same body
+    under the bound is accepted, and random draws over it are drawn again."""
+    from stable_support.envs.task import SERVO_MAX_FORCE_RATIO
+
+    with pytest.raises(
+        ValueError,
+        match=r"finger_mode='servo' cannot execute this task: its plan squeezes at 14\.8 times the weight",
+    ):
+        gym.make("StableSupport/Rotate-v0", finger_mode="servo")
+    gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=1.0, goal=1.1)
+    env = gym.make("StableSupport/RotateRandom-v0", finger_mode="servo", max_force_ratio=None)
+    for seed in range(8):
+        env.reset(seed=seed)
+        assert env.unwrapped.plan.max_force_ratio <= SERVO_MAX_FORCE_RATIO
 
 
 # -- plans with margins ------------------------------------------------------------------------
