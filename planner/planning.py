@@ -247,37 +247,11 @@ def plan_rotation(
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
         key = (poly.vertices.tobytes(), float(finger_radius), closed, max_force_ratio, strategy)
-    graph = _GRAPH_CACHE.get(key) if key is not None else None
-    if graph is None:
-        graph = spec.build_graph(poly, finger_radius, closed, regions)
-        if key is not None:
-            _GRAPH_CACHE[key] = graph
-            if len(_GRAPH_CACHE) > _GRAPH_CACHE_SIZE:
-                _GRAPH_CACHE.popitem(last=False)
-    else:
-        _GRAPH_CACHE.move_to_end(key)
     radius = float(finger_radius)
+    graph = _cached_graph(spec, poly, radius, closed, regions, key)
     solve = lambda s, g: spec.plan(poly, graph, s, g, radius, closed, hold)  # noqa: E731
     if objective == "robust":
-        widest = solve
-
-        def without(banned: frozenset, s: float, g: float):
-            sub_key = None if key is None else (*key, banned)
-            sub = _GRAPH_CACHE.get(sub_key) if sub_key is not None else None
-            if sub is None:
-                kept = [r for r in regions if (r.edges, int(r.side)) not in banned]
-                if not kept:
-                    return None
-                sub = spec.build_graph(poly, radius, closed, kept)
-                if sub_key is not None:
-                    _GRAPH_CACHE[sub_key] = sub
-                    if len(_GRAPH_CACHE) > _GRAPH_CACHE_SIZE:
-                        _GRAPH_CACHE.popitem(last=False)
-            return spec.plan(poly, sub, s, g, radius, closed, hold)
-
-        solve = lambda s, g: _robust(  # noqa: E731
-            widest(s, g), lambda banned: without(banned, s, g), regions, hold
-        )
+        solve = _robust_solver(solve, spec, poly, radius, closed, regions, key, hold)
 
     if direction is None:
         gaps = graph.gaps if spec.monotone else None
@@ -295,6 +269,33 @@ def plan_rotation(
         goal,
         lambda g, note: _explain(poly, regions, start, g, strategy, closed, note),
     )
+
+
+def _robust_solver(widest, spec, poly, radius, closed, regions, key, hold):
+    """``solve(start, goal)`` under the robust objective (``_robust``): the widest plan, then
+    the plans of graphs without the weakest supports (cached as the full graph is)."""
+
+    def without(banned: frozenset, s: float, g: float):
+        kept = [r for r in regions if (r.edges, int(r.side)) not in banned]
+        sub_key = None if key is None else (*key, banned)
+        sub = _cached_graph(spec, poly, radius, closed, kept, sub_key) if kept else None
+        return None if sub is None else spec.plan(poly, sub, s, g, radius, closed, hold)
+
+    return lambda s, g: _robust(widest(s, g), lambda banned: without(banned, s, g), regions, hold)
+
+
+def _cached_graph(spec, poly, radius, closed, regions, key):
+    """The strategy's graph of ``regions``, from the graph cache where ``key`` names it."""
+    graph = _GRAPH_CACHE.get(key) if key is not None else None
+    if graph is None:
+        graph = spec.build_graph(poly, radius, closed, regions)
+        if key is not None:
+            _GRAPH_CACHE[key] = graph
+            if len(_GRAPH_CACHE) > _GRAPH_CACHE_SIZE:
+                _GRAPH_CACHE.popitem(last=False)
+    else:
+        _GRAPH_CACHE.move_to_end(key)
+    return graph
 
 
 OBJECTIVES = ("robust", "overlap")

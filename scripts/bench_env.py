@@ -218,14 +218,21 @@ def resets_and_first_frames(repeats: int, episodes: int) -> dict:
 _RESET_PARTS = (
     ("stable_support.envs.task", None, "random_convex_polygon", "polygon draws"),
     ("stable_support.envs.task", None, "plan_rotation", "plan attempts"),
-    ("stable_support.planner.plan", "Plan", "margins", "plan margins (min_margin)"),
     ("stable_support.envs.task", None, "finger_trajectory", "trajectory"),
     ("stable_support.envs.rotate", "StableSupportRotateEnv", "_build_physics", "model"),
 )
 """The parts of a RotateRandom-v0 reset ``reset_breakdown`` times: (module, class or None,
 attribute, label); none calls another."""
 
-_RESET_WITHIN = (("mujoco", "MjSpec", "compile", "MuJoCo's compile (within the model)"),)
+_RESET_WITHIN = (
+    ("mujoco", "MjSpec", "compile", "MuJoCo's compile (within the model)"),
+    (
+        "stable_support.planner.plan",
+        "Plan",
+        "margins",
+        "plan margins (the robust objective's, within the plan attempts, and min_margin's)",
+    ),
+)
 """Timed as the parts are, inside one of them (not counted again in the rest)."""
 
 

@@ -37,7 +37,13 @@ def _sweep(tmp_path: Path, name: str, *extra: str) -> dict:
     _run([*ROBUSTNESS, "--episodes", "2", "--results", str(results), *extra], tmp_path)
     lines = _lines(results)
     assert len(lines) == 4  # 2 seeds x (current, baseline)
-    return {e["key"]: e["result"] for e in lines}
+    return {e["key"]: _outcome(e["result"]) for e in lines}
+
+
+def _outcome(result: dict) -> dict:
+    """Every value of a task's result but the measured cost of a policy call (us), which no
+    two runs share."""
+    return {k: v for k, v in result.items() if k != "policy_us"}
 
 
 def test_serial_and_process_engines_give_identical_per_task_results(tmp_path):
@@ -82,7 +88,9 @@ def test_a_stopped_sweep_resumes_without_redoing_finished_tasks(tmp_path):
     # The resumed results are those of an uninterrupted sweep.
     fresh = tmp_path / "fresh.jsonl"
     _run([*args[:-1], str(fresh)], tmp_path)
-    assert {e["key"]: e["result"] for e in _lines(fresh)} == {e["key"]: e["result"] for e in after}
+    assert {e["key"]: _outcome(e["result"]) for e in _lines(fresh)} == {
+        e["key"]: _outcome(e["result"]) for e in after
+    }
 
 
 def test_bench_theory_engines_agree_and_stream(tmp_path):

@@ -86,7 +86,6 @@ def test_bench_env_tiny(tmp_path):
     assert set(b["parts"]) == {
         "polygon draws",
         "plan attempts",
-        "plan margins (min_margin)",
         "trajectory",
         "model",
     }
@@ -96,6 +95,10 @@ def test_bench_env_tiny(tmp_path):
     compile_ = b["within"]["MuJoCo's compile (within the model)"]
     assert compile_["calls"] >= 1 and 0 < compile_["ms"] < b["parts"]["model"]["ms"]
     assert 0 < b["compile_floor_ms"] < compile_["ms"] / compile_["calls"]
+    margins = b["within"][
+        "plan margins (the robust objective's, within the plan attempts, and min_margin's)"
+    ]
+    assert margins["calls"] >= 1 and margins["ms"] > 0
     # The Python around MuJoCo's step: a fraction of the step, each of its parts timed (one
     # round here, so a small part's figure may come out below zero).
     p = data["python"]
