@@ -453,8 +453,7 @@ class PlanExecutor:
         self._last_time = elapsed
         if self.settings.time_warp and elapsed != 0.0:
             lo, hi = self.settings.warp_band
-            # A body ahead of the plan is not waited for: the plan catches up with it.
-            rate = float(np.clip((hi - max(self._lag, 0.0)) / (hi - lo), 0.0, 1.0))
+            rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
             if self._waiting:
                 rate = 0.0
             self._stalled = self._stalled + 1 if rate == 0.0 else 0
