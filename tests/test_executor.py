@@ -172,3 +172,57 @@ def test_the_scripted_policy_knows_only_what_a_real_controller_knows():
         actions.append(np.array(run))
     assert len(actions[0]) > 100
     np.testing.assert_array_equal(actions[0], actions[1])
+
+
+def test_no_clock_stands_still_for_ever():
+    """A body seen 15 deg behind its plan (the observed angle falsified; re-planning off, as
+    where no plan can be found from what the body shows) stops the plan's clock; after twice
+    ``stall_time`` the clock creeps on at a tenth of its rate: it never stands still for
+    good."""
+    env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0)
+    obs, _ = env.reset(seed=0)
+    # No correction acts on the falsified lag: only the clock sees it.
+    policy = ScriptedPlanPolicy(env, orientation_gain=0.0, estimate_support=False, replan=False)
+    lay = env.unwrapped.layout
+    for _ in range(60):  # into the first segment's rotation
+        obs, *_ = env.step(policy(obs))
+    clock = []
+    for _ in range(100):  # 2 s seen 15 deg behind
+        seen = obs.copy()
+        seen[lay.angle_error] += math.radians(15.0)
+        obs, *_ = env.step(policy(seen))
+        clock.append(policy.clock)
+    clock = np.array(clock)
+    steps = np.diff(clock)
+    stall = int(round(policy.settings.stall_time / env.unwrapped.dt))
+    still = int(np.flatnonzero(steps == 0.0)[0])  # once the filtered lag passes the band
+    assert still < 20
+    assert (steps[still : still + 2 * stall - 1] == 0.0).all()  # it stands still, then
+    creep = steps[still + 2 * stall + 1 :]  # creeps on at a tenth of its rate
+    assert len(creep) > 10 and np.allclose(creep, 0.1 * env.unwrapped.dt)
+
+
+def test_the_executor_replans_from_what_it_observes():
+    """Mid-rotation, ``replan_from`` plans from the observed orientation and the pair the
+    touching fingers hold: the new plan starts on that pair within 5 deg of the body, its
+    trajectory where the tips are, it is recorded with its reason, and the episode succeeds."""
+    env = gym.make("StableSupport/RotateRandom-v0")
+    obs, _ = env.reset(seed=2)
+    policy = ScriptedPlanPolicy(env)
+    for _ in range(40):
+        obs, *_ = env.step(policy(obs))
+    u = env.unwrapped
+    ex = policy.executor
+    held = {f for f in range(u.n_fingers) if obs[u.layout.forces][f] > 0}
+    assert ex.replan_from(obs, "asked by the test")
+    assert ex.history[-1].reason == "asked by the test" and len(ex.history) == 2
+    first = ex.plan.segments[0]
+    assert set(ex.trajectory.assignments[0]) == held
+    assert abs(first.psi_start - float(u.object_pose()[2])) < math.radians(5.0)
+    tips = obs[u.layout.fingers].reshape(-1, 2) + obs[u.layout.com]
+    np.testing.assert_allclose(ex.trajectory.start_positions, tips, atol=1e-12)
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        done = term or trunc
+    assert info["is_success"], info["termination"]
