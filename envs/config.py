@@ -24,7 +24,7 @@ from stable_support.planner.checks import (
     check_unknown,
 )
 from stable_support.planner.plan import STRATEGIES, STRATEGY_TRAITS
-from stable_support.planner.planning import MAX_ANGLE, check_rotation_length
+from stable_support.planner.planning import MAX_ANGLE, OBJECTIVES, check_rotation_length
 from stable_support.planner.polygon import MAX_RANDOM_VERTICES
 
 from .model import FINGER_MODES
@@ -87,6 +87,7 @@ class RotateConfig:
     plan_finger_radius: float | None = None
     n_fingers: int | None = None
     include_boundaries: bool = False
+    plan_objective: str = "robust"
     max_turns: float = 2.0
     time_limit: float | None = None
     max_force_ratio: float | None = 8.0
@@ -153,6 +154,7 @@ class RotateConfig:
             else check_number("plan_finger_radius", raw.plan_finger_radius, 0.0, 0.05, unit="m"),
             n_fingers=n_fingers,
             include_boundaries=check_bool("include_boundaries", raw.include_boundaries),
+            plan_objective=check_choice("plan_objective", raw.plan_objective, OBJECTIVES),
             max_turns=max_turns,
             time_limit=None
             if raw.time_limit is None

@@ -60,7 +60,7 @@ class EpisodeSpec:
         max_finger_speed: finger speed at action 1 (m/s).
         layout: where each quantity sits in the observation.
         planning: the task's planner settings (``plan_from``'s keyword arguments: strategy,
-            finger_radius, include_boundaries, max_force_ratio), for re-planning.
+            finger_radius, include_boundaries, max_force_ratio, objective), for re-planning.
         motion: the task's trajectory settings (``finger_trajectory``'s: angular_speed,
             max_finger_speed, finger_radius).
     """
@@ -97,6 +97,7 @@ class EpisodeSpec:
                 "finger_radius": cfg.plan_finger_radius,
                 "include_boundaries": cfg.include_boundaries,
                 "max_force_ratio": cfg.max_force_ratio,
+                "objective": cfg.plan_objective,
             },
             motion={
                 "angular_speed": cfg.angular_speed,

@@ -128,6 +128,7 @@ class StableSupportRotateEnv(gym.Env):
     | ``plan_finger_radius`` | None | tip radius the planner assumes (None: ``finger_radius``; 0: no tip compensation) |
     | ``n_fingers`` | None | 4 (four-finger) or 3 (three-finger) |
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
+    | ``plan_objective`` | ``"robust"`` | how the planner chooses among plans: ``"robust"`` (the deepest focus margin, then the smaller squeeze, then the widest overlap) or ``"overlap"`` (the paper's widest overlap alone) |
     | ``max_force_ratio`` | 16.0 (8.0 in the random variants) | plans whose two contact forces would exceed this multiple of the weight are refused (``NoPlanError``; the variants draw another task); the default task needs 14.8 (None: no bound) |
     | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
     | ``command_substeps`` | 5 | the finger command moves to its new value in this many equal pieces within each control period, as a servo tracks a moving set point (1: it jumps at once) |

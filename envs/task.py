@@ -238,6 +238,7 @@ class RotationTask:
                 finger_radius=cfg.plan_finger_radius,
                 include_boundaries=cfg.include_boundaries,
                 max_force_ratio=cfg.max_force_ratio,
+                objective=cfg.plan_objective,
             )
         except NoPlanError as exc:
             if cfg.max_force_ratio is None:

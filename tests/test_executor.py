@@ -115,6 +115,7 @@ class _Controller:
         "plan_finger_radius",
         "include_boundaries",
         "max_force_ratio",
+        "plan_objective",
         "angular_speed",
         "max_finger_speed",
         "finger_radius",

@@ -181,6 +181,7 @@ def test_env_refuses_polygons_that_do_not_fit_the_fingers(polygon, match):
 ENV_KWARGS = [
     (ROTATE, "finger_radius", 0.5, r"finger_radius must be a finite number in \(0.0, 0.05\]"),
     (ROTATE, "plan_finger_radius", -1e-3, "plan_finger_radius must be a finite number in"),
+    (ROTATE, "plan_objective", "fast", "plan_objective must be one of 'robust', 'overlap'"),
     (ROTATE, "n_fingers", 9, r"n_fingers must be an integer in \[4, 8\]"),
     (ROTATE, "n_fingers", 4.0, r"n_fingers must be an integer in \[4, 8\]"),
     (
