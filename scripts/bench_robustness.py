@@ -39,7 +39,9 @@ from _common import REALISTIC, REALISTIC_2, REALISTIC_X2, finish, header  # noqa
 
 MARKER = "## Robustness envelope"
 FIG12_MARKER = "## Robustness on the Fig. 12 task"
+DIRECT_MARKER = "## Robustness on tasks given directly"
 ENV_IDS = ("StableSupport/RotateRandom-v0", "StableSupport/Rotate-v0")
+CHOICES = (*ENV_IDS, "direct")
 DEG = math.pi / 180
 # name: (DomainRandomization key, magnitudes, unit shown, scale to that unit)
 SWEEPS = {
@@ -83,16 +85,39 @@ def points(names: list[str]) -> list[dict]:
     return out
 
 
+def direct_task(seed: int) -> dict:
+    """Rotate-v0's arguments for a task given directly, as a user would: a random polygon
+    (``random_convex_polygon`` of the seed), a random start and a rotation of 45 to 180 deg
+    either way, with no sampler to refuse it (the env may: ``NoPlanError``)."""
+    from stable_support.planner import random_convex_polygon
+
+    rng = np.random.default_rng(seed)
+    poly = random_convex_polygon(rng)
+    start = float(rng.uniform(-math.pi, math.pi))
+    turn = math.radians(float(rng.uniform(45.0, 180.0))) * (1 if rng.uniform() < 0.5 else -1)
+    return {"polygon": poly.vertices.tolist(), "start": start, "goal": start + turn}
+
+
 def episode(job: tuple) -> dict:
-    """One seeded episode of the scripted plan (RotateRandom-v0 unless the job names an id)."""
+    """One seeded episode of the scripted plan (RotateRandom-v0 unless the job names an id;
+    ``direct`` as the id: Rotate-v0 on ``direct_task(seed)``, refused tasks reported)."""
     seed, dr, env_kwargs, policy_kwargs = job[:4]
     env_id = job[4] if len(job) > 4 else ENV_IDS[0]
     import gymnasium as gym
     import stable_support.envs  # noqa: F401 - registers the ids
     from stable_support.envs import ScriptedPlanPolicy
+    from stable_support.planner import NoPlanError
 
-    env = gym.make(env_id, domain_randomization=dr, **env_kwargs)
-    obs, _ = env.reset(seed=seed)
+    if env_id == "direct":
+        try:
+            env = gym.make(ENV_IDS[1], domain_randomization=dr, **env_kwargs, **direct_task(seed))
+            obs, _ = env.reset(seed=seed)
+        except (NoPlanError, ValueError):
+            return {"seed": seed, "accepted": False, "success": False, "termination": "refused"}
+        env_id = ENV_IDS[1]
+    else:
+        env = gym.make(env_id, domain_randomization=dr, **env_kwargs)
+        obs, _ = env.reset(seed=seed)
     plan = env.unwrapped.plan
     policy = ScriptedPlanPolicy(env, **policy_kwargs)
     traj, u = env.unwrapped.trajectory, env.unwrapped
@@ -142,9 +167,14 @@ def _phase(policy, traj) -> str:
 
 
 def summarise(rows: list[dict]) -> dict:
+    offered = len(rows)
+    rows = [r for r in rows if r.get("accepted", True)]  # tasks given directly may be refused
+    if not rows:
+        return {"episodes": 0, "offered": offered, "success_rate": 0.0}
     err = np.array([r["final_error_deg"] for r in rows])
     failed = [r for r in rows if not r["success"]]
     return {
+        "offered": offered,
         "episodes": len(rows),
         "terminations": {
             name: sum(r.get("termination") == name for r in failed)
@@ -212,12 +242,16 @@ def run(
 def markdown(result: dict, argv: list[str] | None) -> str:
     env_id = result.get("env_id", ENV_IDS[0])
     fig12 = env_id == "StableSupport/Rotate-v0"
-    title = (FIG12_MARKER if fig12 else MARKER)[3:]
+    direct = env_id == "direct"
+    title = (FIG12_MARKER if fig12 else DIRECT_MARKER if direct else MARKER)[3:]
     lines = header(title, "bench_robustness.py", argv, "mujoco", "numpy", "gymnasium")
     what = (
         "episodes of the paper's Fig. 12 task (Rotate-v0: fig12_body from -45 to 180 deg, each "
         "seed its own 0.01 rad start noise)"
         if fig12
+        else "Rotate-v0 tasks given directly (per seed a random polygon, start and 45-180 deg "
+        "rotation either way, no sampler to refuse them; the success is of the accepted)"
+        if direct
         else f"seeded {env_id.split('/')[1]} tasks"
     )
     lines += [
@@ -240,6 +274,11 @@ def markdown(result: dict, argv: list[str] | None) -> str:
         cur = p["current"]
         base = p.get("baseline")
         b = f"{100 * base['success_rate']:.1f} %" if base else "-"
+        if not cur["episodes"]:
+            lines.append(f"| {p['name']} | {p['shown']} | - | none of {cur['offered']} accepted |")
+            continue
+        if cur.get("offered", cur["episodes"]) != cur["episodes"]:
+            p = dict(p, shown=f"{p['shown']} ({cur['episodes']} of {cur['offered']} accepted)")
         ends = ", ".join(f"{k} {v}" for k, v in cur.get("terminations", {}).items()) or "-"
         where = ", ".join(f"{k} {v}" for k, v in cur.get("failure_phases", {}).items() if v)
         lines.append(
@@ -303,8 +342,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--env-id",
         default=ENV_IDS[0],
-        choices=ENV_IDS,
-        help="random tasks (default) or the paper's Fig. 12 task",
+        choices=CHOICES,
+        help="random tasks (default), the paper's Fig. 12 task, or 'direct': Rotate-v0 given "
+        "a random polygon and a 45-180 deg rotation directly per seed (refusals counted)",
     )
     parser.add_argument(
         "--finger-mode", default="mocap", choices=["mocap", "servo", "weld"], help="finger model"
@@ -341,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         (args.out / "robustness.json").write_text(json.dumps(result, indent=1))
     if args.plots:
         print(f"wrote {plot(result, args.plots)}")
-    marker = FIG12_MARKER if args.env_id == "StableSupport/Rotate-v0" else MARKER
+    marker = {ENV_IDS[1]: FIG12_MARKER, "direct": DIRECT_MARKER}.get(args.env_id, MARKER)
     return finish(markdown(result, argv), result, args, marker)
 
 

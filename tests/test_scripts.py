@@ -1,6 +1,7 @@
 """Each benchmark script runs on a tiny configuration and writes its JSON (no timed assertions)."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -283,6 +284,38 @@ def test_bench_robustness_tiny(tmp_path):
     assert nominal["baseline"]["episodes"] == 2
     assert nominal["current"]["max_force_ratio"] <= 8.0
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
+
+
+def test_bench_robustness_on_tasks_given_directly(tmp_path):
+    """``--env-id direct`` gives Rotate-v0 a random polygon and rotation per seed; the tasks
+    the env refuses are counted as offered, not as failures, and the same seeds give the same
+    tasks (``direct_task``)."""
+    _run(
+        [
+            str(SCRIPTS / "bench_robustness.py"),
+            "--env-id",
+            "direct",
+            "--episodes",
+            "4",
+            "--points",
+            "nominal",
+            "--no-baseline",
+            "--engine",
+            "serial",
+            "--out",
+            str(tmp_path),
+        ],
+        tmp_path,
+    )
+    data = json.loads((tmp_path / "robustness.json").read_text())
+    cur = data["points"][0]["current"]
+    assert cur["offered"] == 4 and 1 <= cur["episodes"] <= 4
+    assert cur["success_rate"] == 1.0
+    sys.path.insert(0, str(SCRIPTS))
+    from bench_robustness import direct_task
+
+    a, b = direct_task(10_001), direct_task(10_001)
+    assert a == b and math.radians(45) <= abs(a["goal"] - a["start"]) <= math.radians(180)
 
 
 def test_recorded_commands_name_no_output_path():
