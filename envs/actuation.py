@@ -49,6 +49,15 @@ class Actuation:
         self._reach = workspace  # flat (lo, hi) bounds of the command
         self._delta = np.empty(2 * n_fingers)
         self._ends: list[np.ndarray] = []  # landed positions at the last period boundaries
+        # Where each piece's delayed set point reads the undelayed path, in whole steps from
+        # this period's start (piece j ends at step e_j): ``back`` periods before this one,
+        # ``frac`` of the way through it; fixed for the actuation's delay.
+        f = self.frame_skip
+        bounds = [(f * k) // self.pieces for k in range(self.pieces + 1)]
+        at = np.array(bounds[1:]) - self.delay_steps
+        self._back = (at // f).tolist()  # 0: this period, -1: the one before, ...
+        self._frac = ((at - (at // f) * f) / f)[:, None, None]
+        self._counts = np.diff(bounds)
 
     def reset(self, command: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Start an episode at ``command`` (n, 2): draw the noise's episode, fill the delay line
@@ -103,14 +112,7 @@ class Actuation:
         self._ends = self._ends[1:] + [end.copy()]
         # Piece j of this period ends at k + (j + 1) / P (periods); delayed by tau it reads the
         # path at that time less tau, in the period ``back`` periods before this one.
-        # In whole steps from this period's start, exactly: piece j ends at step e_j.
-        f = self.frame_skip
-        ends = [(f * k) // self.pieces for k in range(self.pieces + 1)]
-        at = np.array(ends[1:]) - self.delay_steps
-        back = at // f  # 0: this period, -1: the one before, ...
-        frac = ((at - back * f) / f)[:, None, None]
         last = len(self._ends) - 1
-        lo = np.array([self._ends[last - 1 + b] for b in back.tolist()])
-        hi = np.array([self._ends[last + b] for b in back.tolist()])
-        points = (hi - lo) * frac + lo
-        physics.step_setpoints(points, np.diff(ends))
+        lo = np.array([self._ends[last - 1 + b] for b in self._back])
+        hi = np.array([self._ends[last + b] for b in self._back])
+        physics.step_setpoints((hi - lo) * self._frac + lo, self._counts)

@@ -276,10 +276,14 @@ def _robust_solver(widest, spec, poly, radius, closed, regions, key, hold):
     the plans of graphs without the weakest supports (cached as the full graph is)."""
 
     def without(banned: frozenset, s: float, g: float):
-        kept = [r for r in regions if (r.edges, int(r.side)) not in banned]
         sub_key = None if key is None else (*key, banned)
-        sub = _cached_graph(spec, poly, radius, closed, kept, sub_key) if kept else None
-        return None if sub is None else spec.plan(poly, sub, s, g, radius, closed, hold)
+        kept = None  # the regions left, needed only to build a graph not cached
+        if sub_key not in _GRAPH_CACHE:
+            kept = [r for r in regions if (r.edges, int(r.side)) not in banned]
+            if not kept:
+                return None
+        sub = _cached_graph(spec, poly, radius, closed, kept, sub_key)
+        return spec.plan(poly, sub, s, g, radius, closed, hold)
 
     return lambda s, g: _robust(widest(s, g), lambda banned: without(banned, s, g), regions, hold)
 
@@ -316,33 +320,33 @@ def _robust(plan, solve_without, regions, hold) -> Plan | None:
     if plan is None:
         return None
 
-    def score(p: Plan) -> tuple:
-        margin = min(min(p.margins(regions=regions)), MARGIN_ENOUGH)
-        return (
-            math.floor(margin / 1e-4 + 1e-9),
-            -math.ceil(p.max_force_ratio / 0.1 - 1e-9),
+    def weigh(p: Plan) -> tuple:
+        """The plan's score and its segments' margins (up to MARGIN_ENOUGH) and forces."""
+        margins = np.minimum(p.margins(regions=regions), MARGIN_ENOUGH)
+        forces = np.array(p.force_ratios())
+        score = (
+            math.floor(float(margins.min()) / 1e-4 + 1e-9),
+            -math.ceil(float(forces.max()) / 0.1 - 1e-9),
             quantized(p.bottleneck),
         )
+        return score, margins, forces
 
-    best, best_score = plan, score(plan)
-    banned: set = set()
-    current = plan
+    best_score, margins, forces = weigh(plan)
+    best, banned = plan, set()
     for _ in range(ROBUST_TRIES):
         # The weakest segment: the shallowest (up to MARGIN_ENOUGH), then the hardest squeeze.
-        margins = np.minimum(current.margins(regions=regions), MARGIN_ENOUGH)
-        forces = np.array(current.force_ratios())
-        weakest = current.segments[int(np.lexsort((-forces, margins))[0])]
+        weakest = plan.segments[int(np.lexsort((-forces, margins))[0])]
         key = (tuple(weakest.edges), int(weakest.side))
-        if hold is not None and key[0] == tuple(hold[0]) or key in banned:
+        if (hold is not None and key[0] == tuple(hold[0])) or key in banned:
             break
         banned.add(key)
         found = solve_without(frozenset(banned))
         if found is None:
             break
-        current = found
-        found_score = score(found)
-        if found_score > best_score:
-            best, best_score = found, found_score
+        plan = found
+        score, margins, forces = weigh(plan)
+        if score > best_score:
+            best, best_score = plan, score
     return best
 
 
