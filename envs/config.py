@@ -182,8 +182,11 @@ class RotateConfig:
             reset_noise_scale=check_number(
                 "reset_noise_scale", raw.reset_noise_scale, 0.0, 0.2, unit="rad"
             ),
-            domain_randomization=DomainRandomization.parse(raw.domain_randomization),
-            finger_mode=check_choice("finger_mode", raw.finger_mode, FINGER_MODES),
+            domain_randomization=_friction_capable(
+                DomainRandomization.parse(raw.domain_randomization),
+                check_choice("finger_mode", raw.finger_mode, FINGER_MODES),
+            ),
+            finger_mode=raw.finger_mode,
             require_plan=check_bool("require_plan", raw.require_plan),
             render_mode=raw.render_mode,
             width=check_integer("width", raw.width, 16, 4096),
@@ -192,6 +195,21 @@ class RotateConfig:
             camera_id=raw.camera_id,
             shadows=check_bool("shadows", raw.shadows),
         )
+
+
+def _friction_capable(dr: DomainRandomization | None, finger_mode: str):
+    """``dr``, unless it asks for fingertip friction on mocap tips, which MuJoCo cannot model:
+    its contact solver gives a mocap body no velocity, so a tip's friction would resist the
+    object's motion in the world instead of its slip against the moving tip (a mocap finger
+    carrying the object on friction alone leaves it behind; see ``envs/model.py``)."""
+    if dr is not None and dr.finger_friction > 0 and finger_mode == "mocap":
+        raise ValueError(
+            f"domain_randomization finger_friction = {dr.finger_friction:g} needs tips with a "
+            "velocity of their own: MuJoCo's contact solver gives mocap tips none, so their "
+            "friction would brake the object against the world, not against the tip. Pass "
+            "finger_mode='weld' (or 'servo'); finger_mode='mocap' takes finger_friction = 0 only"
+        )
+    return dr
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,19 @@ plane y = 0.
   the object:
 
   - ``finger_mode="mocap"``: the sphere tip geom sits on the mocap body itself.
-  - ``finger_mode="weld"``: the tip is a light dynamic body (``tip0`` ...) on slide joints in the
-    plane, held to its mocap body by a stiff ``connect`` equality, as MuJoCo's documentation
-    recommends, since contacts with a mocap body lack its velocity in the contact damping.
+  - ``finger_mode="weld"``: the tip is a dynamic body (``tip0`` ...) of ``WELD_TIP_MASS``
+    (0.1 kg, gravity compensated) on slide joints in the plane, held to its mocap body by a
+    ``connect`` equality, as MuJoCo's documentation recommends, since contacts with a mocap
+    body lack its velocity. That matters most for friction: MuJoCo's contact solver gives a
+    mocap body no velocity, so a mocap tip's friction brakes the object against the world
+    rather than against the tip. A mocap plate moving at 0.2 m/s under a box (mu = 1) for
+    0.5 s leaves the box where it was; a welded plate carries it 0.19 m. Friction therefore
+    needs weld or servo tips (``EnvConfig`` refuses ``finger_friction`` on mocap ones). The
+    equality's stiffness scales with the tip's mass (about ``m / timeconst^2``): a 0.01 kg
+    tip gave about 2500 N/m, Fig. 12's squeeze of 14.8 times the weight pushed it back by
+    millimetres and the closed loop dropped that task in 10 of 10 episodes; at 0.1 kg it
+    held all 10, and 100 RotateRandom-v0 tasks under fingertip friction mu = 0.2 succeeded
+    on 90 % where mocap tips managed 46 % (0.05 and 0.2 kg measured alike).
 
   - ``finger_mode="servo"``: the tip is a body on slide joints driven by position actuators
     (``finger{j}_x``, ``finger{j}_z``) of stiffness ``SERVO_STIFFNESS`` (2e4 N/m per axis) with
@@ -33,14 +43,15 @@ plane y = 0.
   within each control period (``command_substeps``), which takes the blows out of stiff mocap
   tips that a servo's compliance would otherwise have to absorb.
 
-  ``"mocap"`` and ``"weld"`` were measured on the default polygon's -45 to 180 deg rotation at 0.4 rad/s with the
-  open-loop trajectory (1 ms steps, the contact softness below): plain mocap tips kept the
-  orientation within 0.85 deg of the plan, welded tips within 2.4 deg, since the connect
-  equality adds its own compliance and lag between command and tip; plain tips also move
-  exactly where commanded and cost less per step. ``"mocap"`` is the default; ``"weld"`` stays
-  available for comparison (``scripts/bench_success.py --finger-mode weld``).
+  ``"mocap"`` and ``"weld"`` (then with 0.01 kg tips) were measured on the default polygon's
+  -45 to 180 deg rotation at 0.4 rad/s with the open-loop trajectory (1 ms steps, the contact
+  softness below): plain mocap tips kept the orientation within 0.85 deg of the plan, welded
+  tips within 2.4 deg, since the connect equality adds its own compliance and lag between
+  command and tip; plain tips also move exactly where commanded and cost less per step.
+  ``"mocap"`` is the default for frictionless tips, the paper's model; ``"weld"`` is the
+  finger for friction (``scripts/bench_success.py --finger-mode weld``).
 * Contacts are frictionless (condim 1 on the object and the tips; a pair takes the larger
-  condim). Fingers collide only with the object, the floor only with the object.
+  condim) unless ``DomainRandomization.finger_friction`` makes the tips' condim 3. Fingers collide only with the object, the floor only with the object.
 * Sensor ``finger{j}_force`` (a touch sensor on a site around each tip) reads the normal force
   the finger exerts, ``sensordata[j]``.
 * The default contact softness ``solref = (0.002, 1.0)`` at a 1 ms timestep was chosen by
@@ -82,6 +93,7 @@ __all__ = [
 ]
 
 FINGER_MODES = ("mocap", "weld", "servo")
+WELD_TIP_MASS = 0.1  # kg: a welded tip's moving mass, which sets its connect's stiffness
 SERVO_STIFFNESS = 2.0e4
 """Position-servo stiffness of a ``"servo"`` finger per axis (N/m)."""
 SERVO_TIP_MASS = 0.05  # kg
@@ -257,7 +269,7 @@ def _add_finger(
     elif finger_mode == "weld":
         tip_parent = spec.worldbody.add_body(name=f"tip{j}", pos=[0, 0, 0.5], gravcomp=1.0)
         tip_parent.explicitinertial = True
-        tip_parent.mass = 0.01
+        tip_parent.mass = WELD_TIP_MASS
         tip_parent.inertia = [1e-6, 1e-6, 1e-6]
         tip_parent.add_joint(name=f"tip{j}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
         tip_parent.add_joint(name=f"tip{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])

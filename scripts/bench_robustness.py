@@ -85,6 +85,16 @@ def points(names: list[str]) -> list[dict]:
     return out
 
 
+def fingers_for(dr: dict | None, finger_mode: str) -> str:
+    """The finger model a point runs on: ``finger_mode``, except that a point with fingertip
+    friction runs on welded tips where mocap ones are asked for (MuJoCo gives mocap tips no
+    velocity, so their friction would brake the object against the world; the env refuses
+    the combination)."""
+    if finger_mode == "mocap" and (dr or {}).get("finger_friction", 0.0) > 0:
+        return "weld"
+    return finger_mode
+
+
 def direct_task(seed: int) -> dict:
     """Rotate-v0's arguments for a task given directly, as a user would: a random polygon
     (``random_convex_polygon`` of the seed), a random start and a rotation of 45 to 180 deg
@@ -201,15 +211,17 @@ def run(
     env_id: str = ENV_IDS[0],
 ) -> dict:
     """Every point's episodes on the engine ``args`` names (``_engines``)."""
-    configs = {"current": ({"finger_mode": finger_mode}, {})}
+    configs = {"current": ({}, {})}
     if baseline:
         configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
     seeds = list(range(seed, seed + episodes))
     tasks, keys = [], []
     for k, pt in enumerate(pts):
+        mode = pt["finger_mode"] = fingers_for(pt["dr"], finger_mode)
         for name, (env_kwargs, policy_kwargs) in configs.items():
+            env_kwargs = {**env_kwargs, "finger_mode": mode}
             for s in seeds:
-                label = f"{pt['name']}={pt['value']!r}/{name}/{finger_mode}/seed={s}"
+                label = f"{pt['name']}={pt['value']!r}/{name}/{mode}/seed={s}"
                 job = (s, pt["dr"], env_kwargs, policy_kwargs)
                 if env_id != ENV_IDS[0]:
                     label = f"{env_id}/{label}"
@@ -223,7 +235,7 @@ def run(
         results.setdefault(k, {}).setdefault(name, []).append(row)
     out = []
     for k, pt in enumerate(pts):
-        entry = {key: pt[key] for key in ("name", "value", "shown")}
+        entry = {key: pt[key] for key in ("name", "value", "shown", "finger_mode")}
         entry["domain_randomization"] = pt["dr"]
         for name, rows_k in results[k].items():
             entry[name] = summarise(rows_k)
@@ -257,7 +269,9 @@ def markdown(result: dict, argv: list[str] | None) -> str:
     lines += [
         f"{result['episodes']} {what} per point (seeds {result['seeds'][0]} "
         f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings, "
-        f"finger_mode `{result['finger_mode']}`. Max lag: the largest orientation error against "
+        f"finger_mode `{result['finger_mode']}` (fingers: the points with fingertip friction run "
+        "on welded tips, since MuJoCo gives mocap tips no velocity and their friction would "
+        "brake the object against the world). Max lag: the largest orientation error against "
         "the plan during an episode (median over the episodes). "
         "`baseline` is the earlier executor on the same seeds (see the script's docstring). "
         f"The realistic set is `{REALISTIC}`; the second adds 20 ms of latency and mu = 0.1 "
@@ -267,22 +281,25 @@ def markdown(result: dict, argv: list[str] | None) -> str:
         "`physics`, `timeout`) and where on the live plan (start, segment, hand-off, final "
         "hold). Re-plans: per episode, on average. Policy: the median cost of one call (us).",
         "",
-        "| perturbation | size | baseline success | success | dropped | failures | where | re-plans | policy (us) | median final error (deg) | median max lag (deg) | largest force / weight |",
-        "|---|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|",
+        "| perturbation | size | fingers | baseline success | success | dropped | failures | where | re-plans | policy (us) | median final error (deg) | median max lag (deg) | largest force / weight |",
+        "|---|---|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|",
     ]
     for p in result["points"]:
         cur = p["current"]
         base = p.get("baseline")
         b = f"{100 * base['success_rate']:.1f} %" if base else "-"
+        fingers = p.get("finger_mode", result["finger_mode"])
         if not cur["episodes"]:
-            lines.append(f"| {p['name']} | {p['shown']} | - | none of {cur['offered']} accepted |")
+            lines.append(
+                f"| {p['name']} | {p['shown']} | {fingers} | - | none of {cur['offered']} accepted |"
+            )
             continue
         if cur.get("offered", cur["episodes"]) != cur["episodes"]:
             p = dict(p, shown=f"{p['shown']} ({cur['episodes']} of {cur['offered']} accepted)")
         ends = ", ".join(f"{k} {v}" for k, v in cur.get("terminations", {}).items()) or "-"
         where = ", ".join(f"{k} {v}" for k, v in cur.get("failure_phases", {}).items() if v)
         lines.append(
-            f"| {p['name']} | {p['shown']} | {b} | **{100 * cur['success_rate']:.1f} %** | "
+            f"| {p['name']} | {p['shown']} | {fingers} | {b} | **{100 * cur['success_rate']:.1f} %** | "
             f"{100 * cur['drop_rate']:.1f} % | {ends} | {where or '-'} | "
             f"{cur.get('replans', 0.0):.2f} | {cur.get('policy_us', 0.0):.0f} | "
             f"{cur['median_final_error_deg']:.3f} | "

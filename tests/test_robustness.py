@@ -255,3 +255,74 @@ def test_focus_paths_keep_the_margin_of_their_ends():
             shape.exterior.distance(shapely.Point(*f)) for f in (seg.focus_start, seg.focus_end)
         ]
         assert margin >= min(ends) - 1e-9
+
+
+# -- fingertip friction -------------------------------------------------------------------------
+
+
+def test_fingertip_friction_on_mocap_tips_is_refused_with_the_reason():
+    # MuJoCo's contact solver gives mocap bodies no velocity: their friction would brake the
+    # object against the world, not against the moving tip.
+    with pytest.raises(ValueError, match=r"finger_friction = 0.2 needs tips with a velocity.*weld"):
+        gym.make("StableSupport/Rotate-v0", domain_randomization={"finger_friction": 0.2})
+    env = gym.make("StableSupport/Rotate-v0", domain_randomization={"finger_friction": 0.0})
+    assert env.unwrapped.config.finger_mode == "mocap"  # mu = 0 is the frictionless default
+
+
+def test_a_mocap_body_carries_nothing_on_friction_and_a_welded_one_does():
+    # The MuJoCo behaviour the refusal rests on, on a bare plate under a box (mu = 1).
+    import mujoco
+
+    def carried(welded: bool) -> float:
+        geom = '<geom type="box" size="0.5 0.5 0.05" mass="1" friction="1 0.005 0.0001"/>'
+        plate = (
+            f'<body name="target" mocap="true"/><body name="plate"><joint type="slide" '
+            f'axis="1 0 0"/><joint type="slide" axis="0 0 1"/>{geom}</body>'
+            if welded
+            else f'<body name="plate" mocap="true">{geom}</body>'
+        )
+        eq = '<equality><weld body1="plate" body2="target"/></equality>' if welded else ""
+        xml = (
+            f'<mujoco><worldbody>{plate}<body name="box" pos="0 0 0.1"><freejoint/>'
+            f'<geom type="box" size="0.05 0.05 0.05" mass="0.1"/></body></worldbody>{eq}</mujoco>'
+        )
+        m = mujoco.MjModel.from_xml_string(xml)
+        d = mujoco.MjData(m)
+        for k in range(500):  # 0.2 m/s for 0.5 s
+            d.mocap_pos[0, 0] = 0.2 * (k + 1) * m.opt.timestep
+            mujoco.mj_step(m, d)
+        return float(d.xpos[m.body("box").id][0])
+
+    assert abs(carried(False)) < 1e-3
+    assert carried(True) > 0.18
+
+
+def test_friction_makes_the_welded_tips_contacts_condim_3_with_their_mu():
+    import mujoco
+
+    env = gym.make(
+        "StableSupport/Rotate-v0", finger_mode="weld", domain_randomization={"finger_friction": 0.3}
+    )
+    obs, _ = env.reset(seed=0)
+    policy = ScriptedPlanPolicy(env)
+    u = env.unwrapped
+    tangential = 0.0
+    for _ in range(25):
+        obs, *_ = env.step(policy(obs))
+        for c in range(u.data.ncon):
+            con = u.data.contact[c]
+            if u.physics.object_geom in (con.geom1, con.geom2):
+                assert con.dim == 3 and con.friction[0] == pytest.approx(0.3)
+                force = np.zeros(6)
+                mujoco.mj_contactForce(u.model, u.data, c, force)
+                tangential = max(tangential, float(np.hypot(force[1], force[2])))
+    assert tangential > 0.0  # the tips drag on the body
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mu", [0.2, 1.0])
+def test_welded_tips_execute_the_fig12_task_on_friction(mu):
+    _, _, info = _episode(
+        finger_mode="weld", domain_randomization={"finger_friction": mu}, seed=0
+    )
+    assert info["is_success"] and abs(info["angle_error"]) < DEG
