@@ -322,7 +322,5 @@ def test_friction_makes_the_welded_tips_contacts_condim_3_with_their_mu():
 @pytest.mark.slow
 @pytest.mark.parametrize("mu", [0.2, 1.0])
 def test_welded_tips_execute_the_fig12_task_on_friction(mu):
-    _, _, info = _episode(
-        finger_mode="weld", domain_randomization={"finger_friction": mu}, seed=0
-    )
+    _, _, info = _episode(finger_mode="weld", domain_randomization={"finger_friction": mu}, seed=0)
     assert info["is_success"] and abs(info["angle_error"]) < DEG
