@@ -13,8 +13,10 @@ Bad arguments exit with code 2 and a message that names the argument.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -30,6 +32,7 @@ from stable_support.planner import (
     unsupportable_orientations,
 )
 from stable_support.planner.checks import check_output_file
+from stable_support.planner.output import atomic_output
 from stable_support.planner.plan import STRATEGIES
 from stable_support.planner.regions import BELOW
 
@@ -42,6 +45,13 @@ DEFAULT_TIP_MM = 3.0  # every command, as the env's finger_radius (0: the paper'
 MIN_FINGER_RADIUS_MM = 0.1  # below this (but above 0) a radius is surely metres given as mm
 FIGURE_PREFIX = "stable_support_"  # demo and figures name their files alike
 SIGPIPE_EXIT = 141  # 128 + SIGPIPE: what a shell reports for a Unix tool whose reader left
+INTERRUPT_EXIT = 130  # 128 + SIGINT
+TERM_EXIT = 143  # 128 + SIGTERM
+MAX_HELD_DEG = 720.0  # the model's held orientation: two turns either way
+REPLACES = (
+    " (existing files are replaced once the new ones are complete; an interrupted or "
+    "failed run leaves them as they were)"
+)
 
 
 def _polygon_arg(text: str) -> ConvexPolygon:
@@ -139,7 +149,8 @@ def _cmd_regions(args: argparse.Namespace) -> int:
         from stable_support.app.figures import plot_regions, pyplot
 
         fig = plot_regions(args.polygon, args.finger_radius / 1000.0, args.include_boundaries)
-        fig.savefig(args.out, dpi=110)
+        with atomic_output(args.out) as tmp:
+            fig.savefig(tmp, dpi=110)
         pyplot().close(fig)
         print(f"wrote {args.out}")
     return 0
@@ -304,7 +315,9 @@ def build_parser() -> argparse.ArgumentParser:
     _polygon_args(demo, DEFAULT_TIP_MM)
     _task_args(demo)
     _render_args(demo)
-    demo.add_argument("--out", default=".", help="output directory")
+    demo.add_argument(
+        "--out", default=".", help="output directory; its video and figures are replaced" + REPLACES
+    )
     demo.set_defaults(func=_cmd_demo)
 
     plan = sub.add_parser("plan", help="plan a rotation and print it", **formatter)
@@ -319,7 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
         **formatter,
     )
     _polygon_args(regions, DEFAULT_TIP_MM)
-    regions.add_argument("--out", help="also write the regions figure (.png, .pdf, .svg, .jpg)")
+    regions.add_argument(
+        "--out", help="also write the regions figure (.png, .pdf, .svg, .jpg)" + REPLACES
+    )
     regions.set_defaults(func=_cmd_regions)
 
     figures = sub.add_parser(
@@ -329,7 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _polygon_args(figures, DEFAULT_TIP_MM)
     _task_args(figures)
-    figures.add_argument("--out", default=".", help="output directory")
+    figures.add_argument(
+        "--out", default=".", help="output directory; its figures are replaced" + REPLACES
+    )
     figures.set_defaults(func=_cmd_figures)
 
     video = sub.add_parser(
@@ -338,14 +355,16 @@ def build_parser() -> argparse.ArgumentParser:
     _polygon_args(video, DEFAULT_TIP_MM)
     _task_args(video)
     _render_args(video)
-    video.add_argument("--out", default="stable_support.mp4", help="output .mp4 or .gif")
+    video.add_argument("--out", default="stable_support.mp4", help="output .mp4 or .gif" + REPLACES)
     video.set_defaults(func=_cmd_video)
 
     export = sub.add_parser(
         "export-xml", help="write the generated MuJoCo model (MJCF) to a file", **formatter
     )
     _polygon_args(export, DEFAULT_TIP_MM, boundaries=False)
-    export.add_argument("--out", default="stable_support_model.xml", help="output .xml path")
+    export.add_argument(
+        "--out", default="stable_support_model.xml", help="output .xml path" + REPLACES
+    )
     export.add_argument("--n-fingers", type=int, default=4, help="number of fingers, 2 to 8")
     export.add_argument(
         "--start",
@@ -376,6 +395,10 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
         v = getattr(args, name, None)
         if v is not None and not math.isfinite(v):
             sub.error(f"argument --{name}: must be a finite number of degrees, got {v}")
+    if args.command == "export-xml" and abs(args.start) > MAX_HELD_DEG:
+        sub.error(
+            f"argument --start: must be in [-{MAX_HELD_DEG:g}, {MAX_HELD_DEG:g}] deg, got {args.start:g}"
+        )
     if getattr(args, "goal", None) is not None:
         turns = abs(args.goal - args.start) / 360.0
         if not (math.isfinite(args.max_turns) and 0 < args.max_turns <= 100):
@@ -403,7 +426,16 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
 
 def _check_out_dir(sub: argparse.ArgumentParser, out: Path) -> None:
     """An output directory: created if missing, but not an existing file."""
-    if out.exists() and not out.is_dir():
+    try:
+        check_output_file("argument --out", out / "x")  # the names' lengths, the parent
+    except ValueError as exc:
+        if "does not exist" not in str(exc) and "not writable" not in str(exc):
+            sub.error(str(exc))
+    try:
+        is_file = out.exists() and not out.is_dir()
+    except OSError as exc:
+        sub.error(f"argument --out: cannot use {str(out)[:80]!r}: {exc.strerror}")
+    if is_file:
         sub.error(f"argument --out: {str(out)!r} is a file, not a directory")
 
 
@@ -434,7 +466,8 @@ def main(argv: list[str] | None = None) -> int:
     _validate(parser, args)
     sub = parser.subcommands[args.command]  # type: ignore[attr-defined]
     try:
-        code = args.func(args)
+        with _terminate_as_exit():
+            code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
         return code
     except BrokenPipeError:
@@ -445,8 +478,33 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:  # an argument the checks of the library refused
         sub.error(str(exc))
     except OSError as exc:
-        sub.error(f"cannot write the output: {exc}")
+        print(f"stable-support {args.command}: cannot write the output: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"stable-support {args.command}: interrupted; nothing written", file=sys.stderr)
+        return INTERRUPT_EXIT
     return 2  # pragma: no cover - sub.error exits
+
+
+@contextlib.contextmanager
+def _terminate_as_exit():
+    """SIGTERM (a job scheduler's stop, ``kill``) raises ``SystemExit(143)`` while the command
+    runs, as Ctrl-C raises ``KeyboardInterrupt``, so that the writers' clean-up runs: no
+    partial file is left under the asked name (``stable_support.planner.output``). Outside the
+    main thread, or where the signal cannot be set, the default stays."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _exit_on_term)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _exit_on_term(signum, frame):
+    raise SystemExit(TERM_EXIT)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from stable_support.planner import (
     supportable_orientations,
     unsupportable_orientations,
 )
+from stable_support.planner.output import atomic_output
 
 __all__ = ["pyplot", "plot_graph", "plot_orientations", "plot_plan", "plot_regions", "save_figures"]
 
@@ -396,7 +397,8 @@ def save_figures(plan: Plan, out_dir: str | Path, prefix: str = "") -> list[Path
     paths = []
     for name, fig in figs.items():
         path = out / f"{prefix}{name}.png"
-        fig.savefig(path, dpi=110)
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, dpi=110)
         plt.close(fig)
         paths.append(path)
     return paths

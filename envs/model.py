@@ -80,6 +80,7 @@ from stable_support.planner.checks import (
     check_output_file,
 )
 from stable_support.planner.geometry import next_rows
+from stable_support.planner.output import write_text_atomic
 
 __all__ = [
     "FINGER_MODES",
@@ -447,8 +448,7 @@ def write_model_xml(
     """Write the generated MJCF to ``path`` so it can be opened in MuJoCo's viewer. By default
     the model starts held at -45 deg (Rotate-v0's start; ``held=None``: unsupported at 0)."""
     path = check_output_file("path", path)
-    path.write_text(model_xml(poly, held=held, **kwargs))
-    return path
+    return write_text_atomic(path, model_xml(poly, held=held, **kwargs))
 
 
 def hold_at(

@@ -59,7 +59,7 @@ class Physics:
             polygon, n_fingers=n_fingers, finger_radius=finger_radius, finger_mode=finger_mode
         )
         self.data = d = mujoco.MjData(m)
-        self.randomizer = ModelRandomizer(m, finger_radius, n_fingers)
+        self.randomizer = ModelRandomizer(m, finger_radius, n_fingers, polygon)
         names = ("object_x", "object_z", "object_theta")
         qadr = [m.joint(n).qposadr[0] for n in names]
         vadr = [m.joint(n).dofadr[0] for n in names]
@@ -105,7 +105,7 @@ class Physics:
         ):
             return False
         self.polygon = polygon
-        self.randomizer = ModelRandomizer(self.model, self.finger_radius, self.n_fingers)
+        self.randomizer = ModelRandomizer(self.model, self.finger_radius, self.n_fingers, polygon)
         mujoco.mj_resetData(self.model, self.data)
         return True
 

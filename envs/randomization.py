@@ -41,11 +41,14 @@ class DomainRandomization:
 
     * ``mass_scale``: mass and inertia of the object scaled by ``U(1 - x, 1 + x)`` (x < 0.9).
     * ``com_offset`` (m): the centre of mass shifted from the centroid the planner assumes by
-      ``U(-x, x)`` along the body's x and y (world x and z at theta = 0).
+      ``U(-x, x)`` along the body's x and y (world x and z at theta = 0), shortened where it
+      would reach past 80 % of the distance to the nearest edge line (a COM stays inside its
+      body; ``env.unwrapped.randomization`` reports the offset applied).
     * ``tip_radius_mismatch`` (m): the model's tip radius becomes ``finger_radius + U(-x, x)``
       (at least 0.5 mm) while the planner keeps its own.
     * ``contact_timeconst`` (s): the contacts' ``solref`` time constant drawn from
-      ``U(lo, hi)`` (a pair), the softness of skin and object.
+      ``U(lo, hi)`` (a pair), the softness of skin and object; ``lo`` at least twice the
+      timestep (MuJoCo clamps shorter ones there, 2 ms at the default 1 ms step).
 
     Execution, as a real hand has it:
 
@@ -120,7 +123,8 @@ class DomainRandomization:
             unknown = set(value) - names
             if unknown:
                 raise ValueError(
-                    f"domain_randomization has unknown key(s) {sorted(unknown)}; accepted: {', '.join(sorted(names))}"
+                    f"domain_randomization has unknown key(s) {', '.join(sorted(map(repr, unknown)))}; "
+                    f"accepted: {', '.join(sorted(names))}"
                 )
             return cls(**value)
         raise ValueError(
@@ -176,9 +180,11 @@ class ModelRandomizer:
         "geom_priority",
     )
 
-    def __init__(self, model: mujoco.MjModel, finger_radius: float, n_fingers: int):
+    def __init__(self, model: mujoco.MjModel, finger_radius: float, n_fingers: int, polygon=None):
         self.model = model
         self.finger_radius = finger_radius
+        # The largest COM offset (m): 80 % of the way to the nearest edge line.
+        self.com_limit = math.inf if polygon is None else 0.8 * float(polygon.distances.min())
         self.body = model.body("object").id
         self.object_geom = model.geom("object_geom").id
         self.tips = np.array([model.geom(f"finger{j}_tip").id for j in range(n_fingers)])
@@ -203,6 +209,9 @@ class ModelRandomizer:
             drawn["mass_scale"] = s
         if dr.com_offset > 0:
             dx, dz = rng.uniform(-dr.com_offset, dr.com_offset, 2)
+            reach = math.hypot(dx, dz)
+            if reach > self.com_limit:  # a COM stays inside its body
+                dx, dz = dx * self.com_limit / reach, dz * self.com_limit / reach
             m.body_ipos[b] = [dx, 0.0, dz]
             drawn["com_offset"] = (float(dx), float(dz))
         if dr.tip_radius_mismatch > 0:
@@ -216,6 +225,13 @@ class ModelRandomizer:
             drawn["tip_radius"] = r
         if dr.contact_timeconst is not None:
             tc = float(rng.uniform(*dr.contact_timeconst))
+            clamp = 2.0 * float(m.opt.timestep)
+            if tc < clamp:
+                raise ValueError(
+                    f"domain_randomization.contact_timeconst drew {tc:.4g} s, below MuJoCo's "
+                    f"clamp at twice the timestep ({clamp:g} s), where it would run as {clamp:g} "
+                    f"s; give a range from {clamp:g} s up"
+                )
             m.geom_solref[self.tips, 0] = tc
             m.geom_solref[self.object_geom, 0] = tc
             drawn["contact_timeconst"] = tc

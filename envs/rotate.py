@@ -14,9 +14,19 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from stable_support.planner import ConvexPolygon
+from stable_support.planner.checks import check_number
+from stable_support.planner.planning import MAX_ANGLE
 
 from .actuation import Actuation
-from .config import MAX_EPISODE_STEPS, RENDER_MODES, RotateConfig, signature_of, split_kwargs
+from .config import (
+    MAX_EPISODE_STEPS,
+    RENDER_MODES,
+    RotateConfig,
+    check_fits,
+    signature_of,
+    split_kwargs,
+)
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
@@ -62,7 +72,7 @@ class StableSupportRotateEnv(gym.Env):
 
     ## Observation space
 
-    ``Box(float64)`` of size ``12 + 3 n_fingers`` (22 for four fingers). The hold point is the
+    ``Box(float64)`` of size ``12 + 3 n_fingers`` (24 for four fingers). The hold point is the
     world origin, where the centre of mass starts. ``env.unwrapped.layout`` (an
     ``ObservationLayout``) names each part as a slice: ``obs[layout.fingers]``.
 
@@ -173,10 +183,11 @@ class StableSupportRotateEnv(gym.Env):
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()
-        self._dt = self.physics.timestep * config.frame_skip
+        self._frame_skip = config.frame_skip
         limit = config.time_limit
         self.task.time_limit = limit if limit is not None else MAX_EPISODE_STEPS * self.dt
         _check_camera(config, self.physics.model)
+        _check_softness(config, self.physics.timestep)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
         n = config.n_fingers
         self.action_space = spaces.Box(-1.0, 1.0, (2 * n,), dtype=np.float32)
@@ -230,8 +241,9 @@ class StableSupportRotateEnv(gym.Env):
 
     @property
     def dt(self) -> float:
-        """Control period (s): frame_skip MuJoCo steps."""
-        return self._dt
+        """Control period (s): frame_skip MuJoCo steps of the live model's timestep (a
+        changed ``model.opt.timestep`` changes it, and ``info["time"]`` follows MuJoCo's)."""
+        return self.physics.model.opt.timestep * self._frame_skip
 
     def object_pose(self) -> np.ndarray:
         """(x, z, theta): the object's COM in the world (m) and orientation (rad, unwrapped)."""
@@ -262,9 +274,19 @@ class StableSupportRotateEnv(gym.Env):
     # -- gymnasium API -------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``options`` (all optional) set this episode's task instead of the
+        env's own: ``"start"`` and ``"goal"`` (rad, unwrapped) and ``"polygon"`` (a
+        ``ConvexPolygon``, library name or (n, 2) vertices in metres, fitting the fingers as
+        at ``make``); what is not given is the env's (a random env draws it as usual). A task
+        without a plan raises ``NoPlanError`` and the env stays ready for another reset;
+        unknown options raise ``ValueError`` listing the accepted ones."""
+        chosen = _reset_options(options)
         super().reset(seed=seed)
         task = self.task
-        if task.sample(self.np_random):
+        changed = task.sample(self.np_random)
+        if chosen:
+            changed = task.choose(**chosen) or changed
+        if changed:
             self._build_physics()
         task.make_plan()
         self._set_episode_constants()
@@ -282,7 +304,8 @@ class StableSupportRotateEnv(gym.Env):
         if self._needs_reset:
             raise gym.error.ResetNeeded(self._needs_reset)
         a = _checked_action(action, self._action_shape)
-        physics, dt = self.physics, self._dt
+        physics = self.physics
+        dt = physics.model.opt.timestep * self._frame_skip
         self.actuation.apply(physics, a, self.np_random)
         self.elapsed += dt
         obs = self._observe()
@@ -324,7 +347,9 @@ class StableSupportRotateEnv(gym.Env):
         physics = state.pop("physics")
         state.pop("_physics_by_vertices", None)
         state.pop("_writer")
-        state["_physics_state"] = physics.get_state()
+        # The sensors as the last step left them: MuJoCo computes them at the start of a step,
+        # so a forward pass from the restored state would read other touch forces.
+        state["_physics_state"] = (physics.get_state(), physics.data.sensordata.copy())
         return state
 
     def __setstate__(self, state):
@@ -334,7 +359,17 @@ class StableSupportRotateEnv(gym.Env):
         self._build_physics()
         self._writer = ObservationWriter(self.layout)
         self._set_episode_constants()
-        self.physics.set_state(physics_state)
+        full, sensors = physics_state
+        self.physics.set_state(full)
+        self.physics.data.sensordata[:] = sensors
+
+    def __copy__(self):
+        """A copy shares nothing with this env (its physics, task, command buffers, random
+        generator): ``copy.copy`` is ``copy.deepcopy`` here, since stepping a copy that shared
+        them would move this env's fingers."""
+        import copy
+
+        return copy.deepcopy(self)
 
 
 def _physics_for(cache: dict, poly, cfg: RotateConfig) -> Physics:
@@ -383,8 +418,30 @@ def _check_camera(cfg: RotateConfig, m) -> None:
                 f"camera_name {cfg.camera_name!r} is not a camera of the model; available: 'front'"
             )
     cam = cfg.camera_id
-    if cam is not None and not (isinstance(cam, (int, np.integer)) and -1 <= cam < m.ncam):
+    if cam is not None and (
+        isinstance(cam, (bool, np.bool_))
+        or not (isinstance(cam, (int, np.integer)) and -1 <= cam < m.ncam)
+    ):
         raise ValueError(f"camera_id must be an integer in [-1, {m.ncam}), got {cam!r}")
+    if cam is not None and cfg.camera_name is not None:
+        raise ValueError(
+            f"give camera_name ({cfg.camera_name!r}) or camera_id ({cam!r}), not both, as "
+            "Gymnasium's MuJoCo envs require"
+        )
+
+
+def _check_softness(cfg: RotateConfig, timestep: float) -> None:
+    """Refuse a contact softness MuJoCo cannot simulate at this timestep: it clamps solref's
+    time constant to twice the timestep, so a softer draw would run as the clamp."""
+    dr = cfg.domain_randomization
+    if dr is not None and dr.contact_timeconst is not None:
+        lo = dr.contact_timeconst[0]
+        if lo < 2.0 * timestep:
+            raise ValueError(
+                f"domain_randomization.contact_timeconst = {dr.contact_timeconst} s reaches below "
+                f"MuJoCo's clamp at twice the timestep ({2.0 * timestep:g} s), where every draw "
+                f"would run as {2.0 * timestep:g} s; start the range at {2.0 * timestep:g} s or more"
+            )
 
 
 def _scene_renderer(cfg: RotateConfig, model):
@@ -402,12 +459,44 @@ def _flat_workspace(n_fingers: int) -> tuple[np.ndarray, np.ndarray]:
     return np.tile(WORKSPACE[0], n_fingers), np.tile(WORKSPACE[1], n_fingers)
 
 
+RESET_OPTIONS = ("start", "goal", "polygon")
+
+
+def _reset_options(options) -> dict:
+    """The checked ``reset(options=...)``: start and goal as floats (rad), the polygon as a
+    ``ConvexPolygon`` that fits the fingers."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options must be a dict or None, got {options!r}")
+    unknown = sorted(str(k) for k in options if k not in RESET_OPTIONS)
+    if unknown:
+        raise ValueError(
+            f"reset options: unknown key(s) {', '.join(map(repr, unknown))}; accepted: "
+            f"{', '.join(RESET_OPTIONS)}"
+        )
+    out: dict = {}
+    for name in ("start", "goal"):
+        if options.get(name) is not None:
+            out[name] = check_number(name, options[name], -MAX_ANGLE, MAX_ANGLE, unit="rad")
+    if options.get("polygon") is not None:
+        out["polygon"] = check_fits(ConvexPolygon.coerce(options["polygon"]))
+    return out
+
+
 def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
     """The action as float64, clipped to [-1, 1]; a wrong shape or a non-finite entry is
     refused with a message naming what was expected."""
     a = action if type(action) is np.ndarray and action.dtype == np.float64 else None
     if a is None:
-        a = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "iuf":
+            what = {"U": "text", "S": "bytes", "c": "complex", "b": "boolean", "O": "object"}
+            raise ValueError(
+                f"action must hold real numbers (a float array of shape {shape}), got "
+                f"{what.get(raw.dtype.kind, str(raw.dtype))} values: {_short(action)}"
+            )
+        a = raw.astype(np.float64)
     if a.shape != shape:
         raise ValueError(f"Action dimension mismatch. Expected shape {shape}, found {a.shape}")
     v = a.tolist()  # read as Python floats: cheaper than numpy reductions on 2n entries
@@ -419,6 +508,11 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
             )
         a = np.clip(a, -1.0, 1.0)
     return a
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _finite(obs):

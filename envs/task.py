@@ -161,8 +161,15 @@ class RotationTask:
 
     def sample(self, rng: np.random.Generator) -> bool:
         """Choose this episode's polygon, start and goal; True when the polygon changed (the
-        physics must then be rebuilt). Fixed here; the variants draw them."""
-        return False
+        physics must then be rebuilt). Fixed here (the env's own, whatever an earlier reset's
+        options chose); the variants draw them."""
+        changed = self.polygon is not self.config.polygon
+        self.polygon, self.start, self.goal = (
+            self.config.polygon,
+            self.config.start,
+            self.config.goal,
+        )
+        return changed
 
     def try_task(self, polygon: ConvexPolygon, start: float, goal: float) -> bool:
         """Adopt a task if the planner finds a plan for it (the plan is kept for the reset)."""
@@ -173,7 +180,34 @@ class RotationTask:
         except NoPlanError:
             self.polygon, self.start, self.goal = previous
             return False
+        except BaseException:  # a refused task (too long, ...): keep the one there was
+            self.polygon, self.start, self.goal = previous
+            raise
         return True
+
+    def choose(
+        self,
+        start: float | None = None,
+        goal: float | None = None,
+        polygon: ConvexPolygon | None = None,
+    ) -> bool:
+        """Set this episode's task from ``reset``'s options (checked there), keeping what is
+        not given; True when the polygon changed. Raises NoPlanError, with the task left as
+        it was, where the planner finds no plan for it."""
+        previous = (self.polygon, self.start, self.goal)
+        if polygon is not None:
+            self.polygon = polygon
+        self.start = self.start if start is None else start
+        self.goal = self.goal if goal is None else goal
+        try:
+            self.make_plan(strict=True)
+        except NoPlanError as exc:
+            self.polygon, self.start, self.goal = previous
+            raise NoPlanError(f"reset options: {exc}") from None
+        except BaseException:
+            self.polygon, self.start, self.goal = previous
+            raise
+        return polygon is not None
 
     # -- planning --------------------------------------------------------------------------------
 
@@ -474,11 +508,13 @@ class GoalTask(RotationTask):
 
     def sample(self, rng: np.random.Generator) -> bool:
         tc = self.task_config
+        changed = self.polygon is not self.config.polygon
+        self.polygon = self.config.polygon  # not an earlier reset's option
         for _ in range(200):
             start = float(rng.uniform(-math.pi, math.pi)) if tc.random_start else self.config.start
             turn = float(rng.uniform(*tc.rotation)) * _random_sign(rng)
             if self.try_task(self.polygon, start, start + turn):
-                return False
+                return changed
         cfg = self.config
         gaps = unsupportable_orientations(
             self.polygon,
@@ -511,6 +547,13 @@ class GoalTask(RotationTask):
         reached)."""
         a = _goal_array("achieved_goal", achieved_goal)
         b = _goal_array("desired_goal", desired_goal)
+        try:
+            np.broadcast_shapes(a.shape, b.shape)
+        except ValueError:
+            raise ValueError(
+                f"achieved_goal of shape {a.shape} and desired_goal of shape {b.shape} do not "
+                "broadcast: give them the same leading axes (a batch of goals, or one goal)"
+            ) from None
         cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
         dot = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
         return np.abs(np.arctan2(cross, dot))
@@ -552,7 +595,31 @@ def _random_sign(rng: np.random.Generator) -> float:
 
 
 def _goal_array(name: str, value: object) -> np.ndarray:
-    return check_points(name, value, "an array of shape (..., 2) (cos, sin)", "(..., 2) (cos, sin)")
+    """A goal array (..., 2) of unit (cos, sin) vectors: a zero or far-off-unit vector is not
+    an orientation (its angle to every goal would read as 0 or anything)."""
+    a = check_points(name, value, "an array of shape (..., 2) (cos, sin)", "(..., 2) (cos, sin)")
+    norm = np.hypot(a[..., 0], a[..., 1])
+    off = np.abs(norm - 1.0) > GOAL_NORM_TOLERANCE
+    if off.any():
+        bad = tuple(np.argwhere(np.atleast_1d(off))[0].tolist())
+        raise ValueError(
+            f"{name} must hold unit (cos, sin) vectors (norm 1 within {GOAL_NORM_TOLERANCE}); "
+            f"entry {bad} has norm {float(np.atleast_1d(norm)[bad]):.3g}"
+        )
+    return a
+
+
+GOAL_NORM_TOLERANCE = 0.01
+"""How far a goal's (cos, sin) may be from unit length (float32 buffers, light noise)."""
+
+
+def _drop_flag(value) -> float:
+    """``info["dropped"]`` as 0.0 or 1.0: a bool (numpy's too) or 0 / 1, nothing else."""
+    if isinstance(value, (bool, np.bool_)) or (
+        isinstance(value, (int, np.integer)) and value in (0, 1)
+    ):
+        return float(bool(value))
+    raise ValueError(f"info['dropped'] must be a bool, got {value!r}")
 
 
 def _dropped(info, shape: tuple) -> np.ndarray:
@@ -561,8 +628,14 @@ def _dropped(info, shape: tuple) -> np.ndarray:
     if info is None:
         return np.zeros(shape)
     if isinstance(info, dict):
-        return np.full(shape, float(bool(info.get("dropped", False))))
-    flags = [
-        float(bool(i.get("dropped", False))) if isinstance(i, dict) else 0.0 for i in np.ravel(info)
-    ]
+        return np.full(shape, _drop_flag(info.get("dropped", False)))
+    items = np.ravel(np.asarray(info, dtype=object))
+    if any(not isinstance(i, dict) for i in items):
+        kinds = sorted({type(i).__name__ for i in items if not isinstance(i, dict)})
+        raise ValueError(f"info must be a dict or a sequence of dicts, got {', '.join(kinds)}")
+    if items.size != math.prod(shape):
+        raise ValueError(
+            f"info holds {items.size} dicts for {math.prod(shape)} rewards (shape {shape})"
+        )
+    flags = [_drop_flag(i.get("dropped", False)) for i in items]
     return np.asarray(flags, dtype=float).reshape(shape)

@@ -20,6 +20,7 @@ H.264 MP4 or GIF output through imageio, a frame rate from the env's ``dt`` and 
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 from stable_support.planner import cross2, rotation_matrix
-from stable_support.planner.checks import check_number, check_output_file
+from stable_support.planner.checks import check_bool, check_integer, check_number, check_output_file
+from stable_support.planner.output import atomic_output
 from stable_support.planner.state import nearest_edge
 
 __all__ = [
@@ -276,7 +278,8 @@ def make_room(scene, width: int, height: int, top: int, left: int) -> None:
     overlay stays where it is in the world), widened only where the rest cannot hold the
     circle. MuJoCo sets the frustum's left and right from its centre and the frame's aspect."""
     aspect = width / height
-    free_y, free_x = 1.0 - top / height, 1.0 - left / width
+    # A caption as large as a small frame leaves it a quarter at least (the text is cut).
+    free_y, free_x = max(1.0 - top / height, 0.25), max(1.0 - left / width, 0.25)
     zoom = max(1.0, WORKING_CIRCLE / free_y, WORKING_CIRCLE / (aspect * free_x))
     for cam in scene.camera:
         half = 0.5 * (cam.frustum_top - cam.frustum_bottom) * zoom
@@ -415,6 +418,10 @@ def render_frame(
     return frame
 
 
+MAX_HOLD = 60.0  # s: the longest still ending a video takes
+MAX_VIDEO_STEPS = 1_000_000  # env steps: 5.5 simulated hours at the default 20 ms
+
+
 @dataclass(frozen=True)
 class VideoResult:
     """What ``record_video`` wrote and how the episode ended."""
@@ -447,16 +454,46 @@ def video_writer(path: str | Path, fps: float):
 
 
 def write_video(frames, path: str | Path, fps: float) -> Path:
-    """Write RGB frames (an iterable of HxWx3 uint8 arrays) to MP4 (H.264) or GIF."""
-    path = Path(path)
-    fps = check_number("fps", fps, lo=0.0, lo_open=True, unit="frames/s")
-    writer = video_writer(path, fps)
-    try:
+    """Write RGB frames (an iterable of HxWx3 uint8 arrays) to MP4 (H.264) or GIF, whole or
+    not at all (an existing file is replaced only once the new one is complete)."""
+    path = check_output_file("video path", path, (".mp4", ".gif"))
+    fps = check_number("fps", fps, lo=0.0, hi=1000.0, lo_open=True, unit="frames/s")
+    with video_file(path, fps) as writer:
         for f in frames:
             writer.append_data(np.asarray(f))
-    finally:
-        writer.close()
     return path
+
+
+@contextlib.contextmanager
+def video_file(path: Path, fps: float):
+    """A ``video_writer`` on a temporary beside ``path``, renamed over it when the block ends
+    normally and removed when it raises (``atomic_output``): an interrupted or failed
+    recording leaves no partial file under the asked name, and an older file there stays.
+    A writer that fails (ffmpeg stopped: a full disk, a file system that takes no such file)
+    raises an ``OSError`` that names the file."""
+    with atomic_output(path) as tmp:
+        writer = video_writer(tmp, fps)
+        try:
+            yield writer
+        except OSError as exc:
+            with contextlib.suppress(Exception):
+                writer.close()
+            raise OSError(f"writing the video {str(path)!r} failed: {_reason(exc)}") from None
+        except BaseException:
+            with contextlib.suppress(Exception):
+                writer.close()
+            raise
+        try:
+            writer.close()
+        except (OSError, RuntimeError) as exc:
+            raise OSError(f"writing the video {str(path)!r} failed: {_reason(exc)}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """What went wrong, without the encoder's command line."""
+    if isinstance(exc, BrokenPipeError) or "Broken pipe" in str(exc):
+        return "the encoder stopped taking frames (is the disk full?)"
+    return getattr(exc, "strerror", None) or str(exc).splitlines()[0][:200]
 
 
 def record_video(
@@ -476,8 +513,11 @@ def record_video(
 
     Frames are taken every ``round(1 / (fps * dt))`` env steps, so the video plays in real time
     at ``1 / (k dt)`` frames per second (the returned ``fps``). The episode runs until it
-    terminates, is truncated, or ``max_steps``; ``hold`` seconds of the final state are
-    appended. A tqdm progress bar shows the simulated time.
+    terminates, is truncated, or ``max_steps`` (1 to ``MAX_VIDEO_STEPS``); ``hold`` seconds
+    (0 to ``MAX_HOLD``) of the final state are appended. A tqdm progress bar shows the
+    simulated time. The file is written whole or not at all: an existing one is replaced only
+    once the new video is complete, and a policy or writer that fails (or Ctrl-C) leaves no
+    file behind (``video_file``).
     """
     from tqdm import tqdm
 
@@ -488,6 +528,11 @@ def record_video(
             f"record_video needs an env made with render_mode='rgb_array', got {u.render_mode!r}"
         )
     fps = check_number("fps", fps, lo=0.0, hi=1000.0, lo_open=True, unit="frames/s")
+    hold = check_number("hold", hold, lo=0.0, hi=MAX_HOLD, unit="s")
+    if max_steps is not None:
+        max_steps = check_integer("max_steps", max_steps, lo=1, hi=MAX_VIDEO_STEPS)
+    progress = check_bool("progress", progress)
+    caption = check_bool("caption", caption)
     every = max(1, round(1.0 / (fps * u.dt)))
     real_fps = 1.0 / (every * u.dt)
     obs, info = env.reset(seed=seed)
@@ -497,9 +542,8 @@ def record_video(
     total = (
         max_steps if max_steps is not None else (int(expected / u.dt) + 100 if expected else None)
     )
-    writer = video_writer(path, real_fps)
     frames = 0
-    try:
+    with video_file(path, real_fps) as writer:
         writer.append_data(render_frame(env, overlays, caption))
         frames += 1
         steps = 0
@@ -527,7 +571,5 @@ def record_video(
         for _ in range(int(round(hold * real_fps))):
             writer.append_data(last)
             frames += 1
-    finally:
-        writer.close()
     size = (u.width, u.height)
     return VideoResult(path=path, frames=frames, fps=real_fps, size=size, info=dict(info))

@@ -12,6 +12,7 @@ ValueError: finger_radius must be a finite number in [0.0, inf] (m), got -1
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable
 
 import numpy as np
@@ -131,9 +132,15 @@ def check_pair(
     return a, b
 
 
+MAX_FINGER_RADIUS = 0.05  # m: the largest tip radius (a 10 cm ball)
+_NAME_MAX = 255  # bytes in one file name (Linux, macOS, Windows)
+
+
 def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = None):
     """A file path to write: of one of ``suffixes`` (case-insensitive) where given, not an
-    existing directory, in a directory that exists. Returns it as a ``pathlib.Path``."""
+    existing directory, in a writable directory that exists, every name in it short enough
+    for the file system. Returns it as a ``pathlib.Path``. (The file is written whole or not
+    at all: ``stable_support.planner.output.atomic_output``.)"""
     from pathlib import Path
 
     try:
@@ -144,10 +151,21 @@ def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = 
         suffixes = tuple(suffixes)
         if p.suffix.lower() not in suffixes:
             raise ValueError(f"{name}: the file must end in {', '.join(suffixes)}, got {str(p)!r}")
-    if p.is_dir():
-        raise ValueError(f"{name}: {str(p)!r} is a directory; give a file name")
-    if not p.parent.is_dir():
-        raise ValueError(f"{name}: the directory {str(p.parent)!r} does not exist")
+    too_long = [part for part in p.parts if len(os.fsencode(part)) > _NAME_MAX]
+    if too_long:
+        raise ValueError(
+            f"{name}: the name {too_long[0][:40]!r}... is {len(os.fsencode(too_long[0]))} bytes "
+            f"long; file names take at most {_NAME_MAX}"
+        )
+    try:
+        if p.is_dir():
+            raise ValueError(f"{name}: {str(p)!r} is a directory; give a file name")
+        if not p.parent.is_dir():
+            raise ValueError(f"{name}: the directory {str(p.parent)!r} does not exist")
+    except OSError as exc:  # a path the system refuses to look at (too long in all, ...)
+        raise ValueError(f"{name}: cannot use {str(p)[:80]!r}: {exc.strerror}") from None
+    if not os.access(p.parent, os.W_OK):
+        raise ValueError(f"{name}: the directory {str(p.parent)!r} is not writable")
     return p
 
 

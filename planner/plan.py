@@ -178,6 +178,7 @@ class Segment:
 
     @classmethod
     def from_dict(cls, d: dict) -> Segment:
+        _only_keys(d, "segment", _SEGMENT_KEYS, _SEGMENT_KEYS - {"kept_edge"})
         kept = d.get("kept_edge")
         return cls(
             edges=_field(d, "edges", int, 2),
@@ -242,6 +243,47 @@ def _field(d: dict, name: str, kind: type, length: int | None = None):
         return tuple(one(v) for v in value)
     except (TypeError, ValueError, OverflowError):
         raise ValueError(f"not a plan: field {name!r} must be {what}, got {value!r}") from None
+
+
+MAX_SEGMENTS = 10_000  # a plan of more would take hours to execute
+MAX_PLAN_TEXT = 10_000_000  # characters of plan JSON
+_SEGMENT_KEYS = frozenset(
+    ("edges", "side", "focus_start", "focus_end", "psi_start", "psi_end", "hand_off", "kept_edge")
+)
+_POLYGON_KEYS = frozenset(("vertices", "density", "name"))
+_PLAN_KEYS = frozenset(
+    (
+        "polygon",
+        "start",
+        "goal",
+        "strategy",
+        "finger_radius",
+        "include_boundaries",
+        "bottleneck",
+        "segments",
+    )
+)
+
+
+def _short(value, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _only_keys(d: object, what: str, accepted: frozenset, required: frozenset) -> None:
+    """A plan's JSON object ``d`` holds only ``accepted`` keys and every ``required`` one,
+    or a ValueError names the unknown or missing key and the accepted ones."""
+    if not isinstance(d, dict):
+        raise ValueError(f"not a plan: a {what} must be a JSON object, got {_short(d)}")
+    unknown = sorted(str(k) for k in d if k not in accepted)
+    if unknown:
+        raise ValueError(
+            f"not a plan: unknown {what} field(s) {', '.join(map(repr, unknown))}; accepted: "
+            f"{', '.join(sorted(accepted))}"
+        )
+    missing = sorted(k for k in required if k not in d)
+    if missing:
+        raise ValueError(f"not a plan: field {missing[0]!r} is missing from the {what}")
 
 
 @dataclass(frozen=True)
@@ -312,15 +354,22 @@ class Plan:
     def from_dict(cls, d: dict) -> Plan:
         """The plan of ``to_dict``; a missing or malformed field raises a ValueError naming
         it. The result is not re-checked: call ``validate()`` for that."""
-        p = d.get("polygon") if isinstance(d, dict) else None
+        _only_keys(d, "plan", _PLAN_KEYS, _PLAN_KEYS - {"include_boundaries", "bottleneck"})
+        p = d["polygon"]
         if not isinstance(p, dict):
             raise ValueError("not a plan: field 'polygon' must be an object with 'vertices'")
-        poly = ConvexPolygon(p.get("vertices"), density=p.get("density", 10.0))
-        poly.name = p.get("name")
-        segments = d.get("segments")
-        if not isinstance(segments, list) or not segments:
+        _only_keys(p, "polygon", _POLYGON_KEYS, {"vertices"})
+        density = _field({"density": 10.0, **p}, "density", float)
+        name = p.get("name")
+        if name is not None and not isinstance(name, str):
+            raise ValueError(f"not a plan: field 'name' must be text or null, got {name!r}")
+        poly = ConvexPolygon(p["vertices"], density=density)
+        poly.name = name
+        segments = d["segments"]
+        if not isinstance(segments, list) or not 1 <= len(segments) <= MAX_SEGMENTS:
             raise ValueError(
-                f"not a plan: field 'segments' must be a non-empty list, got {segments!r}"
+                f"not a plan: field 'segments' must be a list of 1 to {MAX_SEGMENTS} segments, "
+                f"got {_short(segments)}"
             )
         b = d.get("bottleneck")
         return cls(
@@ -329,23 +378,44 @@ class Plan:
             start=_field(d, "start", float),
             goal=_field(d, "goal", float),
             strategy=_field(d, "strategy", str),
-            finger_radius=_field({"finger_radius": 0.0, **d}, "finger_radius", float),
+            finger_radius=_field(d, "finger_radius", float),
             include_boundaries=check_bool("include_boundaries", d.get("include_boundaries", False)),
             bottleneck=math.inf if b is None else _field(d, "bottleneck", float),
         )
 
     @classmethod
     def from_json(cls, text: str) -> Plan:
-        """The plan of ``to_json``; malformed text raises a ValueError naming the field."""
+        """The plan of ``to_json``; malformed text raises a ValueError naming the field.
+        Text over ``MAX_PLAN_TEXT`` characters, nesting deeper than a plan's and numbers past
+        Python's digit limit are refused as such."""
+        if isinstance(text, (bytes, bytearray)):
+            text = text.decode("utf-8", errors="replace")
+        if not isinstance(text, str):
+            raise ValueError(f"not a plan: expected JSON text, got {type(text).__name__}")
+        if len(text) > MAX_PLAN_TEXT:
+            raise ValueError(
+                f"not a plan: {len(text)} characters of text, more than a plan of "
+                f"{MAX_SEGMENTS} segments needs ({MAX_PLAN_TEXT})"
+            )
         try:
             data = json.loads(text)
-        except (TypeError, json.JSONDecodeError) as exc:
+        except json.JSONDecodeError as exc:
             raise ValueError(f"not a plan: the text is not JSON ({exc})") from None
+        except RecursionError:
+            raise ValueError("not a plan: the JSON is nested far deeper than a plan") from None
+        except ValueError as exc:  # a number past the int-to-string digit limit, ...
+            raise ValueError(f"not a plan: a value the JSON holds is unreadable ({exc})") from None
         if not isinstance(data, dict):
             raise ValueError(f"not a plan: expected a JSON object, got {type(data).__name__}")
         return cls.from_dict(data)
 
     # -- invariants ----------------------------------------------------------------------------
+
+    def check_fields(self) -> None:
+        """Check that every field is well formed (known strategy, sides and hand-offs, finite
+        numbers, edge indices of the polygon) without the geometric checks of ``validate``;
+        raises ``PlanValidationError``. Cheap: every consumer of a plan calls it."""
+        _check_fields(self)
 
     def validate(self, samples: int = 32) -> None:
         """Re-check every invariant; raises ``PlanValidationError`` naming the first broken one.

@@ -13,7 +13,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .checks import check_bool, check_choice, check_number, check_points
+from .checks import MAX_FINGER_RADIUS, check_bool, check_choice, check_number, check_points
 from .geometry import TWO_PI
 from .intervals import ANGLE_TOL
 from .plan import STRATEGIES, NoPlanError, Plan
@@ -242,11 +242,14 @@ def plan_rotation(
     if direction is None:  # the other directions turn by less than one turn
         check_rotation_length(goal - start, max_turns, angles={"start": start, "goal": goal})
     closed = check_bool("include_boundaries", include_boundaries)
+    finger_radius = check_number("finger_radius", finger_radius, 0.0, MAX_FINGER_RADIUS, unit="m")
     hold = _check_held(poly, held, held_focus)
     key = None
     if regions is None:
         regions = permissible_regions(poly, finger_radius, closed, max_force_ratio=max_force_ratio)
         key = (poly.vertices.tobytes(), float(finger_radius), closed, max_force_ratio, strategy)
+    else:
+        regions = _check_regions(poly, regions, float(finger_radius), closed)
     radius = float(finger_radius)
     graph = _cached_graph(spec, poly, radius, closed, regions, key)
     solve = lambda s, g: spec.plan(poly, graph, s, g, radius, closed, hold)  # noqa: E731
@@ -269,6 +272,39 @@ def plan_rotation(
         goal,
         lambda g, note: _explain(poly, regions, start, g, strategy, closed, note),
     )
+
+
+def _check_regions(poly, regions, finger_radius: float, closed: bool) -> list[Region]:
+    """``regions`` as a list, each a ``Region`` of this polygon's edges for this tip radius and
+    ``include_boundaries``; else a ValueError that names the first that is not."""
+    if isinstance(regions, (str, bytes)) or not hasattr(regions, "__iter__"):
+        raise ValueError(f"regions must be a list of Region (permissible_regions), got {regions!r}")
+    out = list(regions)
+    for k, r in enumerate(out):
+        if not isinstance(r, Region):
+            raise ValueError(
+                f"regions[{k}] must be a Region (permissible_regions), got {type(r).__name__}"
+            )
+        g = r.geometry
+        i, j = r.edges
+        if not (0 <= i < poly.n and 0 <= j < poly.n):
+            raise ValueError(
+                f"regions[{k}] holds edges {r.edges} of another polygon ({poly.n} edges)"
+            )
+        theirs = np.concatenate([g.normals.ravel(), g.distances - g.finger_radius])
+        ours = np.concatenate([poly.normals[[i, j]].ravel(), poly.distances[[i, j]]])
+        if not np.allclose(theirs, ours, rtol=0.0, atol=1e-12):
+            raise ValueError(f"regions[{k}] (edges {r.edges}) is a region of another polygon")
+        if abs(g.finger_radius - finger_radius) > 1e-12:
+            raise ValueError(
+                f"regions[{k}] was made for finger_radius = {g.finger_radius:g} m, not "
+                f"{finger_radius:g} m: compute them with the same finger_radius"
+            )
+        if r.closed != closed:
+            raise ValueError(
+                f"regions[{k}] was made with include_boundaries = {r.closed}, not {closed}"
+            )
+    return out
 
 
 def _robust_solver(widest, spec, poly, radius, closed, regions, key, hold):

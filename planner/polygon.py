@@ -23,6 +23,8 @@ _COLLINEAR_TOL = 1e-9
 _AREA_TOL = 1e-9
 _PARALLEL_TOL = 1e-12
 MIN_SIZE, MAX_SIZE = 1e-6, 1e6
+MAX_VERTICES = 256  # the planner's work grows with the n^2 edge pairs: 1 s of regions at 200
+DENSITY_RANGE = (1e-6, 1e6)  # kg/m^2 (areal: the prism's mass over its polygon's area)
 """m: the accepted range of a polygon's size (largest coordinate span)."""
 MAX_RANDOM_VERTICES = 64
 """The largest vertex count ``random_convex_polygon`` draws."""
@@ -41,8 +43,42 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
             f"vertices must be an (n, 2) array of numbers, got the string {vertices!r}; "
             "to load a named polygon use ConvexPolygon.from_name()"
         )
+    if np.ma.isMaskedArray(vertices) and np.ma.is_masked(vertices):
+        raise InvalidPolygonError(
+            "vertices must be an (n, 2) array of numbers; the masked array given has masked "
+            "entries (fill or drop them: every vertex needs both coordinates)"
+        )
+    if hasattr(vertices, "exterior") and hasattr(vertices, "geom_type"):  # a shapely geometry
+        raise InvalidPolygonError(
+            f"vertices must be an (n, 2) array of numbers, got a shapely {vertices.geom_type}; "
+            "pass its coordinates: list(polygon.exterior.coords)[:-1]"
+        )
+    if isinstance(vertices, (list, tuple)) and any(
+        isinstance(x, (bool, np.bool_))
+        for row in vertices
+        for x in (row if isinstance(row, (list, tuple)) else (row,))
+    ):
+        raise InvalidPolygonError(
+            "vertices must be an (n, 2) array of real numbers (m); the input holds booleans"
+        )
     try:
         raw = np.asarray(vertices)
+        odd = (
+            [
+                v
+                for v in raw.ravel()
+                if isinstance(v, (bool, np.bool_))
+                or not isinstance(v, (int, float, np.integer, np.floating, list, tuple, np.ndarray))
+            ]
+            if raw.dtype == object
+            else []
+        )
+        if odd:  # rows of other lengths fall through to the ragged message below
+            kinds = sorted({type(v).__name__ for v in odd})
+            raise InvalidPolygonError(
+                "vertices must be an (n, 2) array of real numbers (m); the input holds "
+                f"{', '.join(kinds)} values"
+            )
         if raw.dtype.kind not in "iuf" and raw.dtype != object:
             what = {"c": "complex", "b": "boolean", "U": "text", "S": "bytes"}.get(
                 raw.dtype.kind, str(raw.dtype)
@@ -66,6 +102,11 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
         )
     if arr.shape[0] < 3:
         raise InvalidPolygonError(f"a polygon needs at least 3 vertices, got {arr.shape[0]}")
+    if arr.shape[0] > MAX_VERTICES:
+        raise InvalidPolygonError(
+            f"a polygon may have at most {MAX_VERTICES} vertices, got {arr.shape[0]}; "
+            "simplify it (shapely's simplify) first"
+        )
     finite = np.isfinite(arr)
     bad = np.flatnonzero(~finite.all(axis=1)) if not finite.all() else ()
     if len(bad):
@@ -174,14 +215,11 @@ class ConvexPolygon:
     """
 
     def __init__(self, vertices: Iterable | np.ndarray | ConvexPolygon, density: float = 10.0):
-        try:
-            density = float(density)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"density must be a positive number in kg/m^2, got {density!r}"
-            ) from None
-        if not np.isfinite(density) or density <= 0:
-            raise ValueError(f"density must be a positive number in kg/m^2, got {density!r}")
+        from .checks import check_number
+
+        density = check_number(
+            "density", density, DENSITY_RANGE[0], DENSITY_RANGE[1], unit="kg/m^2"
+        )
         ccw, origin = _validate(_as_vertex_array(vertices))
         nxt = next_rows(ccw)
         c = cross2(ccw, nxt)
@@ -326,7 +364,9 @@ class ConvexPolygon:
     @cached_property
     def edge_lengths(self) -> np.ndarray:
         """(n,) edge lengths (m)."""
-        return np.linalg.norm(next_rows(self._vertices) - self._vertices, axis=1)
+        lengths = np.linalg.norm(next_rows(self._vertices) - self._vertices, axis=1)
+        lengths.flags.writeable = False
+        return lengths
 
     @property
     def circumradius(self) -> float:
@@ -446,10 +486,12 @@ def random_convex_polygon(
     """
     from .checks import check_pair
 
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(
+            f"rng must be a numpy Generator (np.random.default_rng(seed)), got {rng!r}"
+        )
     lo, hi = check_pair("n_vertices", n_vertices, 3, MAX_RANDOM_VERTICES, integer=True)
-    size = check_pair("size", size, 0.0, 1e3, unit="m")
-    if size[0] <= 0:
-        raise ValueError(f"size must be (lo, hi) diameters with 0 < lo <= hi (m), got {size!r}")
+    size = check_pair("size", size, 1e-3, 1e3, unit="m")
     n = int(rng.integers(lo, hi + 1))
     diameter = float(rng.uniform(size[0], size[1]))
     gaps = rng.uniform(0.35, 1.0, n)

@@ -27,13 +27,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .checks import check_integer, check_number, check_points
+from .checks import MAX_FINGER_RADIUS, check_integer, check_number, check_points
 from .geometry import rotation_matrix
-from .plan import STRATEGY_TRAITS, Plan, Segment
+from .plan import STRATEGY_TRAITS, Plan, PlanValidationError, Segment
 from .supports import PairSupport
 
 __all__ = ["FingerTrajectory", "TrajectoryPoint", "finger_trajectory"]
 
+MAX_FINGERS = 16  # fingers a hand may have
+MAX_DWELL = 60.0  # s: the longest hand-off dwell
 _PSI_STEP = math.radians(0.5)  # resolution of the rotation's time law
 _TABLE_TRAVEL = 5e-4  # most contact travel (m) in one step of that table
 
@@ -588,19 +590,33 @@ def finger_trajectory(
         held: the fingers on the first segment's edges i and k (default (0, 1)), as the
             support's contacts say (``SupportState.contacts``).
     """
+    if not isinstance(plan, Plan):
+        raise ValueError(f"plan must be a Plan (plan_rotation), got {type(plan).__name__}")
+    try:
+        plan.check_fields()
+    except PlanValidationError as exc:
+        raise ValueError(f"plan is malformed: {exc}") from None
     need = STRATEGY_TRAITS[plan.strategy].n_fingers
-    n_fingers = check_integer("n_fingers", need if n_fingers is None else n_fingers, lo=need)
-    angular_speed = check_number("angular_speed", angular_speed, lo=0.0, lo_open=True, unit="rad/s")
-    max_finger_speed = check_number(
-        "max_finger_speed", max_finger_speed, lo=0.0, lo_open=True, unit="m/s"
+    n_fingers = check_integer(
+        "n_fingers", need if n_fingers is None else n_fingers, lo=need, hi=MAX_FINGERS
     )
-    margin = check_number("margin", margin, lo=0.0, lo_open=True, unit="m")
-    dwell = check_number("dwell", dwell, lo=0.0, unit="s")
+    angular_speed = check_number(
+        "angular_speed", angular_speed, lo=0.0, hi=10.0, lo_open=True, unit="rad/s"
+    )
+    max_finger_speed = check_number(
+        "max_finger_speed", max_finger_speed, lo=0.0, hi=10.0, lo_open=True, unit="m/s"
+    )
+    margin = check_number("margin", margin, lo=0.0, hi=1.0, lo_open=True, unit="m")
+    dwell = check_number("dwell", dwell, lo=0.0, hi=MAX_DWELL, unit="s")
     approach_speed = _fraction_of_speed("approach_speed", approach_speed, 0.5, max_finger_speed)
     guard = check_number("guard", guard, lo=0.0, hi=0.05, unit="m")
     contact_speed = _fraction_of_speed("contact_speed", contact_speed, 0.1, max_finger_speed)
-    radius = plan.finger_radius if finger_radius is None else float(finger_radius)
-    com = np.asarray(com, dtype=float).reshape(2)
+    radius = (
+        plan.finger_radius
+        if finger_radius is None
+        else check_number("finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m")
+    )
+    com = check_points("com", com, "a world point", "(x, y)", max_ndim=1)
     keep_out = plan.polygon.circumradius + radius + margin
     b = _Builder(
         plan,

@@ -21,6 +21,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import numpy as np
+from stable_support.planner.output import atomic_output, write_text_atomic
 
 # -- benchmarks --------------------------------------------------------------------------------
 
@@ -87,7 +88,7 @@ def record(section: str, marker: str, doc: str = "benchmarks.md") -> Path:
         )
     else:
         text = text.rstrip() + "\n\n" + section.strip() + "\n"
-    path.write_text(text)
+    write_text_atomic(path, text)
     return path
 
 
@@ -123,7 +124,7 @@ def finish(table: str, result: dict, args, marker: str, doc: str = "benchmarks.m
     ``--record`` replace its section of docs/``doc``."""
     print(table)
     if getattr(args, "json", None):
-        args.json.write_text(json.dumps(result, indent=1))
+        write_text_atomic(args.json, json.dumps(result, indent=1))
     if getattr(args, "record", False):
         record(table, marker, doc)
     return 0
@@ -419,7 +420,8 @@ def plot_curve(points: list[dict], png_path: Path, title: str) -> Path:
     ax2.set_ylabel("mean episode return", color="tab:blue")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(png_path, dpi=110)
+    with atomic_output(png_path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return png_path
 

@@ -19,6 +19,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from stable_support.planner.output import write_text_atomic
+
 LABELS = {
     "random": "random agent",
     "scripted": "scripted plan (ScriptedPlanPolicy, closed loop)",
@@ -143,7 +145,7 @@ def record(text: str) -> Path:
         raise ValueError(f"{path} has no {BEGIN} ... {END} markers to replace")
     head, rest = doc.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    path.write_text(f"{head}{BEGIN}\n{text}{END}{tail}")
+    write_text_atomic(path, f"{head}{BEGIN}\n{text}{END}{tail}")
     return path
 
 

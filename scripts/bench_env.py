@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
+from stable_support.planner.output import atomic_output
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -502,7 +503,8 @@ def plot_scaling(result: dict, out: Path) -> Path:
     ax.legend(fontsize=8)
     fig.tight_layout()
     path = out / "vector_scaling.png"
-    fig.savefig(path, dpi=110)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 

@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from stable_support.planner.output import atomic_output, write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
@@ -340,7 +341,8 @@ def plot(result: dict, out: Path) -> Path:
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
     path = out / "robustness.png"
-    fig.savefig(path, dpi=110)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 
@@ -395,7 +397,7 @@ def main(argv: list[str] | None = None) -> int:
         import json
 
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "robustness.json").write_text(json.dumps(result, indent=1))
+        write_text_atomic(args.out / "robustness.json", json.dumps(result, indent=1))
     if args.plots:
         print(f"wrote {plot(result, args.plots)}")
     marker = {ENV_IDS[1]: FIG12_MARKER, "direct": DIRECT_MARKER}.get(args.env_id, MARKER)

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import stable_support.envs  # noqa: F401 - first: it chooses the headless GL backend before mujoco loads
+from stable_support.planner.output import atomic_output
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
@@ -198,7 +199,8 @@ def plots(result: dict, out: Path) -> list[Path]:
     ax.set_title("Scripted plans executed in MuJoCo, by variant")
     fig.tight_layout()
     p1 = out / "success_by_variant.png"
-    fig.savefig(p1, dpi=110)
+    with atomic_output(p1) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     errs = [r["final_error_deg"] for r in result["runs"]["default"] if r["planned"]]
@@ -209,7 +211,8 @@ def plots(result: dict, out: Path) -> list[Path]:
     ax.set_ylabel("tasks")
     fig.tight_layout()
     p2 = out / "final_error_histogram.png"
-    fig.savefig(p2, dpi=110)
+    with atomic_output(p2) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return [p1, p2]
 

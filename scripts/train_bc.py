@@ -27,6 +27,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from stable_support.planner.output import write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common as common  # noqa: E402
@@ -319,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
     learned = [n for n in ("bc_ppo", "residual", "dagger", "bc") if n in agents]
     result["agent"] = learned[0]
     result["success_rate"] = result[learned[0]]["success_rate"]
-    (out / "evaluation.json").write_text(json.dumps(result, indent=1))
+    write_text_atomic(out / "evaluation.json", json.dumps(result, indent=1))
     common.report(result, (*agents, *(f"{n}_realistic" for n in agents)), out)
     return 0
 

@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from stable_support.planner.output import write_text_atomic
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common as common  # noqa: E402
 import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backend before mujoco loads
@@ -144,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
             result[f"{who}_realistic"] = common.evaluate(common.perturbed(spec), act, seeds)
     result["agent"] = "ppo"
     result["success_rate"] = result["ppo"]["success_rate"]
-    (out / "evaluation.json").write_text(json.dumps(result, indent=1))
+    write_text_atomic(out / "evaluation.json", json.dumps(result, indent=1))
     if args.video:
         from stable_support.envs.video import record_video
 

@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from stable_support.planner.output import atomic_output, write_text_atomic
 
 SCRIPTS = Path(__file__).resolve().parent
 sys.path.insert(0, str(SCRIPTS))
@@ -164,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         algo.stop()
     finally:
         ray.shutdown()
-    with (out / "progress.csv").open("w", newline="") as f:
+    with atomic_output(out / "progress.csv") as tmp, tmp.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(curve[0]))
         writer.writeheader()
         writer.writerows(curve)
@@ -188,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         "scripted": common.evaluate(spec, common.scripted_actor(), seeds),
     }
     result["success_rate"] = result["ppo"]["success_rate"]
-    (out / "evaluation.json").write_text(json.dumps(result, indent=1))
+    write_text_atomic(out / "evaluation.json", json.dumps(result, indent=1))
     common.report(result, ("ppo", "scripted"), out)
     return 0
 

@@ -6,11 +6,14 @@ import math
 from collections import OrderedDict
 from dataclasses import replace
 
-from ..checks import check_bool, check_number
+import numpy as np
+
+from ..checks import MAX_FINGER_RADIUS, check_bool, check_number
 from ..polygon import ConvexPolygon
 from .pair import ABOVE, BELOW, _force_windows_all, _pair_geometries, _two_edges
 from .region import Region, _contact_cone_polygons, _regions_at_once, _window_psis
 
+MAX_FORCE_RATIO = 1e6  # a larger bound is no bound: pass None
 _REGION_CACHE: OrderedDict = OrderedDict()
 
 
@@ -57,17 +60,24 @@ def permissible_regions(
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
+    finger_radius = check_number(
+        "finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m"
+    )
     if max_force_ratio is not None:
+        if isinstance(max_force_ratio, (bool, np.bool_)):
+            raise ValueError(
+                f"max_force_ratio must be None or a number >= 1, got {max_force_ratio!r}"
+            )
         try:
             max_force_ratio = float(max_force_ratio)
         except (TypeError, ValueError):
             raise ValueError(
                 f"max_force_ratio must be None or a number >= 1, got {max_force_ratio!r}"
             ) from None
-        if not max_force_ratio >= 1.0:  # also refuses NaN
+        if not 1.0 <= max_force_ratio <= MAX_FORCE_RATIO:  # also refuses NaN
             raise ValueError(
-                f"max_force_ratio must be None or a number >= 1 (forces sum to at least the weight), got {max_force_ratio!r}"
+                f"max_force_ratio must be None or a number in [1, {MAX_FORCE_RATIO:g}] (forces "
+                f"sum to at least the weight; None: no bound), got {max_force_ratio!r}"
             )
     include_boundaries = check_bool("include_boundaries", include_boundaries)
     key = (poly.vertices.tobytes(), finger_radius, include_boundaries, max_force_ratio)
@@ -140,7 +150,9 @@ def regions_of(
     if todo:
         pairs = [poly.edge_pair(*_two_edges(k[1])) for k in todo]
         geoms = _pair_geometries(
-            poly, pairs, check_number("finger_radius", finger_radius, lo=0.0, unit="m")
+            poly,
+            pairs,
+            check_number("finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m"),
         )
         items = [(g, k[2]) for g, k in zip(geoms, todo, strict=True)]
         found = _regions_at_once(

@@ -9,7 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..checks import check_number
+from ..checks import MAX_FINGER_RADIUS, check_number
 from ..geometry import TWO_PI, gravity_direction, next_rows, stack_last, wrap_pi
 from ..intervals import ANGLE_TOL
 from ..polygon import ConvexPolygon
@@ -181,7 +181,9 @@ def pair_geometry(
 ) -> PairGeometry:
     """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
     pair = poly.edge_pair(*_two_edges(edges))
-    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, unit="m")
+    finger_radius = check_number(
+        "finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m"
+    )
     return _pair_geometries(poly, [pair], finger_radius)[0]
 
 
