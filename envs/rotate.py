@@ -49,7 +49,42 @@ def _reader(layer: str, name: str, doc: str) -> property:
     return property(lambda self: getattr(getattr(self, layer), name), doc=doc)
 
 
-class StableSupportRotateEnv(gym.Env):
+class _Snapshots:
+    """Pickling and copying of the env: the physics travels as its MuJoCo state (and the
+    sensors as the last step left them), the renderer is made afresh."""
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_renderer", None)
+        physics = state.pop("physics")
+        state.pop("_physics_by_vertices", None)
+        state.pop("_writer")
+        # The sensors as the last step left them: MuJoCo computes them at the start of a step,
+        # so a forward pass from the restored state would read other touch forces.
+        state["_physics_state"] = (physics.get_state(), physics.data.sensordata.copy())
+        return state
+
+    def __setstate__(self, state):
+        physics_state = state.pop("_physics_state")
+        self.__dict__.update(state)
+        self._renderer = None
+        self._build_physics()
+        self._writer = ObservationWriter(self.layout)
+        self._set_episode_constants()
+        full, sensors = physics_state
+        self.physics.set_state(full)
+        self.physics.data.sensordata[:] = sensors
+
+    def __copy__(self):
+        """A copy shares nothing with this env (its physics, task, command buffers, random
+        generator): ``copy.copy`` is ``copy.deepcopy`` here, since stepping a copy that shared
+        them would move this env's fingers."""
+        import copy
+
+        return copy.deepcopy(self)
+
+
+class StableSupportRotateEnv(_Snapshots, gym.Env):
     r"""Rotate a convex polygon in a vertical plane with frictionless point fingers.
 
     ## Description
@@ -340,36 +375,6 @@ class StableSupportRotateEnv(gym.Env):
         if getattr(self, "_renderer", None) is not None:
             self._renderer.close()
             self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state.pop("_renderer", None)
-        physics = state.pop("physics")
-        state.pop("_physics_by_vertices", None)
-        state.pop("_writer")
-        # The sensors as the last step left them: MuJoCo computes them at the start of a step,
-        # so a forward pass from the restored state would read other touch forces.
-        state["_physics_state"] = (physics.get_state(), physics.data.sensordata.copy())
-        return state
-
-    def __setstate__(self, state):
-        physics_state = state.pop("_physics_state")
-        self.__dict__.update(state)
-        self._renderer = None
-        self._build_physics()
-        self._writer = ObservationWriter(self.layout)
-        self._set_episode_constants()
-        full, sensors = physics_state
-        self.physics.set_state(full)
-        self.physics.data.sensordata[:] = sensors
-
-    def __copy__(self):
-        """A copy shares nothing with this env (its physics, task, command buffers, random
-        generator): ``copy.copy`` is ``copy.deepcopy`` here, since stepping a copy that shared
-        them would move this env's fingers."""
-        import copy
-
-        return copy.deepcopy(self)
 
 
 def _physics_for(cache: dict, poly, cfg: RotateConfig) -> Physics:

@@ -173,41 +173,36 @@ class RotationTask:
 
     def try_task(self, polygon: ConvexPolygon, start: float, goal: float) -> bool:
         """Adopt a task if the planner finds a plan for it (the plan is kept for the reset)."""
+        try:
+            self._adopt(polygon, start, goal)
+        except NoPlanError:
+            return False
+        return True
+
+    def choose(self, start=None, goal=None, polygon: ConvexPolygon | None = None) -> bool:
+        """Set this episode's task from ``reset``'s options (checked there), keeping what is
+        not given; True when the polygon changed. NoPlanError, the task left as it was,
+        where the planner finds no plan for it."""
+        try:
+            self._adopt(
+                self.polygon if polygon is None else polygon,
+                self.start if start is None else start,
+                self.goal if goal is None else goal,
+            )
+        except NoPlanError as exc:
+            raise NoPlanError(f"reset options: {exc}") from None
+        return polygon is not None
+
+    def _adopt(self, polygon: ConvexPolygon, start: float, goal: float) -> None:
+        """Make this the task and plan it; where that raises (no plan, a refused rotation),
+        the task is the one there was."""
         previous = (self.polygon, self.start, self.goal)
         self.polygon, self.start, self.goal = polygon, start, goal
         try:
             self.make_plan(strict=True)
-        except NoPlanError:
-            self.polygon, self.start, self.goal = previous
-            return False
-        except BaseException:  # a refused task (too long, ...): keep the one there was
-            self.polygon, self.start, self.goal = previous
-            raise
-        return True
-
-    def choose(
-        self,
-        start: float | None = None,
-        goal: float | None = None,
-        polygon: ConvexPolygon | None = None,
-    ) -> bool:
-        """Set this episode's task from ``reset``'s options (checked there), keeping what is
-        not given; True when the polygon changed. Raises NoPlanError, with the task left as
-        it was, where the planner finds no plan for it."""
-        previous = (self.polygon, self.start, self.goal)
-        if polygon is not None:
-            self.polygon = polygon
-        self.start = self.start if start is None else start
-        self.goal = self.goal if goal is None else goal
-        try:
-            self.make_plan(strict=True)
-        except NoPlanError as exc:
-            self.polygon, self.start, self.goal = previous
-            raise NoPlanError(f"reset options: {exc}") from None
         except BaseException:
             self.polygon, self.start, self.goal = previous
             raise
-        return polygon is not None
 
     # -- planning --------------------------------------------------------------------------------
 
@@ -218,7 +213,7 @@ class RotationTask:
         key = (p.vertices.tobytes(), p.density, self.start, self.goal)
         cached = self._plans.get(key)
         if cached is not None:
-            self._check_duration(cached[1])
+            _check_duration(self, cached[1])
             self._plans.move_to_end(key)
             self.plan, self.trajectory = cached
             return
@@ -237,26 +232,11 @@ class RotationTask:
             max_finger_speed=cfg.max_finger_speed,
             finger_radius=cfg.finger_radius,
         )
-        self._check_duration(traj)
+        _check_duration(self, traj)
         self.plan, self.trajectory = plan, traj
         self._plans[key] = (plan, traj)
         if len(self._plans) > _PLAN_CACHE_SIZE:
             self._plans.popitem(last=False)
-
-    def _check_duration(self, traj: FingerTrajectory) -> None:
-        """Refuse a plan that cannot finish, and hold its goal for ``SUCCESS_HOLD_TIME``, within
-        the episode's ``time_limit`` (s; None: unchecked)."""
-        limit = self.time_limit
-        if limit is not None and traj.duration + SUCCESS_HOLD_TIME > limit:
-            turns = abs(self.goal - self.start) / (2 * math.pi)
-            raise NoPlanError(
-                f"the plan takes {traj.duration:.1f} s (a rotation of {turns:.2f} turns at "
-                f"angular_speed = {self.config.angular_speed:g} rad/s, with its hand-offs), "
-                f"more than the episode's time limit of {limit:.1f} s less the "
-                f"{SUCCESS_HOLD_TIME:g} s hold: shorten the rotation (angles are in radians), "
-                "raise angular_speed, or raise the limit (max_episode_steps in gym.make with "
-                "time_limit = max_episode_steps * dt)"
-            )
 
     def _plan_within_force_bound(self, goal: float) -> Plan:
         """The plan, with the contact forces kept under ``max_force_ratio`` times the weight
@@ -454,6 +434,22 @@ class RotationTask:
             terms["reward_alive"] = 0.0 if dropped else cfg.alive_bonus
             terms["reward_posture"] = -cfg.posture_weight * min(1.0, away / POSTURE_SCALE)
         return terms
+
+
+def _check_duration(task: RotationTask, traj: FingerTrajectory) -> None:
+    """Refuse a plan that cannot finish, and hold its goal for ``SUCCESS_HOLD_TIME``, within
+    the episode's ``time_limit`` (s; None: unchecked)."""
+    limit = task.time_limit
+    if limit is not None and traj.duration + SUCCESS_HOLD_TIME > limit:
+        turns = abs(task.goal - task.start) / (2 * math.pi)
+        raise NoPlanError(
+            f"the plan takes {traj.duration:.1f} s (a rotation of {turns:.2f} turns at "
+            f"angular_speed = {task.config.angular_speed:g} rad/s, with its hand-offs), "
+            f"more than the episode's time limit of {limit:.1f} s less the "
+            f"{SUCCESS_HOLD_TIME:g} s hold: shorten the rotation (angles are in radians), "
+            "raise angular_speed, or raise the limit (max_episode_steps in gym.make with "
+            "time_limit = max_episode_steps * dt)"
+        )
 
 
 class RandomPolygonTask(RotationTask):

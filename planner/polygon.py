@@ -70,7 +70,7 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
                 if isinstance(v, (bool, np.bool_))
                 or not isinstance(v, (int, float, np.integer, np.floating, list, tuple, np.ndarray))
             ]
-            if raw.dtype == object
+            if raw.dtype == object and raw.ndim
             else []
         )
         if odd:  # rows of other lengths fall through to the ragged message below

@@ -539,6 +539,25 @@ def _parked_start(plan, first, n_fingers, com, radius, keep_out) -> np.ndarray:
     return out
 
 
+def _tip_radius(value: object) -> float:
+    return check_number("finger_radius", value, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m")
+
+
+def _checked_plan(plan: Plan, n_fingers: int | None) -> int:
+    """Refuse what is not a well-formed ``Plan``; the finger count its strategy needs (at
+    least, at most ``MAX_FINGERS``)."""
+    if not isinstance(plan, Plan):
+        raise ValueError(f"plan must be a Plan (plan_rotation), got {type(plan).__name__}")
+    try:
+        plan.check_fields()
+    except PlanValidationError as exc:
+        raise ValueError(f"plan is malformed: {exc}") from None
+    need = STRATEGY_TRAITS[plan.strategy].n_fingers
+    return check_integer(
+        "n_fingers", need if n_fingers is None else n_fingers, lo=need, hi=MAX_FINGERS
+    )
+
+
 def _fraction_of_speed(name: str, value: float | None, default: float, vmax: float) -> float:
     """A speed in (0, vmax] m/s; None gives ``default`` times vmax."""
     return check_number(
@@ -590,16 +609,7 @@ def finger_trajectory(
         held: the fingers on the first segment's edges i and k (default (0, 1)), as the
             support's contacts say (``SupportState.contacts``).
     """
-    if not isinstance(plan, Plan):
-        raise ValueError(f"plan must be a Plan (plan_rotation), got {type(plan).__name__}")
-    try:
-        plan.check_fields()
-    except PlanValidationError as exc:
-        raise ValueError(f"plan is malformed: {exc}") from None
-    need = STRATEGY_TRAITS[plan.strategy].n_fingers
-    n_fingers = check_integer(
-        "n_fingers", need if n_fingers is None else n_fingers, lo=need, hi=MAX_FINGERS
-    )
+    n_fingers = _checked_plan(plan, n_fingers)
     angular_speed = check_number(
         "angular_speed", angular_speed, lo=0.0, hi=10.0, lo_open=True, unit="rad/s"
     )
@@ -611,11 +621,7 @@ def finger_trajectory(
     approach_speed = _fraction_of_speed("approach_speed", approach_speed, 0.5, max_finger_speed)
     guard = check_number("guard", guard, lo=0.0, hi=0.05, unit="m")
     contact_speed = _fraction_of_speed("contact_speed", contact_speed, 0.1, max_finger_speed)
-    radius = (
-        plan.finger_radius
-        if finger_radius is None
-        else check_number("finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m")
-    )
+    radius = plan.finger_radius if finger_radius is None else _tip_radius(finger_radius)
     com = check_points("com", com, "a world point", "(x, y)", max_ndim=1)
     keep_out = plan.polygon.circumradius + radius + margin
     b = _Builder(

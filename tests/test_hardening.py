@@ -279,7 +279,7 @@ DOMAIN = [
     ({"jitter_bandwidth": 0.0}, r"jitter_bandwidth must be a number in \[0.1, 100.0\]"),
     ({"contact_timeconst": (0.01, 0.001)}, "contact_timeconst must be"),
     ({"obs_noise": (0.5, 0.0)}, "obs_noise must be"),
-    ({"gravity": 1.0}, r"unknown key\(s\) \['gravity'\]"),
+    ({"gravity": 1.0}, r"unknown key\(s\) 'gravity'; accepted:"),
     ("mild", "domain_randomization must be None, a dict or a DomainRandomization"),
 ]
 
@@ -302,7 +302,7 @@ ACTIONS = [
     (np.zeros((2, 4)), r"Expected shape \(8,\), found \(2, 4\)"),
     (np.array([np.nan] + [0.0] * 7), "entry 0 is nan"),
     (np.array([0.0] * 5 + [np.inf, 0.0, 0.0]), "entry 5 is inf"),
-    (["a"] * 8, "could not convert|must be"),
+    (["a"] * 8, "action must hold real numbers.*got text values"),
 ]
 
 
@@ -445,7 +445,7 @@ def test_plan_validate_catches_malformed_fields(fig12):
         ),
         (lambda d: d["segments"][0].pop("psi_end"), "field 'psi_end' is missing"),
         (lambda d: d["segments"][0].update(side=0.5), "field 'side' must be a number"),
-        (lambda d: d.update(segments=[]), "field 'segments' must be a non-empty list"),
+        (lambda d: d.update(segments=[]), "field 'segments' must be a list of 1 to 10000 segments"),
         (lambda d: d.update(start="zero"), "field 'start' must be a number"),
         (lambda d: d.update(polygon=None), "field 'polygon' must be an object"),
     ],

@@ -94,7 +94,7 @@ def test_angular_speed_is_respected_where_fingers_allow():
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"n_fingers": 3}, "n_fingers must be an integer >= 4"),
+        ({"n_fingers": 3}, r"n_fingers must be an integer in \[4, 16\]"),
         ({"angular_speed": 0}, "angular_speed"),
         ({"max_finger_speed": float("nan")}, "max_finger_speed"),
         ({"approach_speed": 5.0}, "approach_speed"),
