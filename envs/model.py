@@ -74,6 +74,7 @@ import numpy as np
 from stable_support.assets import scene_path
 from stable_support.planner import ConvexPolygon
 from stable_support.planner.checks import (
+    MAX_FINGER_RADIUS,
     check_choice,
     check_integer,
     check_number,
@@ -81,6 +82,7 @@ from stable_support.planner.checks import (
 )
 from stable_support.planner.geometry import next_rows
 from stable_support.planner.output import write_text_atomic
+from stable_support.planner.trajectory import MAX_FINGERS
 
 __all__ = [
     "FINGER_MODES",
@@ -187,17 +189,19 @@ def build_spec(
     """
     if not isinstance(poly, ConvexPolygon):
         raise ValueError(f"poly must be a ConvexPolygon, got {type(poly).__name__}")
-    n_fingers = check_integer("n_fingers", n_fingers, lo=2)
-    finger_radius = check_number("finger_radius", finger_radius, lo=0.0, lo_open=True, unit="m")
-    thickness = check_number("thickness", thickness, lo=0.0, lo_open=True, unit="m")
-    timestep = check_number("timestep", timestep, lo=0.0, lo_open=True, unit="s")
-    joint_damping = check_number("joint_damping", joint_damping, lo=0.0)
+    n_fingers = check_integer("n_fingers", n_fingers, lo=2, hi=MAX_FINGERS)
+    finger_radius = check_number(
+        "finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, lo_open=True, unit="m"
+    )
+    thickness = check_number("thickness", thickness, lo=0.0, hi=1.0, lo_open=True, unit="m")
+    timestep = check_number("timestep", timestep, lo=0.0, hi=0.1, lo_open=True, unit="s")
+    joint_damping = check_number("joint_damping", joint_damping, lo=0.0, hi=1e3)
     check_choice("finger_mode", finger_mode, FINGER_MODES)
     try:
         solref = (float(solref[0]), float(solref[1]))
     except (TypeError, ValueError, IndexError):
         raise ValueError(f"solref must be (timeconst, dampratio), got {solref!r}") from None
-    if not all(math.isfinite(x) and x > 0 for x in solref):
+    if not all(math.isfinite(x) and 0 < x <= 1e3 for x in solref):
         raise ValueError(
             f"solref must be two positive numbers (timeconst, dampratio), got {solref!r}"
         )
@@ -437,6 +441,7 @@ def model_xml(poly: ConvexPolygon, held: float | None = None, **kwargs) -> str:
     ``mujoco.MjModel.from_xml_string``; ``held`` (rad) adds the held pose (``hold_at``)."""
     spec = build_spec(poly, **kwargs)
     if held is not None:
+        held = check_number("held", held, -math.pi * 4, math.pi * 4, unit="rad")
         hold_at(spec, poly, held, kwargs.get("n_fingers", 4), kwargs.get("finger_radius", 0.003))
     spec.compile()
     return spec.to_xml()

@@ -608,6 +608,7 @@ def test_the_observation_docstring_counts_the_entries():
 def _public_numeric_calls(fig12, plan, out):
     """Every public function and env constructor with a numeric argument, as (name, call)
     where ``call(name, value)`` passes ``value`` for that argument alone."""
+    from stable_support.envs.model import write_model_xml
     from stable_support.envs.video import record_video, write_video
     from stable_support.planner import is_stable_support
 
@@ -636,6 +637,10 @@ def _public_numeric_calls(fig12, plan, out):
             ),
         ),
         "ConvexPolygon": (lambda k, v: ConvexPolygon(SQUARE, **{k: v}), ("density",)),
+        "write_model_xml": (
+            lambda k, v: write_model_xml(fig12, out / "m.xml", **{k: v}),
+            ("held", "n_fingers", "finger_radius", "thickness", "timestep", "joint_damping"),
+        ),
         "record_video": (
             lambda k, v: record_video(env, ScriptedPlanPolicy(env), out / "v.mp4", **{k: v}),
             ("fps", "hold", "max_steps"),
