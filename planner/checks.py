@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from collections.abc import Iterable
 
 import numpy as np
@@ -164,8 +165,14 @@ def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = 
             raise ValueError(f"{name}: the directory {str(p.parent)!r} does not exist")
     except OSError as exc:  # a path the system refuses to look at (too long in all, ...)
         raise ValueError(f"{name}: cannot use {str(p)[:80]!r}: {exc.strerror}") from None
-    if not os.access(p.parent, os.W_OK):
-        raise ValueError(f"{name}: the directory {str(p.parent)!r} is not writable")
+    try:  # the one sure test: make a file there (a read-only mount, /proc, a full inode table)
+        fd, probe = tempfile.mkstemp(prefix=".probe.", dir=p.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(
+            f"{name}: cannot write in the directory {str(p.parent)!r}: {exc.strerror}"
+        ) from None
     return p
 
 

@@ -32,7 +32,7 @@ from stable_support.planner.output import atomic_output
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import best_time, env_step_us, finish, header  # noqa: E402
+from _common import best_time, check_outputs, env_step_us, finish, header  # noqa: E402
 
 MARKER = "## Environment: step, reset, vectorisation and rendering"
 SEED = 0  # reset seed of every env here (--seed)
@@ -538,6 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     global SEED
     SEED = args.seed
     for name in ("steps", "repeats", "frames", "episodes"):

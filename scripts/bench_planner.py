@@ -30,7 +30,7 @@ except ImportError:  # a version without the planning caches: every call is cold
 
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import env_step_us, finish, header  # noqa: E402
+from _common import check_outputs, env_step_us, finish, header  # noqa: E402
 from tqdm import tqdm
 
 FAMILIES = {"ellipse": (0.3, 0.055, 0.045), "near-regular": (0.1, 0.05, 0.05)}
@@ -167,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         "--record", action="store_true", help="append the table to docs/benchmarks.md"
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     if any(n < 3 for n in args.sizes):
         parser.error("argument --sizes: every size must be >= 3")
     if args.repeats < 1:

@@ -21,7 +21,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import finish, header  # noqa: E402
+from _common import check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Accepted ranges: execution at their corners"
 
@@ -79,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         help=f"which cells (default all but '64 vertices'): {', '.join(map(repr, CELLS))}",
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     if args.episodes < 1:
         parser.error(f"argument --episodes: must be >= 1, got {args.episodes}")
     unknown = [c for c in args.cells if c not in CELLS]

@@ -36,7 +36,7 @@ from stable_support.planner.output import atomic_output, write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import REALISTIC, REALISTIC_2, REALISTIC_X2, finish, header  # noqa: E402
+from _common import REALISTIC, REALISTIC_2, REALISTIC_X2, check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Robustness envelope"
 FIG12_MARKER = "## Robustness on the Fig. 12 task"
@@ -376,6 +376,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     engines.add_arguments(parser)
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     if args.episodes < 1:
         parser.error("argument --episodes: must be >= 1")
     engines.check_arguments(parser, args)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import finish, header  # noqa: E402
+from _common import check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Measured throughput"
 ENVELOPE_EPISODES = 28 * 2 * 200  # bench_robustness.py's default points, both executors
@@ -156,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         "--record", action="store_true", help="write the table into docs/scaling.md"
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     for name in ("episodes", "workers"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")

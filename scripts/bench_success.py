@@ -35,7 +35,7 @@ from stable_support.planner.output import atomic_output
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import REALISTIC, finish, header  # noqa: E402
+from _common import REALISTIC, check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Success: scripted plans executed in MuJoCo"
 
@@ -239,6 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     engines.add_arguments(parser)
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     engines.check_arguments(parser, args)
     names = list(VARIANTS) if args.variants == ["all"] else args.variants
     unknown = [v for v in names if v not in VARIANTS]

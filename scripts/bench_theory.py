@@ -26,7 +26,7 @@ import stable_support.envs  # noqa: F401 - first: it chooses the headless GL bac
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _engines as engines  # noqa: E402
-from _common import finish, header  # noqa: E402
+from _common import check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Theory against physics: stability verdicts on random foci"
 
@@ -124,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     engines.add_arguments(parser)
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     engines.check_arguments(parser, args)
     if args.foci < 1:
         parser.error("argument --foci: must be >= 1")

@@ -32,7 +32,7 @@ from stable_support.planner.output import write_text_atomic
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common as common  # noqa: E402
 import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backend before mujoco loads
-from _common import build_ppo  # noqa: E402
+from _common import build_ppo, check_outputs  # noqa: E402
 from stable_support.envs import ScriptedPlanPolicy  # noqa: E402
 
 RESIDUAL_SCALE = 0.1  # the residual may change each action by at most this much
@@ -224,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, required=True, help="directory for evaluation.json and the curve"
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     spec = common.check_args(
         parser,
         args,

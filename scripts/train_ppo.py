@@ -26,7 +26,7 @@ from stable_support.planner.output import write_text_atomic
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common as common  # noqa: E402
 import stable_support.envs  # noqa: E402, F401 - first: it chooses the GL backend before mujoco loads
-from _common import TqdmCallback, build_ppo  # noqa: E402
+from _common import TqdmCallback, build_ppo, check_outputs  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,6 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         help="initial log standard deviation of the Gaussian policy (exploration noise)",
     )
     args = parser.parse_args(argv)
+    check_outputs(parser, args)
     spec = common.check_args(
         parser,
         args,

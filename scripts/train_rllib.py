@@ -103,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    common.check_outputs(parser, args)
     counts = ("iterations", "env_runners", "batch_size", "minibatch_size", "epochs")
     for name in (*counts, "eval_episodes", "curve_episodes", "curve_every"):
         if getattr(args, name) < 1:

@@ -11,6 +11,7 @@ import json
 import math
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -135,10 +136,40 @@ def test_unwritable_and_overlong_paths_fail_before_any_work(tmp_path, capsys):
         assert "file names take at most 255" in capsys.readouterr().err
     # A directory that takes no files (here /proc, whatever the user): refused at once.
     t0 = time.perf_counter()
-    assert cli_main(["export-xml", "--out", "/proc/model.xml"]) == 1
-    assert "cannot write '/proc/model.xml'" in capsys.readouterr().err
+    for argv in (["export-xml", "--out", "/proc/model.xml"], ["video", "--out", "/proc/v.mp4"]):
+        with pytest.raises(SystemExit) as exc:
+            cli_main(argv)
+        assert exc.value.code == 2
+        assert "cannot write in the directory '/proc'" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="cannot write in the directory '/proc'"):
+        write_model_xml(poly, "/proc/model.xml")
     assert time.perf_counter() - t0 < 5.0
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "script,argv,match",
+    [
+        ("bench_planner.py", ["--json", "/proc/x.json"], "argument --json: cannot write in"),
+        ("bench_theory.py", ["--json", "{tmp}/missing/x.json"], "the directory .* does not exist"),
+        ("bench_robustness.py", ["--out", "{tmp}/" + "d" * 300], "file names take at most 255"),
+        ("bench_success.py", ["--plots", "{tmp}/file"], "is a file, not a directory"),
+    ],
+)
+def test_script_outputs_are_checked_before_the_work(tmp_path, script, argv, match):
+    (tmp_path / "file").write_text("x")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / script), *argv],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert re.search(match, proc.stderr), proc.stderr
+    assert time.perf_counter() - t0 < 60.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
 def test_every_help_of_an_output_says_existing_files_are_replaced(capsys):
@@ -679,7 +710,7 @@ def test_every_public_numeric_argument_is_bounded(fig12, plan, tmp_path):
 
 
 BOUNDARY_CASES = {
-    "files (atomic outputs, interrupts, long or unwritable paths, --help)": 4 + 2 + 3 + 5 + 1,
+    "files (atomic outputs, interrupts, long or unwritable paths, --help)": 4 + 2 + 6 + 4 + 5 + 1,
     "loaders (plan JSON: unknown, missing, mistyped fields; depth, digits, size)": len(LOADER_EDITS)
     + 4,
     "helpers (finger_trajectory, plan_rotation regions, record_video)": 6 + 2 + 4 + 5,
