@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .checks import check_bool
+from .checks import check_bool, check_integer
 from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
 from .regions import ABOVE, BELOW, Side
@@ -265,6 +265,13 @@ _PLAN_KEYS = frozenset(
 )
 
 
+MAX_SAMPLES = 10_000  # points along a segment the checks and measures sample
+
+
+def _check_samples(samples: object) -> int:
+    return check_integer("samples", samples, 2, MAX_SAMPLES)
+
+
 def _short(value, limit: int = 80) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -428,6 +435,7 @@ class Plan:
         * four-finger plans rotate monotonically in the task's direction;
         * three-finger hand-offs keep the shared contact point fixed.
         """
+        samples = _check_samples(samples)
         segs = self.segments
         if not segs:
             raise PlanValidationError("a plan has at least one segment")
@@ -486,6 +494,7 @@ class Plan:
     def force_ratios(self, samples: int = 32) -> tuple[float, ...]:
         """Per segment, the largest sum of the two contact forces over the weight along it
         (eq. 2: it depends on psi alone)."""
+        samples = _check_samples(samples)
         out = []
         for seg in self.segments:
             psi = np.linspace(seg.psi_start, seg.psi_end, samples)
@@ -503,6 +512,7 @@ class Plan:
         COM off the centroid) before the support is lost. ``regions``: precomputed
         ``permissible_regions`` of the plan's settings (without a force bound); by default only
         the plan's own pairs' regions are computed."""
+        samples = _check_samples(samples)
         from .regions import regions_of
 
         if regions is None:

@@ -130,6 +130,8 @@ class FingerTrajectory:
 
     def theta_at(self, t: float) -> tuple[float, int]:
         """Planned orientation and holding segment at time t."""
+        if t != t:  # NaN (cheaper than math.isnan on this hot path)
+            raise ValueError("t must be a time (s), got nan")
         rot = self._rotation_at(t)
         if rot is not None:
             seg = self.plan.segments[rot.segment]
@@ -147,7 +149,10 @@ class FingerTrajectory:
 
     def at(self, t: float) -> TrajectoryPoint:
         """The trajectory at time t (clamped to [0, duration])."""
-        t = min(max(float(t), 0.0), self.duration)  # np.clip's value
+        t = float(t)
+        if t != t:
+            raise ValueError("t must be a time (s), got nan")
+        t = min(max(t, 0.0), self.duration)  # np.clip's value
         theta, seg_idx = self.theta_at(t)
         n = self.n_fingers
         fingers = np.empty((n, 2))

@@ -313,6 +313,14 @@ def test_finger_trajectory_checks_what_it_is_given(plan, kwargs, match):
     assert time.perf_counter() - t0 < 1.0
 
 
+def test_a_trajectory_refuses_a_time_that_is_not_one(plan):
+    traj = finger_trajectory(plan)
+    for call in (traj.at, traj.theta_at):
+        with pytest.raises(ValueError, match=r"t must be a time \(s\), got nan"):
+            call(float("nan"))
+    assert traj.at(1e300).time == traj.duration  # clamped, as documented
+
+
 def test_finger_trajectory_refuses_a_plan_of_another_polygon(plan):
     d = json.loads(plan.to_json())
     d["polygon"]["vertices"] = [[0.0, 0.0], [0.1, 0.0], [0.05, 0.08]]
@@ -668,6 +676,9 @@ def _public_numeric_calls(fig12, plan, out):
             ),
         ),
         "ConvexPolygon": (lambda k, v: ConvexPolygon(SQUARE, **{k: v}), ("density",)),
+        "Plan.validate": (lambda k, v: plan.validate(**{k: v}), ("samples",)),
+        "Plan.force_ratios": (lambda k, v: plan.force_ratios(**{k: v}), ("samples",)),
+        "Plan.margins": (lambda k, v: plan.margins(**{k: v}), ("samples",)),
         "write_model_xml": (
             lambda k, v: write_model_xml(fig12, out / "m.xml", **{k: v}),
             ("held", "n_fingers", "finger_radius", "thickness", "timestep", "joint_damping"),
@@ -713,7 +724,11 @@ BOUNDARY_CASES = {
     "files (atomic outputs, interrupts, long or unwritable paths, --help)": 4 + 2 + 6 + 4 + 5 + 1,
     "loaders (plan JSON: unknown, missing, mistyped fields; depth, digits, size)": len(LOADER_EDITS)
     + 4,
-    "helpers (finger_trajectory, plan_rotation regions, record_video)": 6 + 2 + 4 + 5,
+    "helpers (finger_trajectory, trajectory times, plan_rotation regions, record_video)": 6
+    + 3
+    + 2
+    + 4
+    + 5,
     "polygons (masks, strings, booleans, shapely, vertex count, density, read-only, random)": len(
         POLYGON_CASES
     )
