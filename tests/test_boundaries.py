@@ -413,6 +413,19 @@ def test_a_twenty_thousand_gon_is_refused_without_the_memory_it_would_take():
     assert time.perf_counter() - t0 < 0.5
 
 
+def test_the_command_line_refuses_a_thousand_gon_at_once(capsys):
+    from stable_support.app.cli import main as cli_main
+
+    a = np.linspace(0.0, 2 * math.pi, 1000, endpoint=False)
+    text = " ".join(f"{0.05 * math.cos(t):.6f},{0.05 * math.sin(t):.6f}" for t in a)
+    t0 = time.perf_counter()
+    with pytest.raises(SystemExit) as exc:
+        cli_main(["regions", "--polygon", text])
+    assert exc.value.code == 2
+    assert "at most 256 vertices, got 1000" in capsys.readouterr().err
+    assert time.perf_counter() - t0 < 5.0
+
+
 @pytest.mark.parametrize(
     "density,match",
     [
