@@ -459,7 +459,9 @@ def test_the_regions_of_the_largest_accepted_polygon_come_in_seconds():
     t0 = time.perf_counter()
     regions = permissible_regions(poly, 0.003)
     assert len(regions) > 0
-    assert time.perf_counter() - t0 < 60.0  # bounded, not a benchmark: 1.7 s here
+    assert (
+        time.perf_counter() - t0 < 60.0
+    )  # a bound, not a benchmark: 1.8 s on a loaded 2-core machine
 
 
 # -- 5. the env's surface -----------------------------------------------------------------------
