@@ -319,10 +319,14 @@ def plot(result: dict, out: Path) -> Path:
 
     sweeps = [n for n in SWEEPS if any(p["name"] == n for p in result["points"])]
     nominal = next((p for p in result["points"] if p["name"] == "nominal"), None)
+    cols = min(5, max(1, len(sweeps)))
+    rows = -(-max(1, len(sweeps)) // cols)
     fig, axes = plt.subplots(
-        1, max(1, len(sweeps)), figsize=(2.6 * max(1, len(sweeps)), 3.0), sharey=True, squeeze=False
+        rows, cols, figsize=(2.8 * cols, 2.6 * rows), sharey=True, squeeze=False
     )
-    for ax, name in zip(axes[0], sweeps, strict=False):
+    for ax in axes.flat[len(sweeps) :]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.flat, sweeps, strict=False):
         _, _, unit, scale = SWEEPS[name]
         pts = [p for p in result["points"] if p["name"] == name]
         x = [0.0] + [p["value"] * scale for p in pts]
@@ -332,10 +336,13 @@ def plot(result: dict, out: Path) -> Path:
             y0 = [100 * nominal[config]["success_rate"]] if nominal else [np.nan]
             y = y0 + [100 * p[config]["success_rate"] for p in pts]
             ax.plot(x, y, style, ms=4, label=config)
-        ax.set_xlabel(f"{name.replace('_', ' ')} ({unit})", fontsize=8)
+        fingers = {p.get("finger_mode", result["finger_mode"]) for p in pts}
+        note = "" if fingers == {result["finger_mode"]} else f", {'/'.join(sorted(fingers))} tips"
+        ax.set_xlabel(f"{name.replace('_', ' ')} ({unit}{note})", fontsize=8)
         ax.set_ylim(0, 102)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("success (%)")
+    for row in axes:
+        row[0].set_ylabel("success (%)")
     axes[0][0].legend(fontsize=7)
     fig.suptitle("Scripted plan on RotateRandom-v0 against each perturbation", fontsize=9)
     fig.tight_layout()
