@@ -182,7 +182,7 @@ def test_every_help_of_an_output_says_existing_files_are_replaced(capsys):
         assert "existing files are replaced once the new ones are complete" in text, command
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_an_interrupted_video_command_leaves_the_older_file_and_no_partial_one(tmp_path, sig):
     target = tmp_path / "v.mp4"
     target.write_bytes(b"an older complete video")
@@ -194,6 +194,9 @@ def test_an_interrupted_video_command_leaves_the_older_file_and_no_partial_one(t
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A shell's background job (CI) starts with SIGINT ignored, which the child inherits
+        # and Python then keeps: give the command the default a terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.time() + 60
     # Wait until the recording has begun (its temporary exists), then interrupt it.
