@@ -281,10 +281,7 @@ class RotationTask:
         """Refuse, at construction, a fixed task the finger model cannot execute (a task
         that draws its tasks draws again instead)."""
         if self.config.finger_mode == "servo" and not self.draws_tasks:
-            try:
-                self.make_plan()
-            except FingerModeRefusal as exc:
-                raise ValueError(str(exc)) from None
+            self.make_plan()  # FingerModeRefusal: a NoPlanError, so a ValueError
 
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""
