@@ -750,7 +750,8 @@ BOUNDARY_CASES = {
     "polygons (masks, strings, booleans, shapely, vertex count, density, read-only, random)": len(
         POLYGON_CASES
     )
-    + 1
+    + 1  # a masked array without masked entries
+    + 1  # the command line's 1000-gon
     + 3
     + 4
     + 2
