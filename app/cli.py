@@ -31,7 +31,7 @@ from stable_support.planner import (
     supportable_orientations,
     unsupportable_orientations,
 )
-from stable_support.planner.checks import check_output_file
+from stable_support.planner.checks import check_output_dir, check_output_file
 from stable_support.planner.output import atomic_output
 from stable_support.planner.plan import STRATEGIES
 from stable_support.planner.regions import BELOW
@@ -427,16 +427,9 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
 def _check_out_dir(sub: argparse.ArgumentParser, out: Path) -> None:
     """An output directory: created if missing, but not an existing file."""
     try:
-        check_output_file("argument --out", out / "x")  # the names' lengths, the parent
+        check_output_dir("argument --out", out, parents=True)  # made with its parents
     except ValueError as exc:
-        if "does not exist" not in str(exc) and "not writable" not in str(exc):
-            sub.error(str(exc))
-    try:
-        is_file = out.exists() and not out.is_dir()
-    except OSError as exc:
-        sub.error(f"argument --out: cannot use {str(out)[:80]!r}: {exc.strerror}")
-    if is_file:
-        sub.error(f"argument --out: {str(out)!r} is a file, not a directory")
+        sub.error(str(exc))
 
 
 def _check_out_file(sub: argparse.ArgumentParser, out: Path, suffixes: tuple[str, ...]) -> None:

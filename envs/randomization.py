@@ -7,8 +7,9 @@ from dataclasses import dataclass, fields
 
 import mujoco
 import numpy as np
+from stable_support.planner.checks import check_keys
 
-__all__ = ["DomainRandomization"]
+__all__ = ["DomainRandomization", "check_softness"]
 
 
 # Accepted ranges (physical limits, not tuning): (lo, hi, unit).
@@ -25,6 +26,20 @@ RANGES = {
     "action_delay": (0.0, 0.2, "s"),
     "finger_friction": (0.0, 2.0, "Coulomb coefficient"),
 }
+
+
+def check_softness(dr: DomainRandomization | None, timestep: float) -> None:
+    """Refuse a contact softness MuJoCo cannot simulate at ``timestep``: it clamps solref's
+    time constant to twice the timestep, so a softer draw would run as the clamp."""
+    if dr is not None and dr.contact_timeconst is not None:
+        clamp = 2.0 * timestep
+        if dr.contact_timeconst[0] < clamp:
+            raise ValueError(
+                f"domain_randomization.contact_timeconst = {dr.contact_timeconst} s reaches below "
+                f"MuJoCo's clamp at twice the timestep ({clamp:g} s), where every draw would "
+                f"run as {clamp:g} s; start the range at {clamp:g} s or more"
+            )
+
 
 _REMOVED = {
     "finger_noise": "finger_noise was removed: it teleported every tip by a fresh draw each "
@@ -119,13 +134,7 @@ class DomainRandomization:
             for key in value:
                 if key in _REMOVED:
                     raise ValueError(f"domain_randomization: {_REMOVED[key]}")
-            names = {f.name for f in fields(cls)}
-            unknown = set(value) - names
-            if unknown:
-                raise ValueError(
-                    f"domain_randomization has unknown key(s) {', '.join(sorted(map(repr, unknown)))}; "
-                    f"accepted: {', '.join(sorted(names))}"
-                )
+            check_keys("domain_randomization has ", value, sorted(f.name for f in fields(cls)))
             return cls(**value)
         raise ValueError(
             f"domain_randomization must be None, a dict or a DomainRandomization, got {value!r}"
@@ -224,14 +233,8 @@ class ModelRandomizer:
             m.geom_rbound[self.tips] = r
             drawn["tip_radius"] = r
         if dr.contact_timeconst is not None:
+            check_softness(dr, float(m.opt.timestep))  # the timestep may have changed since
             tc = float(rng.uniform(*dr.contact_timeconst))
-            clamp = 2.0 * float(m.opt.timestep)
-            if tc < clamp:
-                raise ValueError(
-                    f"domain_randomization.contact_timeconst drew {tc:.4g} s, below MuJoCo's "
-                    f"clamp at twice the timestep ({clamp:g} s), where it would run as {clamp:g} "
-                    f"s; give a range from {clamp:g} s up"
-                )
             m.geom_solref[self.tips, 0] = tc
             m.geom_solref[self.object_geom, 0] = tc
             drawn["contact_timeconst"] = tc

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 from stable_support.planner import ConvexPolygon
-from stable_support.planner.checks import check_number
+from stable_support.planner.checks import check_keys, check_number, dtype_name, short_repr
 from stable_support.planner.planning import MAX_ANGLE
 
 from .actuation import Actuation
@@ -30,6 +30,7 @@ from .config import (
 from .observation import ObservationLayout, ObservationWriter
 from .perturbation import ExecutionNoise
 from .physics import WORKSPACE, Physics
+from .randomization import check_softness
 from .task import RotationTask, StepEvaluation, termination_of
 
 __all__ = ["ROTATE_MAX_FORCE_RATIO", "ROTATE_RESET_NOISE", "WORKSPACE", "StableSupportRotateEnv"]
@@ -222,7 +223,7 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
         limit = config.time_limit
         self.task.time_limit = limit if limit is not None else MAX_EPISODE_STEPS * self.dt
         _check_camera(config, self.physics.model)
-        _check_softness(config, self.physics.timestep)
+        check_softness(config.domain_randomization, self.physics.timestep)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
         n = config.n_fingers
         self.action_space = spaces.Box(-1.0, 1.0, (2 * n,), dtype=np.float32)
@@ -339,8 +340,7 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
         if self._needs_reset:
             raise gym.error.ResetNeeded(self._needs_reset)
         a = _checked_action(action, self._action_shape)
-        physics = self.physics
-        dt = physics.model.opt.timestep * self._frame_skip
+        physics, dt = self.physics, self.dt
         self.actuation.apply(physics, a, self.np_random)
         self.elapsed += dt
         obs = self._observe()
@@ -435,20 +435,6 @@ def _check_camera(cfg: RotateConfig, m) -> None:
         )
 
 
-def _check_softness(cfg: RotateConfig, timestep: float) -> None:
-    """Refuse a contact softness MuJoCo cannot simulate at this timestep: it clamps solref's
-    time constant to twice the timestep, so a softer draw would run as the clamp."""
-    dr = cfg.domain_randomization
-    if dr is not None and dr.contact_timeconst is not None:
-        lo = dr.contact_timeconst[0]
-        if lo < 2.0 * timestep:
-            raise ValueError(
-                f"domain_randomization.contact_timeconst = {dr.contact_timeconst} s reaches below "
-                f"MuJoCo's clamp at twice the timestep ({2.0 * timestep:g} s), where every draw "
-                f"would run as {2.0 * timestep:g} s; start the range at {2.0 * timestep:g} s or more"
-            )
-
-
 def _scene_renderer(cfg: RotateConfig, model):
     """The offscreen renderer of ``render()``, for the configured camera, size and mode."""
     from .render import SceneRenderer
@@ -474,12 +460,7 @@ def _reset_options(options) -> dict:
         return {}
     if not isinstance(options, dict):
         raise ValueError(f"reset options must be a dict or None, got {options!r}")
-    unknown = sorted(str(k) for k in options if k not in RESET_OPTIONS)
-    if unknown:
-        raise ValueError(
-            f"reset options: unknown key(s) {', '.join(map(repr, unknown))}; accepted: "
-            f"{', '.join(RESET_OPTIONS)}"
-        )
+    check_keys("reset options: ", options, RESET_OPTIONS)
     out: dict = {}
     for name in ("start", "goal"):
         if options.get(name) is not None:
@@ -496,10 +477,9 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
     if a is None:
         raw = np.asarray(action)
         if raw.dtype.kind not in "iuf":
-            what = {"U": "text", "S": "bytes", "c": "complex", "b": "boolean", "O": "object"}
             raise ValueError(
                 f"action must hold real numbers (a float array of shape {shape}), got "
-                f"{what.get(raw.dtype.kind, str(raw.dtype))} values: {_short(action)}"
+                f"{dtype_name(raw.dtype)} values: {short_repr(action, 60)}"
             )
         a = raw.astype(np.float64)
     if a.shape != shape:
@@ -513,11 +493,6 @@ def _checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
             )
         a = np.clip(a, -1.0, 1.0)
     return a
-
-
-def _short(value, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _finite(obs):

@@ -475,13 +475,11 @@ def video_file(path: Path, fps: float):
         writer = video_writer(tmp, fps)
         try:
             yield writer
-        except OSError as exc:
+        except BaseException as exc:
             with contextlib.suppress(Exception):
                 writer.close()
-            raise OSError(f"writing the video {str(path)!r} failed: {_reason(exc)}") from None
-        except BaseException:
-            with contextlib.suppress(Exception):
-                writer.close()
+            if isinstance(exc, OSError):
+                raise OSError(f"writing the video {str(path)!r} failed: {_reason(exc)}") from None
             raise
         try:
             writer.close()

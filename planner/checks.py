@@ -142,38 +142,96 @@ def check_output_file(name: str, path: object, suffixes: Iterable[str] | None = 
     existing directory, in a writable directory that exists, every name in it short enough
     for the file system. Returns it as a ``pathlib.Path``. (The file is written whole or not
     at all: ``stable_support.planner.output.atomic_output``.)"""
+    p = _output_path(name, path)
+    if suffixes is not None:
+        suffixes = tuple(suffixes)
+        if p.suffix.lower() not in suffixes:
+            raise ValueError(f"{name}: the file must end in {', '.join(suffixes)}, got {str(p)!r}")
+    if _looked_at(name, p, p.is_dir):
+        raise ValueError(f"{name}: {str(p)!r} is a directory; give a file name")
+    _check_writable_dir(name, p.parent)
+    return p
+
+
+def check_output_dir(name: str, path: object, parents: bool = False):
+    """A directory to write files into: not an existing file, its names short enough for the
+    file system, writable where it exists; otherwise it is made, one level under a writable
+    directory (``parents``: under its nearest existing ancestor, which must be writable).
+    Returns it as a ``pathlib.Path``."""
+    p = _output_path(name, path)
+    if _looked_at(name, p, p.exists):
+        if not p.is_dir():
+            raise ValueError(f"{name}: {str(p)!r} is a file, not a directory")
+        _check_writable_dir(name, p)
+        return p
+    base = p.parent
+    while parents and not _looked_at(name, base, base.exists) and base != base.parent:
+        base = base.parent
+    _check_writable_dir(name, base)
+    return p
+
+
+def _output_path(name: str, path: object):
     from pathlib import Path
 
     try:
         p = Path(path)  # type: ignore[arg-type]
     except TypeError:
         raise ValueError(f"{name} must be a file path, got {path!r}") from None
-    if suffixes is not None:
-        suffixes = tuple(suffixes)
-        if p.suffix.lower() not in suffixes:
-            raise ValueError(f"{name}: the file must end in {', '.join(suffixes)}, got {str(p)!r}")
     too_long = [part for part in p.parts if len(os.fsencode(part)) > _NAME_MAX]
     if too_long:
         raise ValueError(
             f"{name}: the name {too_long[0][:40]!r}... is {len(os.fsencode(too_long[0]))} bytes "
             f"long; file names take at most {_NAME_MAX}"
         )
+    return p
+
+
+def _looked_at(name: str, p, test) -> bool:
+    """``test()`` (a path query), or a ValueError where the system refuses to look."""
     try:
-        if p.is_dir():
-            raise ValueError(f"{name}: {str(p)!r} is a directory; give a file name")
-        if not p.parent.is_dir():
-            raise ValueError(f"{name}: the directory {str(p.parent)!r} does not exist")
-    except OSError as exc:  # a path the system refuses to look at (too long in all, ...)
+        return bool(test())
+    except OSError as exc:
         raise ValueError(f"{name}: cannot use {str(p)[:80]!r}: {exc.strerror}") from None
-    try:  # the one sure test: make a file there (a read-only mount, /proc, a full inode table)
-        fd, probe = tempfile.mkstemp(prefix=".probe.", dir=p.parent)
+
+
+def _check_writable_dir(name: str, folder) -> None:
+    """An existing directory that takes a file: the one sure test is to make one there (a
+    read-only mount, /proc, a full inode table)."""
+    if not _looked_at(name, folder, folder.is_dir):
+        raise ValueError(f"{name}: the directory {str(folder)!r} does not exist")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".probe.", dir=folder)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
         raise ValueError(
-            f"{name}: cannot write in the directory {str(p.parent)!r}: {exc.strerror}"
+            f"{name}: cannot write in the directory {str(folder)!r}: {exc.strerror}"
         ) from None
-    return p
+
+
+def short_repr(value: object, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters for a message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def dtype_name(dtype: np.dtype) -> str:
+    """What an array of ``dtype`` holds, in words, for a message."""
+    names = {"U": "text", "S": "bytes", "c": "complex", "b": "boolean", "O": "object"}
+    return names.get(dtype.kind, str(dtype))
+
+
+def check_keys(prefix: str, mapping: object, accepted: Iterable[object], noun: str = "key(s)"):
+    """Refuse keys of ``mapping`` outside ``accepted`` with a ValueError that lists the
+    unknown ones (any type: sorted by their text) and the accepted ones, in their order."""
+    accepted = tuple(accepted)
+    unknown = sorted((k for k in mapping if k not in accepted), key=str)  # type: ignore[union-attr]
+    if unknown:
+        raise ValueError(
+            f"{prefix}unknown {noun} {', '.join(map(repr, unknown))}; accepted: "
+            f"{', '.join(map(str, accepted))}"
+        )
 
 
 class UnknownArgumentError(TypeError, ValueError):

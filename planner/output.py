@@ -46,7 +46,7 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
             tmp.unlink()
         raise
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 made the mode a new file gets
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp's 0600 made the mode a new file gets
         os.replace(tmp, path)
     except OSError as exc:
         with contextlib.suppress(OSError):
@@ -55,9 +55,12 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
 
 
 def _umask() -> int:
-    mask = os.umask(0)
+    mask = os.umask(0)  # the only way to read it is to set it: done once, at import
     os.umask(mask)
     return mask
+
+
+_UMASK = _umask()
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .checks import check_bool, check_integer
+from .checks import check_bool, check_integer, check_keys, short_repr
 from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
 from .regions import ABOVE, BELOW, Side
@@ -272,22 +272,12 @@ def _check_samples(samples: object) -> int:
     return check_integer("samples", samples, 2, MAX_SAMPLES)
 
 
-def _short(value, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _only_keys(d: object, what: str, accepted: frozenset, required: frozenset) -> None:
     """A plan's JSON object ``d`` holds only ``accepted`` keys and every ``required`` one,
     or a ValueError names the unknown or missing key and the accepted ones."""
     if not isinstance(d, dict):
-        raise ValueError(f"not a plan: a {what} must be a JSON object, got {_short(d)}")
-    unknown = sorted(str(k) for k in d if k not in accepted)
-    if unknown:
-        raise ValueError(
-            f"not a plan: unknown {what} field(s) {', '.join(map(repr, unknown))}; accepted: "
-            f"{', '.join(sorted(accepted))}"
-        )
+        raise ValueError(f"not a plan: a {what} must be a JSON object, got {short_repr(d)}")
+    check_keys("not a plan: ", d, sorted(accepted), noun=f"{what} field(s)")
     missing = sorted(k for k in required if k not in d)
     if missing:
         raise ValueError(f"not a plan: field {missing[0]!r} is missing from the {what}")
@@ -376,7 +366,7 @@ class Plan:
         if not isinstance(segments, list) or not 1 <= len(segments) <= MAX_SEGMENTS:
             raise ValueError(
                 f"not a plan: field 'segments' must be a list of 1 to {MAX_SEGMENTS} segments, "
-                f"got {_short(segments)}"
+                f"got {short_repr(segments)}"
             )
         b = d.get("bottleneck")
         return cls(

@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
+from .checks import dtype_name
 from .geometry import cross2, next_rows, prev_rows
 
 __all__ = ["ConvexPolygon", "InvalidPolygonError", "cross2", "random_convex_polygon"]
@@ -80,12 +81,9 @@ def _as_vertex_array(vertices: object) -> np.ndarray:
                 f"{', '.join(kinds)} values"
             )
         if raw.dtype.kind not in "iuf" and raw.dtype != object:
-            what = {"c": "complex", "b": "boolean", "U": "text", "S": "bytes"}.get(
-                raw.dtype.kind, str(raw.dtype)
-            )
             raise InvalidPolygonError(
                 f"vertices must be an (n, 2) array of real numbers (m); the input is not numeric: "
-                f"{what} values of dtype {raw.dtype}"
+                f"{dtype_name(raw.dtype)} values of dtype {raw.dtype}"
             )
         arr = np.asarray(raw, dtype=float)
     except InvalidPolygonError:

@@ -96,28 +96,16 @@ def check_outputs(parser, args) -> None:
     """Refuse, before any work, output options that could not be written at the end:
     ``--json`` a ``.json`` file in a writable directory, ``--out`` and ``--plots`` directories
     (made if missing) whose names the file system takes and that are not files."""
-    from stable_support.planner.checks import check_output_file
+    from stable_support.planner.checks import check_output_dir, check_output_file
 
-    json_path = getattr(args, "json", None)
-    if json_path is not None:
-        try:
-            check_output_file("argument --json", json_path, (".json",))
-        except ValueError as exc:
-            parser.error(str(exc))
-    for name in ("out", "plots"):
-        folder = getattr(args, name, None)
-        if folder is None:
-            continue
-        try:
-            check_output_file(f"argument --{name}", Path(folder) / "x")
-        except ValueError as exc:
-            if "does not exist" not in str(exc):
-                parser.error(str(exc))
-            parent = Path(folder).parent
-            if not parent.is_dir():  # one missing level is made; more is a typo
-                parser.error(f"argument --{name}: the directory {str(parent)!r} does not exist")
-        if Path(folder).exists() and not Path(folder).is_dir():
-            parser.error(f"argument --{name}: {str(folder)!r} is a file, not a directory")
+    try:
+        if getattr(args, "json", None) is not None:
+            check_output_file("argument --json", args.json, (".json",))
+        for name in ("out", "plots"):
+            if getattr(args, name, None) is not None:
+                check_output_dir(f"argument --{name}", getattr(args, name))
+    except ValueError as exc:
+        parser.error(str(exc))
 
 
 def best_time(fn, repeats: int) -> float:

@@ -511,12 +511,18 @@ def test_reset_options_on_a_random_env_and_a_task_without_a_plan():
     assert (u.polygon.n, u.start, u.goal) == drawn
 
 
-def test_a_shallow_copy_of_the_env_shares_nothing():
+def _mid_episode(steps: int):
+    """Rotate-v0 after ``steps`` scripted steps: the env, its last observation, the policy."""
     env = gym.make(ROTATE)
     obs, _ = env.reset(seed=0)
     policy = ScriptedPlanPolicy(env)
-    for _ in range(20):
+    for _ in range(steps):
         obs, *_ = env.step(policy(obs))
+    return env, obs, policy
+
+
+def test_a_shallow_copy_of_the_env_shares_nothing():
+    env, _, _ = _mid_episode(20)
     u = env.unwrapped
     before = u.data.mocap_pos.copy(), u.data.qpos.copy()
     other = copy.copy(u)
@@ -526,11 +532,7 @@ def test_a_shallow_copy_of_the_env_shares_nothing():
 
 
 def test_the_first_observation_after_unpickling_is_the_originals():
-    env = gym.make(ROTATE)
-    obs, _ = env.reset(seed=0)
-    policy = ScriptedPlanPolicy(env)
-    for _ in range(40):
-        obs, *_ = env.step(policy(obs))
+    env, obs, policy = _mid_episode(40)
     u = env.unwrapped
     clone = pickle.loads(pickle.dumps(u))
     assert np.array_equal(clone._observe(), u._observe())
@@ -633,7 +635,7 @@ def test_contact_softness_below_mujocos_clamp_is_refused():
 
 
 def test_unknown_randomisation_keys_of_mixed_types_are_listed():
-    with pytest.raises(ValueError, match=r"unknown key\(s\) 'a', 1; accepted: action_delay"):
+    with pytest.raises(ValueError, match=r"unknown key\(s\) 1, 'a'; accepted: action_delay"):
         gym.make(ROTATE, domain_randomization={1: 2, "a": 3})
 
 
