@@ -9,7 +9,7 @@
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
   </visual>
   <asset>
-    <texture name="grid" type="2d" builtin="checker" width="512" height="512" rgb1="0.82 0.84 0.86" rgb2="0.74 0.76 0.79"/>
+    <texture name="grid" type="2d" builtin="checker" width="64" height="64" rgb1="0.82 0.84 0.86" rgb2="0.74 0.76 0.79"/>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.78 0.82 0.88" width="64" height="64"/>
     <material name="floor" texture="grid" texrepeat="8 8" reflectance="0.05"/>
     <material name="object" rgba="0.85 0.55 0.25 1" specular="0.3" shininess="0.4"/>

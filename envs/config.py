@@ -44,6 +44,13 @@ MASS_RANGE = (0.004, 0.3)
 """kg: the object masses the scripted execution is measured to handle (4 g to 300 g;
 docs/benchmarks.md): lighter ones press too softly for the touch sensing, heavier ones sink
 too deep into the soft contacts."""
+CONTROL_PERIOD = 0.02
+"""s: the default control period, dt = timestep x frame_skip (50 Hz)."""
+DEFAULT_TIMESTEP = {"mocap": 0.004, "weld": 0.001, "servo": 0.001}
+"""s: MuJoCo's timestep by finger mode where ``timestep`` is None (docs/benchmarks.md,
+"Physics timestep", measures the choice)."""
+MAX_TIMESTEP = 0.01
+"""s: the longest timestep accepted (the contacts' time constant is twice it)."""
 MIN_CIRCUMRADIUS = 0.01
 """m: the smallest polygon (a tip of a few mm must find room on its edges)."""
 
@@ -92,8 +99,9 @@ class RotateConfig:
     time_limit: float | None = None
     max_force_ratio: float | None = 8.0
     min_margin: float = 0.0
-    frame_skip: int = 20
-    command_substeps: int = 5
+    timestep: float | None = None
+    frame_skip: int | None = None
+    command_substeps: int | None = None
     max_finger_speed: float = 0.1
     angular_speed: float = 0.4
     progress_weight: float = 1.0
@@ -163,8 +171,7 @@ class RotateConfig:
             if raw.max_force_ratio is None
             else check_number("max_force_ratio", raw.max_force_ratio, 1.0, 1e6),
             min_margin=check_number("min_margin", raw.min_margin, 0.0, 0.02, unit="m"),
-            frame_skip=check_integer("frame_skip", raw.frame_skip, 1, 1000),
-            command_substeps=check_integer("command_substeps", raw.command_substeps, 1, 1000),
+            **_clock(raw),
             max_finger_speed=check_number(
                 "max_finger_speed", raw.max_finger_speed, 0.0, 10.0, lo_open=True, unit="m/s"
             ),
@@ -195,6 +202,32 @@ class RotateConfig:
             camera_id=raw.camera_id,
             shadows=check_bool("shadows", raw.shadows),
         )
+
+
+def _clock(raw: RotateConfig) -> dict:
+    """The checked ``timestep`` (None: the finger mode's ``DEFAULT_TIMESTEP``), ``frame_skip``
+    (None: the steps of one ``CONTROL_PERIOD``) and ``command_substeps`` (None: pieces of at
+    least two MuJoCo steps, five at most: 5 at 1 ms, 2 at 4 ms). A piece of one step leaves
+    the tips moving until the period's end, where the touch sensors are read: at 4 ms with
+    five pieces, 68 of 1531 scripted periods (RotateRandom-v0 seeds 2-7) read a held contact
+    as lost for one period, with two pieces 6 (1 ms, five pieces: 9)."""
+    mode = check_choice("finger_mode", raw.finger_mode, FINGER_MODES)
+    timestep = (
+        DEFAULT_TIMESTEP[mode]
+        if raw.timestep is None
+        else check_number("timestep", raw.timestep, 0.0, MAX_TIMESTEP, lo_open=True, unit="s")
+    )
+    frame_skip = (
+        max(1, round(CONTROL_PERIOD / timestep))
+        if raw.frame_skip is None
+        else check_integer("frame_skip", raw.frame_skip, 1, 1000)
+    )
+    pieces = (
+        max(1, min(5, frame_skip // 2))
+        if raw.command_substeps is None
+        else check_integer("command_substeps", raw.command_substeps, 1, 1000)
+    )
+    return {"timestep": timestep, "frame_skip": frame_skip, "command_substeps": pieces}
 
 
 def _friction_capable(dr: DomainRandomization | None, finger_mode: str):

@@ -198,6 +198,8 @@ class DelayCompensatingVelocity(CommandLaw):
         self.window = int(window)
         self.delay = 0.0  # the estimate (control periods)
         self._grid = np.arange(0.0, max_delay + 1e-9, resolution)
+        n = np.floor(self._grid).astype(int)  # each candidate's whole periods and fraction
+        self._split = (n, self._grid - n, int(n.max()))
         self._depth = int(math.ceil(max_delay)) + 2  # past commands a prediction reads
         self._sent: list[np.ndarray] = []  # velocities sent (m/s), flat
         self._sensed: list[np.ndarray] = []  # tips sensed at each call, flat
@@ -216,14 +218,15 @@ class DelayCompensatingVelocity(CommandLaw):
         moved = np.diff(np.array(self._sensed[-(w + 1) :]), axis=0) / self.dt  # (w, m)
         if float(np.ptp(sent[-w:], axis=0).max()) < 1e-4 * self.max_finger_speed:
             return  # the commands hardly vary: nothing to tell delays apart
-        n = np.floor(self._grid).astype(int)
-        f = self._grid - n
-        rows = np.arange(w)[None, :] + self._depth  # period kk of the window, in ``sent``
-        # (candidates, w, m): the motion each delay predicts.
-        pred = (1.0 - f)[:, None, None] * sent[rows - n[:, None]] + f[:, None, None] * sent[
-            rows - n[:, None] - 1
-        ]
-        err = ((pred - moved[None]) ** 2).sum(axis=(1, 2))
+        # A delay n + f predicts the motion (1 - f) A_n + f A_{n+1}, A_n = sent[rows - n]
+        # (w, m): the squared residual is |D_n|^2 + 2 f <D_n, E_n> + f^2 |E_n|^2 with
+        # D_n = A_n - moved and E_n = A_{n+1} - A_n, three sums per whole delay n.
+        n, f, whole = self._split
+        shifted = sent[self._depth - np.arange(whole + 2)[:, None] + np.arange(w)[None, :]]
+        d = shifted[:-1] - moved[None]  # (whole + 1, w, m)
+        e = shifted[1:] - shifted[:-1]
+        dd, de, ee = (d * d).sum(axis=(1, 2)), (d * e).sum(axis=(1, 2)), (e * e).sum(axis=(1, 2))
+        err = dd[n] + f * (2.0 * de[n] + f * ee[n])
         best = int(np.argmin(err))
         now = int(np.argmin(np.abs(self._grid - self.delay)))
         if err[best] < 0.5 * err[now]:

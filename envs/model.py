@@ -101,6 +101,9 @@ SERVO_STIFFNESS = 2.0e4
 """Position-servo stiffness of a ``"servo"`` finger per axis (N/m)."""
 SERVO_TIP_MASS = 0.05  # kg
 THICKNESS = 0.02
+CONTACT_TIMECONST = 0.002
+"""s: the contacts' (and the weld equalities') solref time constant where the timestep allows
+it; MuJoCo clamps shorter ones to twice the timestep (``contact_solref``)."""
 """The prism's default extrusion along y (m)."""
 SERVO_DAMPING = 2.0 * math.sqrt(SERVO_STIFFNESS * SERVO_TIP_MASS)  # critical (N s/m)
 # Collision bits: the object collides with the floor (bit 2) and with finger tips (bit 4).
@@ -161,13 +164,22 @@ def _scene_spec(textures: str = "builtin") -> mujoco.MjSpec:
     return spec
 
 
+def contact_solref(timestep: float) -> tuple[float, float]:
+    """The contacts' ``solref`` (time constant, damping ratio) at ``timestep`` (s):
+    ``CONTACT_TIMECONST`` critically damped, or twice the timestep where that is longer.
+    MuJoCo clamps a positive time constant to at least twice the timestep (below it the
+    constraint's reference acceleration overshoots in one step and the contact chatters), so
+    the model states the value it runs with instead of leaving it to the clamp."""
+    return (max(CONTACT_TIMECONST, 2.0 * float(timestep)), 1.0)
+
+
 def build_spec(
     poly: ConvexPolygon,
     n_fingers: int = 4,
     finger_radius: float = 0.003,
     thickness: float = THICKNESS,
     finger_mode: str = "mocap",
-    solref: tuple[float, float] = (0.002, 1.0),
+    solref: tuple[float, float] | None = None,
     timestep: float = 0.001,
     joint_damping: float = 1e-3,
     textures: str = "builtin",
@@ -180,7 +192,8 @@ def build_spec(
         finger_radius: tip sphere radius (m), > 0.
         thickness: prism extrusion along y (m).
         finger_mode: ``"mocap"`` or ``"weld"`` (see the module docstring).
-        solref: contact ``(timeconst, dampratio)`` of object and tips.
+        solref: contact ``(timeconst, dampratio)`` of object and tips (None:
+            ``contact_solref(timestep)``).
         timestep: simulation timestep (s).
         joint_damping: viscous damping on the object's joints (N s/m, N m s/rad), air drag.
         textures: ``"builtin"``, ``"baked"`` or ``"none"`` (see ``TEXTURES``): ``build_model``
@@ -197,6 +210,8 @@ def build_spec(
     timestep = check_number("timestep", timestep, lo=0.0, hi=0.1, lo_open=True, unit="s")
     joint_damping = check_number("joint_damping", joint_damping, lo=0.0, hi=1e3)
     check_choice("finger_mode", finger_mode, FINGER_MODES)
+    if solref is None:
+        solref = contact_solref(timestep)
     try:
         solref = (float(solref[0]), float(solref[1]))
     except (TypeError, ValueError, IndexError):
@@ -235,7 +250,7 @@ def build_spec(
     obj.add_site(name="object_com", size=[0.002, 0.002, 0.002], rgba=[0.1, 0.1, 0.1, 1])
 
     for j in range(int(n_fingers)):
-        _add_finger(spec, j, finger_radius, finger_mode, solref)
+        _add_finger(spec, j, finger_radius, finger_mode, solref, contact_solref(timestep))
     _set_polygon(spec, poly, thickness, finger_radius)
     return spec
 
@@ -263,10 +278,16 @@ def _frame_camera(camera, reach: float) -> None:
 
 
 def _add_finger(
-    spec: mujoco.MjSpec, j: int, finger_radius: float, finger_mode: str, solref: tuple
+    spec: mujoco.MjSpec,
+    j: int,
+    finger_radius: float,
+    finger_mode: str,
+    solref: tuple,
+    weld_solref: tuple,
 ) -> None:
-    """Finger j: a mocap body, its sphere tip (on it, or on a welded tip body), a touch site
-    and the ``finger{j}_force`` touch sensor."""
+    """Finger j: a mocap body, its sphere tip (on it, or on a welded tip body held by an
+    equality of softness ``weld_solref``), a touch site and the ``finger{j}_force`` touch
+    sensor."""
     mocap = spec.worldbody.add_body(name=f"finger{j}", mocap=True, pos=[0, 0, 0.5])
     tip_parent = mocap
     if finger_mode == "servo":
@@ -285,7 +306,7 @@ def _add_finger(
             name1=f"tip{j}",
             name2=f"finger{j}",
             data=[0.0] * 12,
-            solref=[0.002, 1.0],
+            solref=list(weld_solref),
         )
     tip_parent.add_geom(
         name=f"finger{j}_tip",

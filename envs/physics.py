@@ -49,14 +49,24 @@ class Physics:
     """
 
     def __init__(
-        self, polygon: ConvexPolygon, n_fingers: int, finger_radius: float, finger_mode: str
+        self,
+        polygon: ConvexPolygon,
+        n_fingers: int,
+        finger_radius: float,
+        finger_mode: str,
+        timestep: float = 0.001,
     ):
         self.polygon = polygon
         self.n_fingers = n_fingers
         self.finger_radius = finger_radius
         self.finger_mode = finger_mode
+        self._timestep = float(timestep)  # the compiled one (model.opt.timestep may change)
         self.model = m = build_model(
-            polygon, n_fingers=n_fingers, finger_radius=finger_radius, finger_mode=finger_mode
+            polygon,
+            n_fingers=n_fingers,
+            finger_radius=finger_radius,
+            finger_mode=finger_mode,
+            timestep=timestep,
         )
         self.data = d = mujoco.MjData(m)
         self.randomizer = ModelRandomizer(m, finger_radius, n_fingers, polygon)
@@ -102,6 +112,7 @@ class Physics:
             finger_radius=self.finger_radius,
             views=self._model_views,
             finger_mode=self.finger_mode,
+            timestep=self._timestep,
         ):
             return False
         self.polygon = polygon

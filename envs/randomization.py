@@ -63,7 +63,8 @@ class DomainRandomization:
       (at least 0.5 mm) while the planner keeps its own.
     * ``contact_timeconst`` (s): the contacts' ``solref`` time constant drawn from
       ``U(lo, hi)`` (a pair), the softness of skin and object; ``lo`` at least twice the
-      timestep (MuJoCo clamps shorter ones there, 2 ms at the default 1 ms step).
+      timestep (MuJoCo clamps shorter ones there: 8 ms at mocap fingers' default 4 ms step,
+      2 ms at 1 ms; the default softness is that clamp or 2 ms, ``model.contact_solref``).
 
     Execution, as a real hand has it:
 

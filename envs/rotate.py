@@ -176,8 +176,9 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
     | ``include_boundaries`` | False | let the planner hand off through unstable boundaries |
     | ``plan_objective`` | ``"robust"`` | how the planner chooses among plans: ``"robust"`` (the deepest focus margin, then the smaller squeeze, then the widest overlap) or ``"overlap"`` (the paper's widest overlap alone) |
     | ``max_force_ratio`` | 16.0 (8.0 in the random variants) | plans whose two contact forces would exceed this multiple of the weight are refused (``NoPlanError``; the variants draw another task); the default task needs 14.8 (None: no bound) |
-    | ``frame_skip`` | 20 | MuJoCo steps (1 ms) per env step: dt = 20 ms, 50 Hz control |
-    | ``command_substeps`` | 5 | the finger command moves to its new value in this many equal pieces within each control period, as a servo tracks a moving set point (1: it jumps at once) |
+    | ``timestep`` | None | MuJoCo's timestep (s, at most 0.01; None: 4 ms with mocap fingers, 1 ms with weld and servo ones, chosen by measurement, docs/benchmarks.md); the contacts' time constant is 2 ms or twice the timestep, where MuJoCo clamps it |
+    | ``frame_skip`` | None | MuJoCo steps per env step (None: those of 20 ms, so that dt = 20 ms, 50 Hz control) |
+    | ``command_substeps`` | None | (None: pieces of two MuJoCo steps or more, at most 5: 2 at 4 ms, 5 at 1 ms) the finger command moves to its new value in this many equal pieces within each control period, as a servo tracks a moving set point (1: it jumps at once) |
     | ``min_margin`` | 0.0 (1.5 mm in RotateRandom-v0) | plans whose force focus comes closer than this to its region's boundary (m) are refused (``NoPlanError``; the random variant draws another task) |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
@@ -384,7 +385,9 @@ def _physics_for(cache: dict, poly, cfg: RotateConfig) -> Physics:
     the sizes differ."""
     physics = cache.get(poly.n)
     if physics is None or not (physics.polygon is poly or physics.set_polygon(poly)):
-        physics = cache[poly.n] = Physics(poly, cfg.n_fingers, cfg.finger_radius, cfg.finger_mode)
+        physics = cache[poly.n] = Physics(
+            poly, cfg.n_fingers, cfg.finger_radius, cfg.finger_mode, cfg.timestep
+        )
     return physics
 
 

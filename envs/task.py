@@ -43,7 +43,10 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180
-_PLAN_CACHE_SIZE = 32
+_PLAN_CACHE_SIZE = 4
+"""Plans (with their trajectories) a task keeps by value: a fixed task needs one, a repeated
+seed finds its own again; 32 held about 2 MB per RotateRandom-v0 env, where new polygons
+never repeat (scripts/bench_env.py measures the memory)."""
 
 SERVO_MAX_FORCE_RATIO = 8.0
 """The hardest squeeze (contact forces over the weight, eq. 2) a plan may ask of the servo

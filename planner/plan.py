@@ -485,11 +485,12 @@ class Plan:
         """Per segment, the largest sum of the two contact forces over the weight along it
         (eq. 2: it depends on psi alone)."""
         samples = _check_samples(samples)
-        out = []
-        for seg in self.segments:
-            psi = np.linspace(seg.psi_start, seg.psi_end, samples)
-            out.append(float(seg.support.force_ratio(self.polygon, psi, self.finger_radius).max()))
-        return tuple(out)
+        return tuple(self.segment_force_ratio(seg, samples) for seg in self.segments)
+
+    def segment_force_ratio(self, seg: Segment, samples: int = 32) -> float:
+        """``force_ratios`` of one of the plan's segments."""
+        psi = np.linspace(seg.psi_start, seg.psi_end, samples)
+        return float(seg.support.force_ratio(self.polygon, psi, self.finger_radius).max())
 
     @property
     def max_force_ratio(self) -> float:

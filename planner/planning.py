@@ -356,10 +356,19 @@ def _robust(plan, solve_without, regions, hold) -> Plan | None:
     if plan is None:
         return None
 
+    seen: dict = {}  # segment -> (margin, force ratio): the plans tried share most segments
+
+    def measure(p: Plan, seg) -> tuple[float, float]:
+        got = seen.get(seg)
+        if got is None:
+            got = seen[seg] = (seg.support.margin(seg, regions, 16), p.segment_force_ratio(seg))
+        return got
+
     def weigh(p: Plan) -> tuple:
-        """The plan's score and its segments' margins (up to MARGIN_ENOUGH) and forces."""
-        margins = np.minimum(p.margins(regions=regions), MARGIN_ENOUGH)
-        forces = np.array(p.force_ratios())
+        """The plan's score and its segments' margins (up to MARGIN_ENOUGH) and forces (as
+        ``Plan.margins(regions=regions)`` and ``Plan.force_ratios()`` give them)."""
+        pairs = np.array([measure(p, seg) for seg in p.segments])
+        margins, forces = np.minimum(pairs[:, 0], MARGIN_ENOUGH), pairs[:, 1]
         score = (
             math.floor(float(margins.min()) / 1e-4 + 1e-9),
             -math.ceil(float(forces.max()) / 0.1 - 1e-9),

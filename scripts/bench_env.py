@@ -38,14 +38,14 @@ MARKER = "## Environment: step, reset, vectorisation and rendering"
 SEED = 0  # reset seed of every env here (--seed)
 
 
-def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
+def step_ratio(steps: int, repeats: int, timestep: float) -> dict:
     import gymnasium as gym
     import mujoco
 
-    env = gym.make("StableSupport/Rotate-v0", frame_skip=frame_skip).unwrapped
+    env = gym.make("StableSupport/Rotate-v0", timestep=timestep).unwrapped
     env.reset(seed=SEED)
     action = np.zeros(env.action_space.shape)
-    m, d = env.model, env.data
+    m, d, frame_skip = env.model, env.data, env.config.frame_skip
     t_env = t_raw = np.inf
     for _ in range(repeats):  # interleaved so that both see the same machine state
         t0 = time.perf_counter()
@@ -57,12 +57,147 @@ def step_ratio(steps: int, repeats: int, frame_skip: int) -> dict:
             mujoco.mj_step(m, d, nstep=frame_skip)
         t_raw = min(t_raw, time.perf_counter() - t0)
     return {
+        "timestep": timestep,
         "frame_skip": frame_skip,
         "env_step_us": 1e6 * t_env / steps,
         "raw_us": 1e6 * t_raw / steps,
         "ratio": t_raw / t_env,
         "env_steps_per_s": steps / t_env,
     }
+
+
+GYM_IDS = ("StableSupport/Rotate-v0", "StableSupport/RotateRandom-v0", "StableSupport/RotateGoal-v0")
+REFERENCE = "Pusher-v5"  # Gymnasium's own MuJoCo env the throughput targets are set against
+
+
+def versus_gymnasium(steps: int, rounds: int) -> dict:
+    """Env steps per second with uniform random actions, resets included where an episode
+    ends (as a learner sees it), of each id and of ``REFERENCE``, in interleaved rounds (best
+    of ``rounds``); the Python per step of each (``mujoco.mj_step`` made a no-op, best chunk,
+    ``python_per_step``); the scripted policy's call and a RotateRandom-v0 reset in Rotate-v0
+    steps; and the memory an env holds after 100 resets (``memory_per_env``, in a fresh
+    process). Ratios are against ``REFERENCE`` measured in the same run."""
+    import gymnasium as gym
+
+    ids = (*GYM_IDS, REFERENCE)
+    envs = {k: gym.make(k) for k in ids}
+    plans = {}
+    for k, env in envs.items():
+        env.reset(seed=SEED)
+        env.action_space.seed(SEED)
+        plans[k] = [env.action_space.sample() for _ in range(steps)]
+    best = dict.fromkeys(ids, math.inf)
+    resets = dict.fromkeys(ids, 0)
+    for _ in range(rounds):
+        for k, env in envs.items():
+            n = 0
+            t0 = time.perf_counter()
+            for a in plans[k]:
+                _, _, terminated, truncated, _ = env.step(a)
+                if terminated or truncated:
+                    env.reset()
+                    n += 1
+            best[k] = min(best[k], time.perf_counter() - t0)
+            resets[k] = n
+    python = {k: python_per_step(envs[k], 20 * rounds) for k in ids}
+    random_env = envs[GYM_IDS[1]]
+    reset = [math.inf] * 50
+    for _ in range(rounds):  # each seed's best, on the env a learner has (caches warm)
+        for j in range(len(reset)):
+            t0 = time.perf_counter()
+            random_env.reset(seed=SEED + 1 + j)
+            reset[j] = min(reset[j], time.perf_counter() - t0)
+    for env in envs.values():
+        env.close()
+    ref = steps / best[REFERENCE]
+    rows = {
+        k: {
+            "steps_per_s": steps / best[k],
+            "ratio": steps / best[k] / ref,
+            "resets": resets[k],
+            "python_us": python[k],
+            "python_ratio": python[k] / python[REFERENCE],
+        }
+        for k in ids
+    }
+    step_us = 1e6 * best[GYM_IDS[0]] / steps
+    return {
+        "steps": steps,
+        "rows": rows,
+        "step_us": step_us,
+        "random_reset_ms": 1e3 * float(np.mean(reset)),
+        "memory_mb": memory_per_env(),
+    }
+
+
+def python_per_step(env, chunks: int, chunk: int = 10) -> float:
+    """The Python of one env.step (us) with ``mujoco.mj_step`` a no-op (restored afterwards):
+    the best of ``chunks`` chunks of ``chunk`` zero-action steps, each from a reset (a chunk
+    in which the episode ends does not count)."""
+    import mujoco
+
+    step, action = mujoco.mj_step, np.zeros(env.action_space.shape, env.action_space.dtype)
+
+    def no_op(model, data, nstep=1):
+        return None
+
+    best = math.inf
+    mujoco.mj_step = no_op
+    try:
+        for _ in range(chunks):
+            env.reset(seed=SEED)
+            t0 = time.perf_counter()
+            for _ in range(chunk):
+                _, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    break
+            else:
+                best = min(best, (time.perf_counter() - t0) / chunk)
+    finally:
+        mujoco.mj_step = step
+    return 1e6 * best
+
+
+def _memory_child(env_id: str, envs: int, resets: int, queue) -> None:
+    import gc
+
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401
+
+    def rss() -> float:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * 4096 / 1e6
+
+    warm = gym.make(env_id)  # imports, first compiles and the shared caches warmed
+    for s in range(30):
+        warm.reset(seed=10_000 + s)
+    gc.collect()
+    before = rss()
+    made = [gym.make(env_id) for _ in range(envs)]
+    for k, env in enumerate(made):
+        for s in range(resets):
+            env.reset(seed=SEED + resets * k + s)
+    gc.collect()
+    queue.put((rss() - before) / envs)
+
+
+def memory_per_env(envs: int = 4, resets: int = 100) -> dict:
+    """Resident memory (MB) each of ``envs`` new envs adds after ``resets`` seeded resets, in
+    a fresh process (Linux: /proc/self/statm), for RotateRandom-v0 and ``REFERENCE``; None
+    where /proc is not there."""
+    import multiprocessing as mp
+
+    if not Path("/proc/self/statm").exists():
+        return {}
+    ctx = mp.get_context("spawn")
+    out = {}
+    for env_id in ("StableSupport/RotateRandom-v0", REFERENCE):
+        queue = ctx.Queue()
+        child = ctx.Process(target=_memory_child, args=(env_id, envs, resets, queue))
+        child.start()
+        out[env_id] = queue.get(timeout=600)
+        child.join()
+    return out
 
 
 def python_overhead(repeats: int, chunk: int = 10) -> dict:
@@ -368,17 +503,61 @@ def rendering(frames: int) -> list[dict]:
     return rows
 
 
+def gymnasium_lines(g: dict, policy_us: float | None) -> list[str]:
+    """The table against ``REFERENCE``, and the reset, policy and memory ratios."""
+    lines = [
+        f"Against Gymnasium's {REFERENCE} in the same run ({g['steps']} steps of uniform random "
+        "actions per round, resets included where an episode ends, best of the rounds; the "
+        "Python per step with MuJoCo's step made a no-op):",
+        "",
+        f"| env | steps/s | x {REFERENCE} | resets in the run | Python per step (us) | x {REFERENCE} |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for k, row in g["rows"].items():
+        lines.append(
+            f"| {k.split('/')[-1]} | {row['steps_per_s']:.0f} | **{row['ratio']:.2f}** | "
+            f"{row['resets']} | {row['python_us']:.1f} | **{row['python_ratio']:.2f}** |"
+        )
+    rot, goal = (g["rows"][k]["python_us"] for k in (GYM_IDS[0], GYM_IDS[2]))
+    unit = g["step_us"] / 1e3
+    lines += [
+        "",
+        f"RotateGoal-v0's Python per step is **{goal / rot:.2f}x** Rotate-v0's. A RotateRandom-v0 "
+        f"reset (mean of 50 seeds, each its best, caches warm) takes {g['random_reset_ms']:.2f} ms: "
+        f"**{g['random_reset_ms'] / unit:.1f}** Rotate-v0 steps of random actions "
+        f"({g['step_us']:.0f} us each)."
+        + (
+            f" ScriptedPlanPolicy's call ({policy_us:.0f} us) is **{policy_us / g['step_us']:.2f}x** "
+            "that step."
+            if policy_us
+            else ""
+        ),
+    ]
+    mem = g.get("memory_mb")
+    if mem:
+        lines.append(
+            "Memory each env adds after 100 seeded resets (resident, a fresh process, 4 envs): "
+            + ", ".join(f"{k.split('/')[-1]} **{v:.2f} MB**" for k, v in mem.items())
+            + "."
+        )
+    lines.append("")
+    return lines
+
+
 def markdown(r: dict, argv) -> str:
     s = r["step"]
     lines = header(
         MARKER[3:], "bench_env.py", argv, "mujoco", "gymnasium", "numpy", "imageio-ffmpeg"
-    ) + [
-        "| frame_skip | env.step (us) | raw mj_step(nstep=frame_skip) (us) | raw / env | env steps/s |",
-        "|---:|---:|---:|---:|---:|",
+    )
+    if r.get("gymnasium"):
+        lines += gymnasium_lines(r["gymnasium"], r.get("policy", {}).get("policy_us"))
+    lines += [
+        "| timestep (ms) | frame_skip | env.step (us) | raw mj_step(nstep=frame_skip) (us) | raw / env | env steps/s |",
+        "|---:|---:|---:|---:|---:|---:|",
     ]
     for row in r["steps"]:
         lines.append(
-            f"| {row['frame_skip']} | {row['env_step_us']:.1f} | {row['raw_us']:.1f} | **{row['ratio']:.2f}** | {row['env_steps_per_s']:.0f} |"
+            f"| {1e3 * row['timestep']:g} | {row['frame_skip']} | {row['env_step_us']:.1f} | {row['raw_us']:.1f} | **{row['ratio']:.2f}** | {row['env_steps_per_s']:.0f} |"
         )
     p = r["policy"]
     o = r.get("python")
@@ -400,7 +579,7 @@ def markdown(r: dict, argv) -> str:
         )
     lines += [
         "",
-        f"At the default frame_skip ({s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
+        f"At the default timestep ({1e3 * s['timestep']:g} ms, frame_skip {s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
         f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; Rotate-v0 reset (plan cached): "
         f"{p['reset_ms']:.2f} ms; the random ids' resets, each seed's best over new envs, are "
         "below.",
@@ -519,11 +698,15 @@ def main(argv: list[str] | None = None) -> int:
         "--frames", type=int, default=60, help="frames per rendering timing (default 60)"
     )
     parser.add_argument(
-        "--frame-skips",
-        type=int,
+        "--timesteps",
+        type=float,
         nargs="+",
-        default=[20, 10],
-        help="first one is the default's row",
+        default=[0.004, 0.002, 0.001],
+        help="MuJoCo timesteps (s) of the step table, dt kept at 20 ms; the first is the "
+        "default's row",
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="interleaved rounds against Pusher-v5 (default 3)"
     )
     parser.add_argument("--skip-render", action="store_true", help="leave rendering out")
     parser.add_argument(
@@ -541,16 +724,18 @@ def main(argv: list[str] | None = None) -> int:
     check_outputs(parser, args)
     global SEED
     SEED = args.seed
-    for name in ("steps", "repeats", "frames", "episodes"):
+    for name in ("steps", "repeats", "frames", "episodes", "rounds"):
         if getattr(args, name) < 1:
             parser.error(f"argument --{name}: must be >= 1")
     # The resets before the vector envs: their worker processes may take a while to go.
-    tasks = ["step", "python", "policy", "breakdown"]
+    tasks = ["gymnasium", "step", "python", "policy", "breakdown"]
     tasks += ["vector"] if args.skip_render else ["first", "vector", "render"]
     result: dict = {}
     for task in tqdm(tasks, desc="bench_env", file=sys.stderr):
-        if task == "step":
-            result["steps"] = [step_ratio(args.steps, args.repeats, fs) for fs in args.frame_skips]
+        if task == "gymnasium":
+            result["gymnasium"] = versus_gymnasium(args.steps, args.rounds)
+        elif task == "step":
+            result["steps"] = [step_ratio(args.steps, args.repeats, ts) for ts in args.timesteps]
             result["step"] = result["steps"][0]
         elif task == "python":
             result["python"] = python_overhead(args.repeats)

@@ -53,7 +53,7 @@ VARIANTS = {
             "domain_randomization": {
                 **REALISTIC,
                 "pose_noise": 0.01,
-                "contact_timeconst": (0.002, 0.004),
+                "contact_timeconst": (0.008, 0.016),  # 1 to 2 times the default softness
             }
         }
     },

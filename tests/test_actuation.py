@@ -15,7 +15,9 @@ from stable_support.envs.executor import DeadbeatVelocity, DelayCompensatingVelo
 def _track(delay: float, actions, every_step: bool = False) -> np.ndarray:
     """The tips' set points after each control period (or, with ``every_step``, after each
     MuJoCo step, recorded by stepping the physics one step at a time)."""
-    env = gym.make("StableSupport/Rotate-v0", domain_randomization={"action_delay": delay})
+    env = gym.make(
+        "StableSupport/Rotate-v0", timestep=0.001, domain_randomization={"action_delay": delay}
+    )
     env.reset(seed=5)
     u = env.unwrapped
     out = []
@@ -52,7 +54,7 @@ def test_a_delay_of_k_periods_is_the_same_actions_k_periods_late():
 
 
 def test_a_delay_of_some_mujoco_steps_shifts_the_set_point_path_by_those_steps():
-    """A 7 ms delay (7 MuJoCo steps, not a whole period nor a whole command piece) keeps the
+    """At a 1 ms timestep, a 7 ms delay (7 MuJoCo steps, not a whole period nor a whole command piece) keeps the
     set points changing on the undelayed pieces (every 4 ms) and puts each where the
     undelayed path, linear between the periods' landing points, was 7 ms before (1e-15 m),
     holding still before the first command arrives."""
@@ -74,7 +76,7 @@ def test_a_delay_of_some_mujoco_steps_shifts_the_set_point_path_by_those_steps()
 
 def test_without_delay_the_randomisation_changes_nothing():
     actions = np.full((10, 8), 0.1)
-    plain = gym.make("StableSupport/Rotate-v0")
+    plain = gym.make("StableSupport/Rotate-v0", timestep=0.001)
     plain.reset(seed=5)
     track = []
     for a in actions:
@@ -101,7 +103,8 @@ def test_the_delay_survives_a_pickle_round_trip():
         a.step(act)
         b.step(act)
     np.testing.assert_array_equal(a.data.mocap_pos, b.data.mocap_pos)
-    assert a.actuation.delay_steps == b.actuation.delay_steps == 25
+    # 25 ms in whole steps of the default 4 ms: 6 (24 ms).
+    assert a.actuation.delay_steps == b.actuation.delay_steps == 6
 
 
 def _law_tracking(law, delay_periods: float, periods: int = 150):

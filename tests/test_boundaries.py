@@ -578,7 +578,7 @@ def test_dt_and_time_follow_a_changed_timestep():
     u.model.opt.timestep = 0.0005
     for _ in range(10):
         *_, info = env.step(np.zeros(8))
-    assert u.dt == pytest.approx(0.01)
+    assert u.dt == pytest.approx(0.0005 * u.config.frame_skip)
     assert info["time"] == pytest.approx(u.data.time, abs=1e-12)
 
 
@@ -628,10 +628,12 @@ def test_a_com_offset_never_leaves_the_body():
 
 def test_contact_softness_below_mujocos_clamp_is_refused():
     with pytest.raises(
-        ValueError, match=r"reaches below MuJoCo's clamp at twice the timestep \(0.002 s\)"
+        ValueError, match=r"reaches below MuJoCo's clamp at twice the timestep \(0.008 s\)"
     ):
-        gym.make(ROTATE, domain_randomization={"contact_timeconst": (0.0005, 0.01)})
-    gym.make(ROTATE, domain_randomization={"contact_timeconst": (0.002, 0.01)}).reset(seed=0)
+        gym.make(ROTATE, domain_randomization={"contact_timeconst": (0.002, 0.01)})
+    gym.make(ROTATE, domain_randomization={"contact_timeconst": (0.008, 0.01)}).reset(seed=0)
+    one_ms = {"timestep": 0.001, "domain_randomization": {"contact_timeconst": (0.002, 0.01)}}
+    gym.make(ROTATE, **one_ms).reset(seed=0)
 
 
 def test_unknown_randomisation_keys_of_mixed_types_are_listed():

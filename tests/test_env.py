@@ -240,8 +240,13 @@ def test_signature_shows_the_defaults_the_env_applies(env_id):
 
     env = gym.make(env_id).unwrapped
     params = inspect.signature(type(env).__init__).parameters
-    for name in ("max_force_ratio", "min_margin", "frame_skip", "command_substeps", "finger_mode"):
+    for name in ("max_force_ratio", "min_margin", "finger_mode"):
         assert params[name].default == getattr(env.config, name), name
+    # The clock's defaults are None, resolved by the finger mode: 4 ms steps, 20 ms periods.
+    for name in ("timestep", "frame_skip", "command_substeps"):
+        assert params[name].default is None, name
+    cfg = env.config
+    assert (cfg.timestep, cfg.frame_skip, cfg.command_substeps) == (0.004, 5, 2)
     assert "polygon" not in params if env_id.endswith("Random-v0") else "polygon" in params
 
 

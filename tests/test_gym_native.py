@@ -270,7 +270,7 @@ def test_domain_randomization_changes_the_model_and_is_restored():
         "mass_scale": 0.2,
         "com_offset": 0.003,
         "tip_radius_mismatch": 0.001,
-        "contact_timeconst": (0.002, 0.004),
+        "contact_timeconst": (0.008, 0.016),
     }
     env = gym.make("StableSupport/Rotate-v0", domain_randomization=dr).unwrapped
     nominal = env.polygon.mass
@@ -282,7 +282,7 @@ def test_domain_randomization_changes_the_model_and_is_restored():
         radii.add(round(float(m.geom("finger0_tip").size[0]), 9))
         assert 0.8 * nominal <= m.body("object").mass[0] <= 1.2 * nominal
         assert abs(m.body("object").ipos[0]) <= 0.003
-        assert 0.002 <= m.geom("object_geom").solref[0] <= 0.004
+        assert 0.008 <= m.geom("object_geom").solref[0] <= 0.016
     assert len(masses) == 5 and len(radii) == 5
     plain = gym.make("StableSupport/Rotate-v0").unwrapped
     plain.reset(seed=0)

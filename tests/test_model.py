@@ -186,7 +186,7 @@ def test_baked_textures_compile_to_the_same_model():
 
     poly = ConvexPolygon.from_name("hexagon")
     baked, builtin = build_model(poly), build_spec(poly).compile()
-    assert "tex_data" in _arrays(builtin) and builtin.tex_data.size > 500_000
+    assert "tex_data" in _arrays(builtin) and builtin.tex_data.size > 50_000
     assert len(_arrays(builtin)) > 100
     _assert_same_model(baked, builtin)
     with pytest.raises(ValueError, match="textures must be one of"):
@@ -235,6 +235,7 @@ def test_random_polygon_env_reuses_a_model_per_vertex_count():
         env.reset(seed=seed)
         reused += seen.get(u.polygon.n) is u.model
         seen[u.polygon.n] = u.model
-        _assert_same_model(u.model, build_model(u.polygon, n_fingers=u.n_fingers))
+        fresh = build_model(u.polygon, n_fingers=u.n_fingers, timestep=u.config.timestep)
+        _assert_same_model(u.model, fresh)
     assert reused > 10 and len(seen) >= 3
     env.close()

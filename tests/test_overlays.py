@@ -179,7 +179,8 @@ def test_the_caption_names_the_pair_as_the_plan_does(episode):
     named = [seen["caption"] for *_, seen in episode if len(seen["caption"]) > 1]
     assert named and named[1][1].startswith("contacts on edges (4, 1), force focus below")
     assert not any("(1, 4)" in line for c in named for line in c)
-    pairs = {c[1].split("edges ")[1].split(",", 2)[0] + "," + c[1].split(",")[1] for c in named}
+    # The pairs named (hand-off frames name three edges, or one while a contact flickers).
+    pairs = {c[1].split(")")[0] + ")" for c in named if c[1].startswith("contacts on edges (")}
     assert len(pairs) >= 3  # the later pairs of the plan appear too
 
 

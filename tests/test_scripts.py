@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import stable_support.envs
 
 pytestmark = pytest.mark.slow  # scripts and clients run end to end
 
@@ -69,8 +70,10 @@ def test_bench_env_tiny(tmp_path):
             "1",
             "--frames",
             "3",
-            "--frame-skips",
-            "20",
+            "--timesteps",
+            "0.004",
+            "--rounds",
+            "1",
             "--json",
             str(out),
         ],
@@ -78,7 +81,17 @@ def test_bench_env_tiny(tmp_path):
     )
     data = json.loads(out.read_text())
     s = data["step"]
-    assert s["frame_skip"] == 20 and 0 < s["ratio"] <= 1.5
+    assert s["timestep"] == 0.004 and s["frame_skip"] == 5 and 0 < s["ratio"] <= 1.5
+    # Against Pusher-v5 in the same run: every id's throughput, Python and ratio, the reset,
+    # and the memory per env.
+    g = data["gymnasium"]
+    assert set(g["rows"]) == {*stable_support.envs.ENV_IDS, "Pusher-v5"}
+    assert g["rows"]["Pusher-v5"]["ratio"] == 1.0 and g["rows"]["Pusher-v5"]["python_ratio"] == 1.0
+    for row in g["rows"].values():
+        assert row["steps_per_s"] > 0 and 0 < row["python_us"] < 1e4
+    assert g["random_reset_ms"] > 0 and g["step_us"] > 0
+    assert set(g["memory_mb"]) == {"StableSupport/RotateRandom-v0", "Pusher-v5"}
+    assert 0 < g["memory_mb"]["StableSupport/RotateRandom-v0"] < 100
     assert {r["num_envs"] for r in data["vector"]} == {1, 2, 4}
     assert [r["size"] for r in data["render"]] == ["640x480", "320x240"]
     assert all(r["render_fps"] > 0 for r in data["render"])
@@ -103,7 +116,7 @@ def test_bench_env_tiny(tmp_path):
     # The Python around MuJoCo's step: a fraction of the step, each of its parts timed (one
     # round here, so a small part's figure may come out below zero).
     p = data["python"]
-    assert 0 < p["python_us"] < s["env_step_us"] and p["command_substeps"] == 5
+    assert 0 < p["python_us"] < s["env_step_us"] and p["command_substeps"] == 2
     assert set(p["parts_us"]) == {
         "command pieces (set points and mj_step calls)",
         "observation",

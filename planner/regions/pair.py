@@ -179,12 +179,21 @@ class PairGeometry:
 def pair_geometry(
     poly: ConvexPolygon, edges: tuple[int, int], finger_radius: float = 0.0
 ) -> PairGeometry:
-    """The fixed geometry of an edge pair; ``edges`` may be given in either order."""
+    """The fixed geometry of an edge pair; ``edges`` may be given in either order. Kept on
+    the polygon (which is immutable) per pair and tip radius, its arrays read-only: the
+    planner's objective and the executor ask for the same pairs at every step."""
     pair = poly.edge_pair(*_two_edges(edges))
     finger_radius = check_number(
         "finger_radius", finger_radius, lo=0.0, hi=MAX_FINGER_RADIUS, unit="m"
     )
-    return _pair_geometries(poly, [pair], finger_radius)[0]
+    cache = poly.__dict__.setdefault("_pair_geometry_cache", {})
+    geom = cache.get((pair, finger_radius))
+    if geom is None:
+        geom = _pair_geometries(poly, [pair], finger_radius)[0]
+        for name in ("normals", "tangents", "extents", "distances", "virtual_vertex"):
+            getattr(geom, name).flags.writeable = False
+        cache[(pair, finger_radius)] = geom
+    return geom
 
 
 def _pair_geometries(

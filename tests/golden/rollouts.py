@@ -44,7 +44,7 @@ DOMAIN_RANDOMIZATION = {
     "mass_scale": 0.1,
     "com_offset": 0.001,
     "tip_radius_mismatch": 5e-4,
-    "contact_timeconst": (0.002, 0.003),
+    "contact_timeconst": (0.008, 0.012),
     "pose_noise": 0.005,
     "finger_bias": 5e-4,
     "finger_jitter": 5e-5,

@@ -12,7 +12,7 @@
   </visual>
 
   <asset>
-    <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.74 0.76 0.79" width="512" height="512"/>
+    <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.74 0.76 0.79" width="64" height="64"/>
     <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.78 0.82 0.88" width="64" height="384"/>
     <material name="floor" texture="grid" texrepeat="8 8" reflectance="0.05"/>
     <material name="object" specular="0.3" shininess="0.4" rgba="0.85 0.55 0.25 1"/>
