@@ -54,17 +54,18 @@ class SupportEstimator:
     def reset(self) -> None:
         self._info = self._prior.copy()
         self._vec = np.zeros(3)
+        self._solution = np.zeros(3)  # solve(info, vec), kept from the last update
         self.samples = 0
 
     @property
     def offset(self) -> np.ndarray:
         """The current estimate of ``delta`` (body frame, m)."""
-        return np.linalg.solve(self._info, self._vec)[:2]
+        return self._solution[:2].copy()
 
     @property
     def drag(self) -> float:
         """The current estimate of ``k = b / (m g)`` (m s)."""
-        return float(np.linalg.solve(self._info, self._vec)[2])
+        return float(self._solution[2])
 
     def focus(self, tips_body: np.ndarray, edges: tuple[int, int]) -> np.ndarray | None:
         """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``
@@ -81,4 +82,5 @@ class SupportEstimator:
         w = _NOISE**-2
         self._info = self._prior + keep * (self._info - self._prior) + w * np.outer(row, row)
         self._vec = keep * self._vec + w * row * rhs
+        self._solution = np.linalg.solve(self._info, self._vec)
         self.samples += 1

@@ -558,8 +558,10 @@ class PlanExecutor:
         if focus is None:
             focus = seg.focus_at_psi(pt.theta)
         geom = self._pair(seg)
+        fx, fy = focus.tolist()
         for _ in range(5):
-            if bool(geom.stable_mask((focus + delta)[None], side=seg.side)[0]):
+            dx, dy = delta.tolist()
+            if geom.permissible(fx + dx, fy + dy, seg.side):
                 return delta
             delta = 0.5 * delta
         return np.zeros(2)
@@ -596,4 +598,5 @@ class PlanExecutor:
         permissible (a correction must not push the body to the edge of its region)."""
         geom = self._pair(seg)
         foci = [seg.focus_at_fraction(seg.fraction_at(p, clip=False)) for p in (psi, psi + margin)]
-        return foci[0] if bool(geom.stable_mask(np.array(foci), side=seg.side).all()) else None
+        ok = all(geom.permissible(*np.asarray(c, dtype=float).tolist(), seg.side) for c in foci)
+        return foci[0] if ok else None

@@ -38,13 +38,15 @@ def hold_test(
     seconds: float = 5.0,
     tolerance_deg: float = 3.0,
     finger_mode: str = "mocap",
+    timestep: float = 0.001,
 ) -> HoldResult:
     """Place two fixed tips at the eq. 17 contacts of ``focus`` with the body at its equilibrium
     orientation, kick it (``kick`` rad/s), simulate ``seconds`` and report whether it stayed
     within ``tolerance_deg`` of that orientation and 1 cm of its position.
 
     An unstable equilibrium diverges slowly near the stability boundary, so the verdict of a
-    short simulation can err there; far from it the outcome is clear.
+    short simulation can err there; far from it the outcome is clear. ``timestep`` (s) is
+    MuJoCo's, the contacts' softness following it (``model.contact_solref``).
     """
     if psi is None:
         psi = equilibrium_orientation(poly, edges, focus)
@@ -52,7 +54,7 @@ def hold_test(
             raise ValueError(
                 f"focus {np.asarray(focus).tolist()} has no equilibrium orientation on edges {edges}"
             )
-    physics = Physics(poly, 2, finger_radius, finger_mode)
+    physics = Physics(poly, 2, finger_radius, finger_mode, timestep)
     edges = pair_geometry(poly, edges, finger_radius).edges
     tips = contact_points(poly, edges, np.asarray(focus, dtype=float), finger_radius)
     world = tips @ rotation_matrix(psi).T

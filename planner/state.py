@@ -109,12 +109,16 @@ def focus_of_tips(poly: ConvexPolygon, edges, tips: np.ndarray) -> np.ndarray | 
     edges' inward normal lines through the tips meet (paper sec. 2), or None where the normals
     are nearly parallel. A tip centre lies on its contact's normal line, so round tips give the
     same focus as their contact points."""
-    n = poly.normals[list(edges)]
-    m = np.column_stack([n[0], -n[1]])
-    if abs(np.linalg.det(m)) < 1e-3:
+    normals = poly.normals
+    ax, ay = normals[edges[0]].tolist()
+    bx, by = normals[edges[1]].tolist()
+    (px, py), (qx, qy) = tips[0].tolist(), tips[1].tolist()
+    # p + a n_0 = q + b n_1 (Cramer's rule on the 2x2 system [n_0, -n_1] (a, b) = q - p).
+    det = bx * ay - ax * by
+    if abs(det) < 1e-3:
         return None
-    a, _ = np.linalg.solve(m, tips[1] - tips[0])
-    return tips[0] + a * n[0]
+    a = (by * (px - qx) - bx * (py - qy)) / det
+    return np.array([px + a * ax, py + a * ay])
 
 
 def plan_from(

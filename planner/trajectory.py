@@ -143,10 +143,6 @@ class FingerTrajectory:
             return self.plan.start, 0
         return self.plan.goal, len(self.plan.segments) - 1
 
-    def _contact_body(self, seg: Segment, slot: int, fraction: float) -> np.ndarray:
-        at = np.array([fraction])
-        return seg.support.contact_points(self.plan.polygon, seg, at, self.finger_radius)[0, slot]
-
     def at(self, t: float) -> TrajectoryPoint:
         """The trajectory at time t (clamped to [0, duration])."""
         t = float(t)
@@ -157,8 +153,9 @@ class FingerTrajectory:
         n = self.n_fingers
         fingers = np.empty((n, 2))
         in_contact = np.zeros(n, dtype=bool)
+        shared: dict = {}  # (segment, time) -> the support's contacts: both its fingers read them
         for f in range(n):
-            fingers[f], in_contact[f] = self._finger_at(f, t)
+            fingers[f], in_contact[f] = self._finger_at(f, t, shared)
         return TrajectoryPoint(t, theta, fingers, in_contact, seg_idx)
 
     def velocity_at(self, t: float, h: float = 1e-3) -> np.ndarray:
@@ -171,33 +168,44 @@ class FingerTrajectory:
             return np.zeros((self.n_fingers, 2))
         return (self.at(hi).fingers - self.at(lo).fingers) / (hi - lo)
 
-    def _finger_at(self, f: int, t: float) -> tuple[np.ndarray, bool]:
-        """Finger f's planned tip centre at time t, and whether it is at a contact then."""
+    def _finger_at(self, f: int, t: float, shared: dict | None = None) -> tuple[np.ndarray, bool]:
+        """Finger f's planned tip centre at time t, and whether it is at a contact then
+        (``shared``: contacts already evaluated at this time, see ``_eval``)."""
         last = None
         for leg in self.legs[f]:
             if t < leg.t0:
                 break
             last = leg
             if t <= leg.t1:
-                return self._eval(leg, t)
+                return self._eval(leg, t, shared)
         if last is None:
             return self.start_positions[f].copy(), f in self.assignments[0]
         # Between legs a finger holds the end of its last one.
-        return self._eval(last, last.t1)
+        return self._eval(last, last.t1, shared)
 
-    def _eval(self, leg: _Leg, t: float) -> tuple[np.ndarray, bool]:
+    def _eval(self, leg: _Leg, t: float, shared: dict | None = None) -> tuple[np.ndarray, bool]:
+        """A leg's point at time t; a contact leg's support contacts (every slot) are kept in
+        ``shared`` by segment and time for the other fingers of that support."""
         u = 1.0 if leg.t1 <= leg.t0 else (t - leg.t0) / (leg.t1 - leg.t0)
         if leg.kind == "line":
             return (1 - u) * leg.p0 + u * leg.p1, leg.in_contact
         if leg.kind == "arc":
             a = leg.a0 + u * (leg.a1 - leg.a0)
             return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), False
-        seg = self.plan.segments[leg.segment]
-        rot = self._rotation_at(t)
-        frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
-        body = self._contact_body(seg, leg.slot, frac)
-        psi = seg.psi_at_fraction(frac)
-        return _to_world(body, math.cos(psi), math.sin(psi), self.com), True
+        key = (leg.segment, t)
+        got = None if shared is None else shared.get(key)
+        if got is None:
+            seg = self.plan.segments[leg.segment]
+            rot = self._rotation_at(t)
+            frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
+            at = np.array([frac])
+            body = seg.support.contact_points(self.plan.polygon, seg, at, self.finger_radius)[0]
+            psi = seg.psi_at_fraction(frac)
+            got = (body, math.cos(psi), math.sin(psi))
+            if shared is not None:
+                shared[key] = got
+        body, cos, sin = got
+        return _to_world(body[leg.slot], cos, sin, self.com), True
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),

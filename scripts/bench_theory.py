@@ -1,13 +1,14 @@
 """Does MuJoCo confirm the theory's stable / unstable verdict? A confusion matrix on random foci.
 
-    python scripts/bench_theory.py [--foci 200] [--seed 0] [--radii 0.5 5] [--json out.json] [--record]
+    python scripts/bench_theory.py [--foci 200] [--seed 0] [--radii 0.5 5] [--timesteps 1 4] [--json out.json] [--record]
 
 For random convex polygons (3-8 vertices, 6-12 cm) and random edge pairs, foci are drawn in
 the body frame and kept where an equilibrium exists with both contacts on their edges (at least
 1 mm from the edge ends) and a contact-force sum under 10 weights. The theory's verdict is
 ``is_stable_support`` (eq. 16 for edge lines offset by the tip radius); MuJoCo's is
 ``hold_test``: tips fixed at the eq. 17 contacts, a 0.05 rad/s kick, 5 s, held if the body stays
-within 3 deg and 1 cm. Foci near a boundary (``|r / r_max - 1| < 0.15`` on the stability circle,
+within 3 deg and 1 cm, at each MuJoCo timestep of ``--timesteps`` (ms; the contacts' time
+constant 2 ms or twice the step): the same foci at each. Foci near a boundary (``|r / r_max - 1| < 0.15`` on the stability circle,
 within 5 deg of the equilibrium cone's edge) are reported apart: near them an unstable
 equilibrium diverges too slowly for a finite simulation to call. Each focus is drawn from its
 own seed, ``(--seed, k)``, so ``--engine serial|process|ray`` give the same matrix; ``--results
@@ -59,33 +60,41 @@ def draw_focus(rng, radius):
 
 
 def verdict(job: tuple) -> dict:
-    """One focus, from its own seed: ``(seed, k, tip radius in mm)`` draws the k-th focus
-    (``numpy.random.default_rng((seed, k))``) and returns both verdicts."""
+    """One focus, from its own seed: ``(seed, k, tip radius in mm, timestep in ms)`` draws the
+    k-th focus (``numpy.random.default_rng((seed, k))``) and returns both verdicts."""
     from stable_support.envs.validation import hold_test
     from stable_support.planner import is_stable_support
 
-    seed, k, radius_mm = job
+    seed, k, radius_mm, step_ms = job
     radius = radius_mm / 1000.0
     poly, edges, c, psi, near = draw_focus(np.random.default_rng((seed, k)), radius)
     theory = bool(is_stable_support(poly, edges, c, finger_radius=radius))
-    sim = bool(hold_test(poly, edges, c, finger_radius=radius, psi=psi).held)
+    held = hold_test(poly, edges, c, finger_radius=radius, psi=psi, timestep=step_ms / 1000.0)
+    sim = bool(held.held)
     return {"near": bool(near), "theory": theory, "sim": sim}
 
 
-def run(n: int, seed: int, radii_mm: list[float], args) -> dict:
+def run(n: int, seed: int, radii_mm: list[float], args, steps_ms=(1.0,)) -> dict:
+    """Per tip radius and timestep (``"R mm, T ms"``): the confusion cells, clear of and near
+    a boundary."""
+    cases = [(r, t) for r in radii_mm for t in steps_ms]
     tasks = [
-        (f"{radius_mm:g}mm/seed={seed}/focus={k}", (seed, k, radius_mm))
-        for radius_mm in radii_mm
+        (
+            f"{radius_mm:g}mm/seed={seed}/focus={k}"
+            + ("" if step_ms == 1.0 else f"/timestep={step_ms:g}ms"),
+            (seed, k, radius_mm, step_ms),
+        )
+        for radius_mm, step_ms in cases
         for k in range(n)
     ]
     verdicts = iter(engines.run(verdict, tasks, args, desc="foci"))
     out = {}
-    for radius_mm in radii_mm:
+    for radius_mm, step_ms in cases:
         cells = {"clear": np.zeros((2, 2), int), "near": np.zeros((2, 2), int)}
         for _ in range(n):
             v = next(verdicts)
             cells["near" if v["near"] else "clear"][int(not v["theory"]), int(not v["sim"])] += 1
-        out[f"{radius_mm:g}"] = {k: v.tolist() for k, v in cells.items()}
+        out[f"{radius_mm:g} mm, {step_ms:g} ms"] = {k: v.tolist() for k, v in cells.items()}
     return out
 
 
@@ -93,7 +102,7 @@ def markdown(result: dict, argv) -> str:
     lines = header(MARKER[3:], "bench_theory.py", argv, "mujoco", "shapely") + [
         "Rows: the theory's verdict; columns: MuJoCo's. Agreement = (stable-held + unstable-lost) / all.",
         "",
-        "| tips | foci | theory stable: held / lost | theory unstable: held / lost | stable held | unstable lost | agreement |",
+        "| tips, MuJoCo timestep | foci | theory stable: held / lost | theory unstable: held / lost | stable held | unstable lost | agreement |",
         "|---|---|---:|---:|---:|---:|---:|",
     ]
     for radius, cells in result.items():
@@ -104,7 +113,7 @@ def markdown(result: dict, argv) -> str:
                 continue
             rate = lambda a, b: f"{100 * a / (a + b):.1f} %" if a + b else "-"  # noqa: E731
             lines.append(
-                f"| {radius} mm | {'clear of' if kind == 'clear' else 'near'} a boundary ({total}) | {sh} / {sl} | {uh} / {ul} | {rate(sh, sl)} | {rate(ul, uh)} | "
+                f"| {radius} | {'clear of' if kind == 'clear' else 'near'} a boundary ({total}) | {sh} / {sl} | {uh} / {ul} | {rate(sh, sl)} | {rate(ul, uh)} | "
                 f"**{100 * (sh + ul) / total:.1f} %** |"
             )
     lines.append("")
@@ -118,6 +127,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--radii", type=float, nargs="+", default=[0.5, 5.0], help="tip radii in mm (default 0.5 5)"
     )
+    parser.add_argument(
+        "--timesteps",
+        type=float,
+        nargs="+",
+        default=[1.0, 4.0],
+        help="MuJoCo timesteps in ms (default 1 4: the weld and servo fingers' and the mocap "
+        "fingers' defaults)",
+    )
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
@@ -130,7 +147,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("argument --foci: must be >= 1")
     if any(not (0 < r <= 20) for r in args.radii):
         parser.error("argument --radii: tip radii must be in (0, 20] mm")
-    result = run(args.foci, args.seed, args.radii, args)
+    if any(not (0 < t <= 10) for t in args.timesteps):
+        parser.error("argument --timesteps: timesteps must be in (0, 10] ms")
+    result = run(args.foci, args.seed, args.radii, args, args.timesteps)
     table = markdown(result, argv)
     return finish(table, result, args, MARKER)
 

@@ -98,13 +98,13 @@ def test_bench_theory_engines_agree_and_stream(tmp_path):
     for engine in ("serial", "process"):
         results = tmp_path / f"{engine}.jsonl"
         json_out = tmp_path / f"{engine}.json"
-        args = [str(SCRIPTS / "bench_theory.py"), "--foci", "3", "--radii", "0.5"]
+        args = [str(SCRIPTS / "bench_theory.py"), "--foci", "3", "--radii", "0.5", "--timesteps", "1"]
         args += ["--engine", engine, "--results", str(results), "--json", str(json_out)]
         _run(args, tmp_path)
         assert len(_lines(results)) == 3
         out[engine] = json.loads(json_out.read_text())
     assert out["serial"] == out["process"]
-    cells = out["serial"]["0.5"]
+    cells = out["serial"]["0.5 mm, 1 ms"]
     assert sum(map(sum, cells["clear"])) + sum(map(sum, cells["near"])) == 3
 
 

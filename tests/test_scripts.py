@@ -163,12 +163,14 @@ def test_bench_theory_tiny(tmp_path):
         tmp_path,
     )
     data = json.loads(out.read_text())
-    clear, near = np.array(data["3"]["clear"]), np.array(data["3"]["near"])
-    assert clear.sum() + near.sum() == 6
-    # Rows: the theory's verdict (stable, unstable); columns: MuJoCo's (held, lost). Away from
-    # the constraint boundaries the two agree on every focus drawn (4 of them, both verdicts).
-    assert clear[0, 1] == 0 and clear[1, 0] == 0
-    assert clear[0, 0] >= 1 and clear[1, 1] >= 1 and np.trace(clear) >= 4
+    assert set(data) == {"3 mm, 1 ms", "3 mm, 4 ms"}  # the same foci at each timestep
+    for case in data.values():
+        clear, near = np.array(case["clear"]), np.array(case["near"])
+        assert clear.sum() + near.sum() == 6
+        # Rows: the theory's verdict (stable, unstable); columns: MuJoCo's (held, lost). Away
+        # from the constraint boundaries the two agree on every focus drawn (4, both verdicts).
+        assert clear[0, 1] == 0 and clear[1, 0] == 0
+        assert clear[0, 0] >= 1 and clear[1, 1] >= 1 and np.trace(clear) >= 4
 
 
 def test_scripts_have_help():

@@ -134,6 +134,37 @@ class PairGeometry:
             "windowed": np.array([self.window != (0.0, math.pi)]),
         }
 
+    @cached_property
+    def _scalars(self) -> tuple:
+        """The numbers ``permissible`` reads, as Python floats."""
+        (n00, n01), (n10, n11) = self.normals.tolist()
+        return (
+            n00,
+            n01,
+            n10,
+            n11,
+            n00 * n11 - n10 * n01,
+            self.tangents.tolist(),
+            self.extents.tolist(),
+            *self.virtual_vertex.tolist(),
+        )
+
+    def permissible(self, x: float, y: float, side: int) -> bool:
+        """``stable_mask`` of the one focus ``(x, y)`` on one ``side``, strictly, in scalar
+        arithmetic (the executor asks this a few times every control period): the same
+        contact, equilibrium-cone and stability constraints (eqs. 13, 16)."""
+        n00, n01, n10, n11, det, t, ext, v0, v1 = self._scalars
+        lam = (x * n11 - n10 * y) / det
+        mu = (n00 * y - x * n01) / det
+        below = side > 0
+        if not ((lam < 0 and mu < 0) if below else (lam > 0 and mu > 0)):
+            return False
+        for (t0, t1), (a, b) in zip(t, ext, strict=True):
+            if not a < t0 * x + t1 * y < b:
+                return False
+        excess = x * x + y * y - 0.5 * (x * v0 + y * v1)
+        return excess < 0 if below else excess > 0
+
     def in_psi_range(self, psi: float, closed: bool = False) -> bool:
         """Whether psi (any representative mod 2 pi) is in the usable range: the equilibrium
         range of eq. 13, narrowed to ``window``."""
