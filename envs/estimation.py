@@ -55,12 +55,18 @@ class SupportEstimator:
         self._info = self._prior.copy()
         self._vec = np.zeros(3)
         self._solution = np.zeros(3)  # solve(info, vec), kept from the last update
+        self._xy = (0.0, 0.0)
         self.samples = 0
 
     @property
     def offset(self) -> np.ndarray:
         """The current estimate of ``delta`` (body frame, m)."""
         return self._solution[:2].copy()
+
+    @property
+    def offset_xy(self) -> tuple[float, float]:
+        """``offset`` as two Python floats."""
+        return self._xy
 
     @property
     def drag(self) -> float:
@@ -75,12 +81,29 @@ class SupportEstimator:
     def update(self, focus: np.ndarray, theta: float, omega: float, dt: float) -> None:
         """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),
         forgetting old ones by ``exp(-dt / memory)`` (the prior is kept)."""
-        g = np.array([-math.sin(theta), -math.cos(theta)])
-        row = np.array([g[1], -g[0], omega])  # cross(delta, g) + k omega
-        rhs = focus[0] * g[1] - focus[1] * g[0]
+        gx, gy = -math.sin(theta), -math.cos(theta)
+        row = np.array([gy, -gx, omega])  # cross(delta, g) + k omega
+        fx, fy = focus.tolist()
+        rhs = fx * gy - fy * gx
         keep = math.exp(-dt / self.memory)
         w = _NOISE**-2
         self._info = self._prior + keep * (self._info - self._prior) + w * np.outer(row, row)
         self._vec = keep * self._vec + w * row * rhs
-        self._solution = np.linalg.solve(self._info, self._vec)
+        self._solution = np.array(_solve3(self._info.tolist(), self._vec.tolist()))
+        self._xy = (self._solution[0].item(), self._solution[1].item())
         self.samples += 1
+
+
+def _solve3(a: list, b: list) -> tuple[float, float, float]:
+    """``np.linalg.solve`` of a 3x3 system (nested lists) by Cramer's rule: the information
+    matrix here is symmetric positive definite and well conditioned (its prior bounds it)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
+    c0 = a11 * a22 - a12 * a21
+    c1 = a12 * a20 - a10 * a22
+    c2 = a10 * a21 - a11 * a20
+    det = a00 * c0 + a01 * c1 + a02 * c2
+    x0 = (b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)) / det
+    x1 = (a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)) / det
+    x2 = (a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2) / det
+    return x0, x1, x2

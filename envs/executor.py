@@ -27,6 +27,7 @@ from stable_support.planner import (
     rotation_matrix,
 )
 from stable_support.planner.regions import pair_geometry
+from stable_support.planner.supports import pair_contacts
 
 from .estimation import SupportEstimator
 from .observation import ObservationLayout
@@ -198,6 +199,8 @@ class DelayCompensatingVelocity(CommandLaw):
         self.window = int(window)
         self.delay = 0.0  # the estimate (control periods)
         self._grid = np.arange(0.0, max_delay + 1e-9, resolution)
+        self._index = 0  # the estimate's place on the grid
+        self._rows: dict[int, np.ndarray] = {}  # window -> the shifted rows of each delay
         n = np.floor(self._grid).astype(int)  # each candidate's whole periods and fraction
         self._split = (n, self._grid - n, int(n.max()))
         self._depth = int(math.ceil(max_delay)) + 2  # past commands a prediction reads
@@ -215,21 +218,29 @@ class DelayCompensatingVelocity(CommandLaw):
         if w < 3:
             return
         sent = np.array(self._sent[-(w + self._depth) :])  # (w + depth, m)
-        moved = np.diff(np.array(self._sensed[-(w + 1) :]), axis=0) / self.dt  # (w, m)
-        if float(np.ptp(sent[-w:], axis=0).max()) < 1e-4 * self.max_finger_speed:
+        recent = sent[-w:]
+        spread = recent.max(axis=0) - recent.min(axis=0)
+        if spread.max() < 1e-4 * self.max_finger_speed:
             return  # the commands hardly vary: nothing to tell delays apart
+        sensed = np.array(self._sensed[-(w + 1) :])
+        moved = ((sensed[1:] - sensed[:-1]) / self.dt).ravel()  # (w m,)
         # A delay n + f predicts the motion (1 - f) A_n + f A_{n+1}, A_n = sent[rows - n]
         # (w, m): the squared residual is |D_n|^2 + 2 f <D_n, E_n> + f^2 |E_n|^2 with
         # D_n = A_n - moved and E_n = A_{n+1} - A_n, three sums per whole delay n.
         n, f, whole = self._split
-        shifted = sent[self._depth - np.arange(whole + 2)[:, None] + np.arange(w)[None, :]]
-        d = shifted[:-1] - moved[None]  # (whole + 1, w, m)
+        rows = self._rows.get(w)
+        if rows is None:
+            rows = self._rows[w] = self._depth - np.arange(whole + 2)[:, None] + np.arange(w)
+        shifted = sent[rows].reshape(whole + 2, -1)  # (whole + 2, w m)
+        d = shifted[:-1] - moved
         e = shifted[1:] - shifted[:-1]
-        dd, de, ee = (d * d).sum(axis=(1, 2)), (d * e).sum(axis=(1, 2)), (e * e).sum(axis=(1, 2))
+        dd = np.einsum("ij,ij->i", d, d)
+        de = np.einsum("ij,ij->i", d, e)
+        ee = np.einsum("ij,ij->i", e, e)
         err = dd[n] + f * (2.0 * de[n] + f * ee[n])
-        best = int(np.argmin(err))
-        now = int(np.argmin(np.abs(self._grid - self.delay)))
-        if err[best] < 0.5 * err[now]:
+        best = int(err.argmin())
+        if err[best] < 0.5 * err[self._index]:
+            self._index = best
             self.delay = float(self._grid[best])
 
     def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -237,11 +248,11 @@ class DelayCompensatingVelocity(CommandLaw):
         self._sensed.append(flat.copy())
         if self._sent:
             self._fit()
-        pending = np.zeros_like(flat)
+        pending = 0.0
         for back, u in enumerate(reversed(self._sent[-self._depth :]), start=1):
             share = min(max(self.delay + 1.0 - back, 0.0), 1.0)  # i = k - back
             if share:
-                pending += share * u
+                pending = pending + share * u
         velocity = (np.asarray(target, dtype=float).ravel() - flat - self.dt * pending) / self.dt
         action = np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32)
         self._sent.append(action.astype(float) * self.max_finger_speed)
@@ -336,14 +347,14 @@ class PlanExecutor:
         self.history: list[Replan] = [Replan(0.0, "initial", spec.trajectory.plan)]
         self._lag = 0.0
         self._hold = 0.0
-        self._offset = np.zeros(2)
+        self._offset = (0.0, 0.0)
         self._last_time = -1.0
         self._clock = 0.0
         self._geoms: dict = {}
         self._estimator = SupportEstimator(spec.polygon)
         self._guard = _HandOffGuard(spec)
         self._waiting = False
-        self._applied = np.zeros(2)
+        self._applied = (0.0, 0.0)
         self._theta = float(spec.start)
         self._now = 0.0  # the plan time reached (s)
         self._t0 = 0.0  # the plan time at which the live trajectory starts
@@ -457,7 +468,7 @@ class PlanExecutor:
         self._last_time = elapsed
         if self.settings.time_warp and elapsed != 0.0:
             lo, hi = self.settings.warp_band
-            rate = float(np.clip((hi - abs(self._lag)) / (hi - lo), 0.0, 1.0))
+            rate = min(max((hi - abs(self._lag)) / (hi - lo), 0.0), 1.0)
             if self._waiting:
                 rate = 0.0
             self._stalled = self._stalled + 1 if rate == 0.0 else 0
@@ -506,8 +517,13 @@ class PlanExecutor:
         now, _ = traj.theta_at(self.trajectory_time(self._now))
         alpha = 1.0 if cfg.filter_time <= dt else dt / cfg.filter_time
         self._lag += alpha * ((now - theta_obs) - self._lag)
-        self._offset += alpha * ((traj.com - com_obs) - self._offset)
-        shift = np.clip(cfg.position_gain * self._offset, -0.003, 0.003)
+        ox, oy = self._offset
+        cx, cy = traj.com.tolist()
+        ox += alpha * ((cx - com_obs[0]) - ox)
+        oy += alpha * ((cy - com_obs[1]) - oy)
+        self._offset = (ox, oy)
+        gain = cfg.position_gain
+        shift = (min(max(gain * ox, -0.003), 0.003), min(max(gain * oy, -0.003), 0.003))
         plan = traj.plan
         seg = plan.segments[pt.segment]
         rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
@@ -519,52 +535,60 @@ class PlanExecutor:
         psi_cmd = pt.theta
         if rotating or final_hold:
             corr = self._hold if final_hold else cfg.orientation_gain * self._lag
-            corr = float(np.clip(corr, -cfg.max_correction, cfg.max_correction))
+            corr = min(max(corr, -cfg.max_correction), cfg.max_correction)
             focus = self._focus_for(seg, pt.theta + corr, math.copysign(cfg.margin, corr))
             if focus is not None:
                 psi_cmd = pt.theta + corr
-                body = seg.contacts(plan.polygon, focus, traj.finger_radius)
-                world = traj.com + body @ rotation_matrix(psi_cmd).T
+                c, s = math.cos(psi_cmd), math.sin(psi_cmd)
+                body = pair_contacts(plan.polygon, seg.edges, *focus, traj.finger_radius)
                 for slot, f in enumerate(traj.assignments[pt.segment]):
                     if pt.in_contact[f]:
-                        targets[f] = world[slot]
+                        bx, by = body[slot]
+                        targets[f] = (cx + (bx * c - by * s), cy + (bx * s + by * c))
         holding = self._edges_in_contact(pt)
         self._waiting = cfg.guarded and self._guard.step(traj, obs, pt, t, holding, targets)
-        rot = rotation_matrix(psi_cmd)
-        normals = plan.polygon.normals
-        for f, e in holding.items():
-            targets[f] += rot @ (self._guard.push[f] * normals[e])
+        c, s = math.cos(psi_cmd), math.sin(psi_cmd)
+        frames = plan.polygon.edge_frames
+        push = self._guard.push
         if cfg.estimate_support:
             self._learn_support(obs, holding, theta_obs, rel)
-            delta = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
-            tangents = plan.polygon.tangents
-            for f, e in holding.items():
-                targets[f] += rot @ ((delta @ tangents[e]) * tangents[e])
-        return targets + shift
+            dx, dy = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
+        else:
+            dx = dy = 0.0
+        for f, e in holding.items():
+            (nx, ny), (tx, ty), _ = frames[e]
+            along = dx * tx + dy * ty  # the offset's component along the edge
+            bx, by = push[f] * nx + along * tx, push[f] * ny + along * ty  # body frame
+            targets[f, 0] += bx * c - by * s
+            targets[f, 1] += bx * s + by * c
+        targets[:, 0] += shift[0]
+        targets[:, 1] += shift[1]
+        return targets
 
-    def _safe_offset(self, seg, pt, focus) -> np.ndarray:
+    def _safe_offset(self, seg, pt, focus) -> tuple[float, float]:
         """The offset to correct for: the estimate, followed at ``OFFSET_SPEED`` at most (a
         fresh estimate after a hand-off is noisy, and a sudden shift of the contacts would
         throw the body), and shortened (halving up to five times) until the focus it moves to
         stays strictly permissible for the holding pair; ``MAX_OFFSET`` at most."""
-        step = self._estimator.offset - self._applied
-        size = float(np.hypot(*step))
+        ex, ey = self._estimator.offset_xy
+        ax, ay = self._applied
+        sx, sy = ex - ax, ey - ay
+        size = math.hypot(sx, sy)
         limit = OFFSET_SPEED * self.spec.dt
-        self._applied = self._applied + (step if size <= limit else step * (limit / size))
-        delta = self._applied
-        size = float(np.hypot(*delta))
+        scale = 1.0 if size <= limit else limit / size
+        dx, dy = self._applied = (ax + sx * scale, ay + sy * scale)
+        size = math.hypot(dx, dy)
         if size > MAX_OFFSET:
-            delta = delta * (MAX_OFFSET / size)
+            dx, dy = dx * (MAX_OFFSET / size), dy * (MAX_OFFSET / size)
         if focus is None:
-            focus = seg.focus_at_psi(pt.theta)
+            focus = seg.focus_at_fraction(seg.fraction_at(pt.theta)).tolist()
         geom = self._pair(seg)
-        fx, fy = focus.tolist()
+        fx, fy = focus
         for _ in range(5):
-            dx, dy = delta.tolist()
             if geom.permissible(fx + dx, fy + dy, seg.side):
-                return delta
-            delta = 0.5 * delta
-        return np.zeros(2)
+                return dx, dy
+            dx, dy = 0.5 * dx, 0.5 * dy
+        return 0.0, 0.0
 
     def _pair(self, seg):
         key = (seg.edges, seg.side)
@@ -578,8 +602,8 @@ class PlanExecutor:
         """Feed the estimator with the focus of the two fingers holding the body, while
         exactly two touch (a four-finger hand-off over-constrains it)."""
         lay = self.spec.layout
-        forces = obs[lay.forces]
-        touching = [f for f in range(self.spec.n_fingers) if forces[f] > 0]
+        forces = obs[lay.forces].tolist()
+        touching = [f for f, force in enumerate(forces) if force > 0]
         if len(touching) != 2 or any(f not in holding for f in touching):
             return
         edges = (holding[touching[0]], holding[touching[1]])
@@ -587,7 +611,10 @@ class PlanExecutor:
             return
         tips = rel[touching] @ rotation_matrix(theta_obs)  # world -> body: R^T p
         focus = self._estimator.focus(tips, edges)
-        if focus is None or not np.all(np.isfinite(focus)) or np.hypot(*focus) > 0.2:
+        if focus is None:
+            return
+        fx, fy = focus.tolist()
+        if not (math.isfinite(fx) and math.isfinite(fy)) or math.hypot(fx, fy) > 0.2:
             return
         omega = float(obs[lay.angular_velocity])
         self._estimator.update(focus, theta_obs, omega, self.spec.dt)
@@ -597,6 +624,9 @@ class PlanExecutor:
         orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
         permissible (a correction must not push the body to the edge of its region)."""
         geom = self._pair(seg)
-        foci = [seg.focus_at_fraction(seg.fraction_at(p, clip=False)) for p in (psi, psi + margin)]
-        ok = all(geom.permissible(*np.asarray(c, dtype=float).tolist(), seg.side) for c in foci)
+        foci = [
+            seg.focus_at_fraction(seg.fraction_at(p, clip=False)).tolist()
+            for p in (psi, psi + margin)
+        ]
+        ok = all(geom.permissible(x, y, seg.side) for x, y in foci)
         return foci[0] if ok else None

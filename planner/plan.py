@@ -19,7 +19,6 @@ from typing import NamedTuple
 import numpy as np
 
 from .checks import check_bool, check_integer, check_keys, short_repr
-from .geometry import cross2, gravity_direction
 from .polygon import ConvexPolygon
 from .regions import ABOVE, BELOW, Side
 from .supports import PairSupport, Support, contact_points
@@ -124,12 +123,14 @@ class Segment:
 
     def focus_at_fraction(self, s: float) -> np.ndarray:
         """The focus a fraction s in [0, 1] of the way along the straight path."""
-        c0, c1 = np.asarray(self.focus_start), np.asarray(self.focus_end)
-        return (1.0 - s) * c0 + s * c1
+        (x0, y0), (x1, y1) = self.focus_start, self.focus_end
+        return np.array([(1.0 - s) * x0 + s * x1, (1.0 - s) * y0 + s * y1])
 
     def psi_at_fraction(self, s: float) -> float:
         """The equilibrium orientation (eq. 12) of the focus at path fraction s, unwrapped
         within the segment's psi range."""
+        if type(self.support) is PairSupport:  # the paper's support: in scalars
+            return self.support.orientation(self, float(s))
         return float(self.support.orientations(self, np.float64(s)))
 
     def fraction_at(self, psi: float, clip: bool = True) -> float:
@@ -142,13 +143,13 @@ class Segment:
         """
         if abs(self.rotation) <= _PSI_TOL:
             return 0.0
-        c0, c1 = np.asarray(self.focus_start), np.asarray(self.focus_end)
-        g = gravity_direction(psi)
-        den = float(cross2(c1 - c0, g))
+        (x0, y0), (x1, y1) = self.focus_start, self.focus_end
+        gx, gy = -math.sin(psi), -math.cos(psi)  # gravity_direction(psi), eq. 1
+        den = (x1 - x0) * gy - (y1 - y0) * gx  # cross2(c1 - c0, g)
         if den == 0.0:
             return 0.0
-        s = -float(cross2(c0, g)) / den
-        return float(np.clip(s, 0.0, 1.0)) if clip else s
+        s = -(x0 * gy - y0 * gx) / den
+        return min(max(s, 0.0), 1.0) if clip else s
 
     def focus_at_psi(self, psi: float) -> np.ndarray:
         """The focus on the segment's path whose equilibrium orientation is psi."""

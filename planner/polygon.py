@@ -360,6 +360,17 @@ class ConvexPolygon:
         return d
 
     @cached_property
+    def edge_frames(self) -> tuple:
+        """Per edge j, ``((n_x, n_y), (t_x, t_y), d_j)`` in Python floats: the inward normal,
+        the tangent and the distance, for code that works on one point at a time."""
+        return tuple(
+            ((nx, ny), (tx, ty), d)
+            for (nx, ny), (tx, ty), d in zip(
+                self.normals.tolist(), self.tangents.tolist(), self.distances.tolist(), strict=True
+            )
+        )
+
+    @cached_property
     def edge_lengths(self) -> np.ndarray:
         """(n,) edge lengths (m)."""
         lengths = np.linalg.norm(next_rows(self._vertices) - self._vertices, axis=1)

@@ -31,7 +31,7 @@ from .geometry import TWO_PI
 from .polygon import ConvexPolygon
 from .regions import ABOVE, BELOW, Side, pair_geometry
 
-__all__ = ["PairSupport", "Support", "contact_points", "path_orientations"]
+__all__ = ["PairSupport", "Support", "contact_points", "pair_contacts", "path_orientations"]
 
 
 def contact_points(
@@ -48,6 +48,17 @@ def contact_points(
     c = focus[..., None, :]  # (..., 1, 2)
     along = c[..., 0] * t[..., 0] + c[..., 1] * t[..., 1]  # (..., 2): c . t_j
     return -d[..., None] * n + along[..., None] * t
+
+
+def pair_contacts(poly: ConvexPolygon, edges, fx: float, fy: float, finger_radius: float = 0.0):
+    """``contact_points`` of one focus ``(fx, fy)`` in Python floats: ((x, y), (x, y))."""
+    out = []
+    for j in edges:
+        (nx, ny), (tx, ty), d = poly.edge_frames[j]
+        d += finger_radius
+        along = fx * tx + fy * ty
+        out.append((-d * nx + along * tx, -d * ny + along * ty))
+    return tuple(out)
 
 
 def path_orientations(
@@ -126,10 +137,25 @@ class PairSupport:
         rotation = path.psi_end - path.psi_start
         return path_orientations(path.psi_start, rotation, self.side, self.foci(path, s), s)
 
+    def orientation(self, path, s: float) -> float:
+        """``orientations`` at one fraction, in Python floats (the executor's hot path)."""
+        (x0, y0), (x1, y1) = path.focus_start, path.focus_end
+        fx, fy = (1.0 - s) * x0 + s * x1, (1.0 - s) * y0 + s * y1
+        lin = path.psi_start + s * (path.psi_end - path.psi_start)
+        d = math.atan2(-self.side * fx, -self.side * fy) - lin
+        return lin + (d - round(d / TWO_PI) * TWO_PI)
+
     def contact_points(
         self, poly: ConvexPolygon, path, s: np.ndarray, finger_radius: float
     ) -> np.ndarray:
         return contact_points(poly, self.edges, self.foci(path, s), finger_radius)
+
+    def contacts_at(self, poly: ConvexPolygon, path, s: float, finger_radius: float) -> tuple:
+        """``contact_points`` at one fraction: ((x, y), (x, y)) in Python floats."""
+        (x0, y0), (x1, y1) = path.focus_start, path.focus_end
+        return pair_contacts(
+            poly, self.edges, (1.0 - s) * x0 + s * x1, (1.0 - s) * y0 + s * y1, finger_radius
+        )
 
     @staticmethod
     def rows(

@@ -22,7 +22,9 @@ World-plane coordinates here are the planner's ``(x, y)``; the MuJoCo world is `
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -76,6 +78,21 @@ class _Rotation:
     times: np.ndarray
     fractions: np.ndarray
 
+    @cached_property
+    def _table(self) -> tuple[list, list]:
+        return self.times.tolist(), self.fractions.tolist()
+
+    def fraction(self, t: float) -> float:
+        """s(t): ``np.interp(t, times, fractions)`` in Python floats."""
+        times, fractions = self._table
+        if t <= times[0]:
+            return fractions[0]
+        if t >= times[-1]:
+            return fractions[-1]
+        j = bisect_right(times, t) - 1
+        t0, f0 = times[j], fractions[j]
+        return f0 + (fractions[j + 1] - f0) * (t - t0) / (times[j + 1] - t0)
+
 
 @dataclass(frozen=True)
 class TrajectoryPoint:
@@ -122,6 +139,10 @@ class FingerTrajectory:
     holds: tuple[tuple[float, float, float, int], ...] = field(repr=False)
     start_positions: np.ndarray = field(repr=False)
 
+    @cached_property
+    def _com(self) -> tuple[float, float]:
+        return tuple(self.com.tolist())
+
     def _rotation_at(self, t: float) -> _Rotation | None:
         for rot in self.rotations:
             if rot.t0 <= t <= rot.t1:
@@ -135,7 +156,7 @@ class FingerTrajectory:
         rot = self._rotation_at(t)
         if rot is not None:
             seg = self.plan.segments[rot.segment]
-            return seg.psi_at_fraction(float(np.interp(t, rot.times, rot.fractions))), rot.segment
+            return seg.psi_at_fraction(rot.fraction(t)), rot.segment
         for t0, t1, psi, seg_idx in self.holds:
             if t0 <= t <= t1:
                 return psi, seg_idx
@@ -197,15 +218,20 @@ class FingerTrajectory:
         if got is None:
             seg = self.plan.segments[leg.segment]
             rot = self._rotation_at(t)
-            frac = float(np.interp(t, rot.times, rot.fractions)) if rot is not None else 1.0
-            at = np.array([frac])
-            body = seg.support.contact_points(self.plan.polygon, seg, at, self.finger_radius)[0]
+            frac = rot.fraction(t) if rot is not None else 1.0
+            poly, support = self.plan.polygon, seg.support
+            if type(support) is PairSupport:
+                body = support.contacts_at(poly, seg, frac, self.finger_radius)
+            else:
+                at = np.array([frac])
+                body = support.contact_points(poly, seg, at, self.finger_radius)[0].tolist()
             psi = seg.psi_at_fraction(frac)
             got = (body, math.cos(psi), math.sin(psi))
             if shared is not None:
                 shared[key] = got
-        body, cos, sin = got
-        return _to_world(body[leg.slot], cos, sin, self.com), True
+        (bx, by), cos, sin = got[0][leg.slot], got[1], got[2]
+        cx, cy = self._com
+        return np.array([cx + (bx * cos - by * sin), cy + (bx * sin + by * cos)]), True
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),

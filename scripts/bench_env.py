@@ -162,7 +162,6 @@ def _memory_child(env_id: str, envs: int, resets: int, queue) -> None:
     import gc
 
     import gymnasium as gym
-    import stable_support.envs  # noqa: F401
 
     def rss() -> float:
         with open("/proc/self/statm") as f:

@@ -127,8 +127,13 @@ def dagger_round(
         if info["dropped"]:
             del obs_list[max(start, len(obs_list) - DROP_DISCARD) :]
             del act_list[max(start, len(act_list) - DROP_DISCARD) :]
+        shapes = (env.observation_space.shape, env.action_space.shape)
         env.close()
-    return np.array(obs_list, dtype=np.float32), np.array(act_list, dtype=np.float32), steps
+    # Every label of a round may have been discarded (a drop within DROP_DISCARD steps): the
+    # arrays keep their row shapes all the same.
+    obs = np.array(obs_list, dtype=np.float32).reshape(len(obs_list), *shapes[0])
+    actions = np.array(act_list, dtype=np.float32).reshape(len(act_list), *shapes[1])
+    return obs, actions, steps
 
 
 def clone(
@@ -228,7 +233,15 @@ def main(argv: list[str] | None = None) -> int:
     spec = common.check_args(
         parser,
         args,
-        ("episodes", "epochs", "batch_size", "n_envs", "eval_episodes", "curve_episodes"),
+        (
+            "episodes",
+            "epochs",
+            "batch_size",
+            "n_envs",
+            "eval_episodes",
+            "curve_episodes",
+            "dagger_episodes",
+        ),
     )
     spec = common.with_options(spec, args.reward_type, args.plan_reference)
     train_spec = common.perturbed(spec) if args.train_perturbation == "realistic" else spec
