@@ -550,20 +550,14 @@ class GoalTask(RotationTask):
                 f"achieved_goal of shape {a.shape} and desired_goal of shape {b.shape} do not "
                 "broadcast: give them the same leading axes (a batch of goals, or one goal)"
             ) from None
-        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        dot = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
-        return np.abs(np.arctan2(cross, dot))
+        return _angle_between(a[..., 0], a[..., 1], b[..., 0], b[..., 1])
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray:
         """-1 beyond ``distance_threshold`` and 0 within (sparse), or minus the angle (dense);
         with ``drop_penalty > 0`` also ``-drop_penalty`` where ``info["dropped"]`` (``info``: a
         dict, or a sequence of dicts over the leading axes, as SB3's HER passes them with
         ``copy_info_dict=True``). The step reward is exactly this."""
-        d = self.goal_distance(achieved_goal, desired_goal)
-        if self.task_config.reward_type == "sparse":
-            r = -(d > self.task_config.distance_threshold).astype(np.float64)
-        else:
-            r = -d
+        r = self._goal_reward(self.goal_distance(achieved_goal, desired_goal))
         penalty = self.config.drop_penalty
         if penalty:
             r = r - penalty * _dropped(info, np.shape(r))
@@ -580,8 +574,27 @@ class GoalTask(RotationTask):
     def reward_terms(self, physics, abs_err, success, dropped, action) -> dict[str, float]:
         """``reward_goal`` and ``reward_drop``: their sum is ``compute_reward`` of the step's
         goals and info."""
-        goal = float(self.compute_reward(self.achieved_goal(physics), self.desired_goal(), None))
+        # compute_reward's arithmetic on this step's goals (checked as they are built), without
+        # its checks of what a caller passes.
+        th = float(physics.qpos[2])
+        d = _angle_between(math.cos(th), math.sin(th), math.cos(self.goal), math.sin(self.goal))
+        goal = float(self._goal_reward(d))
         return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
+
+    def _goal_reward(self, d):
+        """The goal reward of angles ``d`` (rad): -1 beyond the threshold and 0 within
+        (sparse), or ``-d`` (dense)."""
+        if self.task_config.reward_type == "sparse":
+            return -(np.asarray(d) > self.task_config.distance_threshold).astype(np.float64)
+        return -d
+
+
+def _angle_between(ac, as_, bc, bs):
+    """|angle| (rad) from orientation (ac, as_) to (bc, bs), as (cos, sin) (floats or arrays
+    that broadcast; the same arithmetic either way)."""
+    cross = ac * bs - as_ * bc
+    dot = ac * bc + as_ * bs
+    return np.abs(np.arctan2(cross, dot))
 
 
 def _random_sign(rng: np.random.Generator) -> float:
