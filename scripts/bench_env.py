@@ -66,7 +66,11 @@ def step_ratio(steps: int, repeats: int, timestep: float) -> dict:
     }
 
 
-GYM_IDS = ("StableSupport/Rotate-v0", "StableSupport/RotateRandom-v0", "StableSupport/RotateGoal-v0")
+GYM_IDS = (
+    "StableSupport/Rotate-v0",
+    "StableSupport/RotateRandom-v0",
+    "StableSupport/RotateGoal-v0",
+)
 REFERENCE = "Pusher-v5"  # Gymnasium's own MuJoCo env the throughput targets are set against
 
 

@@ -98,7 +98,15 @@ def test_bench_theory_engines_agree_and_stream(tmp_path):
     for engine in ("serial", "process"):
         results = tmp_path / f"{engine}.jsonl"
         json_out = tmp_path / f"{engine}.json"
-        args = [str(SCRIPTS / "bench_theory.py"), "--foci", "3", "--radii", "0.5", "--timesteps", "1"]
+        args = [
+            str(SCRIPTS / "bench_theory.py"),
+            "--foci",
+            "3",
+            "--radii",
+            "0.5",
+            "--timesteps",
+            "1",
+        ]
         args += ["--engine", engine, "--results", str(results), "--json", str(json_out)]
         _run(args, tmp_path)
         assert len(_lines(results)) == 3
