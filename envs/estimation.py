@@ -48,30 +48,32 @@ class SupportEstimator:
     ):
         self.polygon = polygon
         self.memory = float(memory)
-        self._prior = np.diag([prior**-2, prior**-2, drag_prior**-2])
+        self._prior = (prior**-2, prior**-2, drag_prior**-2)  # a diagonal information
         self.reset()
 
     def reset(self) -> None:
-        self._info = self._prior.copy()
-        self._vec = np.zeros(3)
-        self._solution = np.zeros(3)  # solve(info, vec), kept from the last update
-        self._xy = (0.0, 0.0)
+        p0, p1, p2 = self._prior
+        # The information matrix (symmetric: its upper triangle, row by row) and vector, in
+        # Python floats: three unknowns, updated every control period.
+        self._info = [p0, 0.0, 0.0, p1, 0.0, p2]
+        self._vec = [0.0, 0.0, 0.0]
+        self._solution = (0.0, 0.0, 0.0)  # solve(info, vec), kept from the last update
         self.samples = 0
 
     @property
     def offset(self) -> np.ndarray:
         """The current estimate of ``delta`` (body frame, m)."""
-        return self._solution[:2].copy()
+        return np.array(self._solution[:2])
 
     @property
     def offset_xy(self) -> tuple[float, float]:
         """``offset`` as two Python floats."""
-        return self._xy
+        return self._solution[0], self._solution[1]
 
     @property
     def drag(self) -> float:
         """The current estimate of ``k = b / (m g)`` (m s)."""
-        return float(self._solution[2])
+        return self._solution[2]
 
     def focus(self, tips_body: np.ndarray, edges: tuple[int, int]) -> np.ndarray | None:
         """The force focus (body frame) of tip centres ``tips_body`` (2, 2) on ``edges``
@@ -82,20 +84,30 @@ class SupportEstimator:
         """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),
         forgetting old ones by ``exp(-dt / memory)`` (the prior is kept)."""
         gx, gy = -math.sin(theta), -math.cos(theta)
-        row = np.array([gy, -gx, omega])  # cross(delta, g) + k omega
+        r0, r1, r2 = gy, -gx, float(omega)  # the row: cross(delta, g) + k omega
         fx, fy = focus.tolist()
         rhs = fx * gy - fy * gx
         keep = math.exp(-dt / self.memory)
         w = _NOISE**-2
-        self._info = self._prior + keep * (self._info - self._prior) + w * np.outer(row, row)
-        self._vec = keep * self._vec + w * row * rhs
-        self._solution = np.array(_solve3(self._info.tolist(), self._vec.tolist()))
-        self._xy = (self._solution[0].item(), self._solution[1].item())
+        p0, p1, p2 = self._prior
+        i00, i01, i02, i11, i12, i22 = self._info
+        # info = prior + keep (info - prior) + w row row^T; vec = keep vec + w row rhs
+        i00 = p0 + keep * (i00 - p0) + w * r0 * r0
+        i01 = keep * i01 + w * r0 * r1
+        i02 = keep * i02 + w * r0 * r2
+        i11 = p1 + keep * (i11 - p1) + w * r1 * r1
+        i12 = keep * i12 + w * r1 * r2
+        i22 = p2 + keep * (i22 - p2) + w * r2 * r2
+        self._info = [i00, i01, i02, i11, i12, i22]
+        v0, v1, v2 = self._vec
+        self._vec = [keep * v0 + w * r0 * rhs, keep * v1 + w * r1 * rhs, keep * v2 + w * r2 * rhs]
+        info = ((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))
+        self._solution = _solve3(info, self._vec)
         self.samples += 1
 
 
-def _solve3(a: list, b: list) -> tuple[float, float, float]:
-    """``np.linalg.solve`` of a 3x3 system (nested lists) by Cramer's rule: the information
+def _solve3(a, b) -> tuple[float, float, float]:
+    """``np.linalg.solve`` of a 3x3 system (nested sequences) by Cramer's rule: the information
     matrix here is symmetric positive definite and well conditioned (its prior bounds it)."""
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
     b0, b1, b2 = b
