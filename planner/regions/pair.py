@@ -90,12 +90,20 @@ class PairGeometry:
         computed once for both sides' regions."""
         return _parallelograms(self.tangents[None], self.extents[None])[0]
 
+    @cached_property
+    def force_weights(self) -> tuple[float, float]:
+        """``a = N^-T (1, 1)`` (N's rows the normals): the force ratio at psi is
+        ``a . (sin psi, cos psi)``, eq. 2 solved once for every psi."""
+        a = np.linalg.solve(self.normals, np.ones(2))
+        return float(a[0]), float(a[1])
+
     def force_ratio(self, psi: float | np.ndarray) -> np.ndarray:
         """(f_i + f_k) / (m g): the contact forces balancing gravity at psi (eq. 2), over the
-        weight. Depends on psi only, not on the focus."""
-        up = -gravity_direction(psi)
-        f = np.linalg.solve(self.normals.T, up[..., None])[..., 0]
-        return f.sum(axis=-1)
+        weight. Depends on psi only, not on the focus: ``f = N^-T up`` with up = (sin psi,
+        cos psi), so ``f_i + f_k = force_weights . up``."""
+        a0, a1 = self.force_weights
+        psi = np.asarray(psi, dtype=float)
+        return a0 * np.sin(psi) + a1 * np.cos(psi)
 
     @property
     def l(self) -> float:

@@ -325,6 +325,23 @@ def _rows_contain(g: dict, c: np.ndarray) -> np.ndarray:
     return ok & (~g["windowed"] | ((d > 0) & (d < g["hi"] - g["lo"])))
 
 
+def _base_edges(g: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The base polygons' edges of non-zero length (clipping may repeat a vertex): which
+    are real, and their inward unit normals; kept in the stack ``g`` (a region's own stack is
+    asked at every depth query)."""
+    got = g.get("_edges")
+    if got is None:
+        points, count = g["base"], g["count"]
+        edge = _next_vertices(points, count)[0] - points
+        length = np.hypot(edge[..., 0], edge[..., 1])
+        real = (np.arange(points.shape[1])[None, :] < count[:, None]) & (length > 0.0)
+        inward = np.empty_like(edge)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inward[..., 0], inward[..., 1] = -edge[..., 1] / length, edge[..., 0] / length
+        got = g["_edges"] = (real, inward)
+    return got
+
+
 def _rows_depth(g: dict, p: np.ndarray) -> np.ndarray:
     """Signed depth (m) of foci ``p[r]`` ((R, K, 2)) in region r of the stack ``g``: for a
     focus inside the region its exact distance to the region's boundary, negative or zero
@@ -338,15 +355,9 @@ def _rows_depth(g: dict, p: np.ndarray) -> np.ndarray:
     ``|c - V/4| - l/4`` (above, where the disk reaches the cone). No polygon approximation of
     the circle enters.
     """
-    points, count = g["base"], g["count"]
-    # The base's edges of non-zero length (clipping may repeat a vertex) as points and
-    # inward unit normals.
-    edge = _next_vertices(points, count)[0] - points
-    length = np.hypot(edge[..., 0], edge[..., 1])
-    real = (np.arange(points.shape[1])[None, :] < count[:, None]) & (length > 0.0)
-    inward = np.empty_like(edge)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inward[..., 0], inward[..., 1] = -edge[..., 1] / length, edge[..., 0] / length
+    points = g["base"]
+    real, inward = _base_edges(g)
+    with np.errstate(invalid="ignore"):
         d = (p[:, :, None, 0] - points[:, None, :, 0]) * inward[:, None, :, 0] + (
             p[:, :, None, 1] - points[:, None, :, 1]
         ) * inward[:, None, :, 1]
