@@ -10,7 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from ..checks import MAX_FINGER_RADIUS, check_number
-from ..geometry import TWO_PI, gravity_direction, next_rows, stack_last, wrap_pi
+from ..geometry import TWO_PI, next_rows, stack_last, wrap_pi
 from ..intervals import ANGLE_TOL
 from ..polygon import ConvexPolygon
 from .shapes import _in_window, _parallelograms
