@@ -19,7 +19,7 @@ from .intervals import ANGLE_TOL
 from .plan import STRATEGIES, NoPlanError, Plan
 from .polygon import ConvexPolygon
 from .regions import Region, clear_region_cache, permissible_regions, unsupportable_orientations
-from .strategies import get_strategy, quantized
+from .strategies import get_strategy, quantized, shared_searches
 
 __all__ = ["check_rotation_length", "clear_planning_caches", "plan_rotation"]
 
@@ -321,7 +321,11 @@ def _robust_solver(widest, spec, poly, radius, closed, regions, key, hold):
         sub = _cached_graph(spec, poly, radius, closed, kept, sub_key)
         return spec.plan(poly, sub, s, g, radius, closed, hold)
 
-    return lambda s, g: _robust(widest(s, g), lambda banned: without(banned, s, g), regions, hold)
+    def solve(s: float, g: float):
+        with shared_searches():  # the tries share most of their hand-offs and spans
+            return _robust(widest(s, g), lambda banned: without(banned, s, g), regions, hold)
+
+    return solve
 
 
 def _cached_graph(spec, poly, radius, closed, regions, key):

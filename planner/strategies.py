@@ -17,6 +17,8 @@ from one containing ``start`` to one containing ``goal``.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import heapq
 import math
 from collections.abc import Callable
@@ -30,7 +32,42 @@ from .intervals import ANGLE_TOL
 from .plan import STRATEGY_TRAITS, NoPlanError, Plan, Segment
 from .regions import Region, chords_at, margins_at
 
-__all__ = ["STRATEGY_REGISTRY", "Strategy", "get_strategy", "quantized"]
+__all__ = ["STRATEGY_REGISTRY", "Strategy", "get_strategy", "quantized", "shared_searches"]
+
+_SHARED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("_SHARED", default=None)
+
+
+@contextlib.contextmanager
+def shared_searches():
+    """Within it, the searches keep what they find per hand-off link and per span (the hand-off
+    orientation of ``_hand_off_psis``, the region and foci of ``_regions_for``) and give it
+    back when the same link or span comes again: the robust objective plans the same rotation
+    several times over graphs that differ in one support, and their chains share most links.
+    Keyed by the nodes' regions themselves (alive while it lasts); the same values as computed
+    afresh, since every link and span is computed on its own rows."""
+    token = _SHARED.set({})
+    try:
+        yield
+    finally:
+        _SHARED.reset(token)
+
+
+def _node_key(node: Node) -> tuple:
+    return (node.edges, node.psi, tuple(map(id, node.regions)))
+
+
+def _memoised(kind: str, items: list, key_of, compute) -> list:
+    """``compute(items)`` (a list in, a list out), each item's value kept under ``(kind,
+    key_of(item))`` while ``shared_searches`` lasts and only the items not kept computed."""
+    memo = _SHARED.get()
+    if memo is None:
+        return compute(items)
+    keys = [(kind, key_of(x)) for x in items]
+    todo = [j for j, k in enumerate(keys) if k not in memo]
+    if todo:
+        for j, value in zip(todo, compute([items[j] for j in todo]), strict=True):
+            memo[keys[j]] = (value, items[j])  # the item keeps its nodes' regions alive
+    return [memo[k][0] for k in keys]
 
 
 def _lift_index(psi: float, lo: float) -> int:
@@ -154,6 +191,16 @@ def _widest_path(seeds, expand, is_goal):
 
 
 def _regions_for(spans: list) -> list:
+    """``_regions_for_all`` of each span, kept while ``shared_searches`` lasts."""
+
+    def key(span):
+        node, a, b, focus = span
+        return (_node_key(node), a, b, None if focus is None else tuple(np.ravel(focus).tolist()))
+
+    return _memoised("span", spans, key, _regions_for_all)
+
+
+def _regions_for_all(spans: list) -> list:
     """For each ``(node, a, b, focus)`` of ``spans``, the node's region covering [a, b] whose
     chords are longest at both ends, and the midpoints of its chords there (``Region.focus_at``
     of a and b); with ``focus`` (the held focus at a), the region that contains it, from that
@@ -213,6 +260,16 @@ _HAND_OFF_SAMPLES = 15
 
 
 def _hand_off_psis(links: list[tuple[Node, Node, float, float]]) -> list[float]:
+    """``_hand_off_psis_all`` of each link, kept while ``shared_searches`` lasts."""
+
+    def key(link):
+        a, b, lo, hi = link
+        return (_node_key(a), _node_key(b), lo, hi)
+
+    return _memoised("link", links, key, _hand_off_psis_all)
+
+
+def _hand_off_psis_all(links: list[tuple[Node, Node, float, float]]) -> list[float]:
     """The hand-off orientation of each link ``(a, b, lo, hi)``: in the overlap ``[lo, hi]``
     of two nodes, where the smaller of the two pairs' focus margins is largest (the releasing
     pair must still hold with margin and the receiving pair already), ties going to the

@@ -292,23 +292,42 @@ def _step_parts(env, action: np.ndarray, chunk_time, rounds: int) -> dict[str, f
 
 
 def policy_and_reset(steps: int, repeats: int) -> dict:
+    """The scripted policy against the step it drives: ScriptedPlanPolicy's call and env.step
+    timed call by call through scripted RotateRandom-v0 episodes (seeds from ``SEED + 1``,
+    ``steps`` steps in all), their medians; and a Rotate-v0 reset with its plan cached (best
+    of ``repeats``)."""
     import gymnasium as gym
     from stable_support.envs import ScriptedPlanPolicy
 
-    env = gym.make("StableSupport/Rotate-v0")
-    obs, _ = env.reset(seed=SEED)
-    policy = ScriptedPlanPolicy(env)
-    n = min(steps, 500)
-
-    def run_policy():
-        o = obs
-        for _ in range(n):
-            policy(o)
-
-    t_policy = best_time(run_policy, repeats) / n
-    t_reset = best_time(lambda: env.reset(seed=SEED), repeats)
+    env = gym.make("StableSupport/RotateRandom-v0")
+    calls, stepped = [], []
+    seed = SEED + 1
+    while len(calls) < steps:
+        obs, _ = env.reset(seed=seed)
+        policy = ScriptedPlanPolicy(env)
+        done = False
+        while not done and len(calls) < steps:
+            t0 = time.perf_counter()
+            action = policy(obs)
+            t1 = time.perf_counter()
+            obs, _, terminated, truncated, _ = env.step(action)
+            stepped.append(time.perf_counter() - t1)
+            calls.append(t1 - t0)
+            done = terminated or truncated
+        seed += 1
+    env.close()
+    fixed = gym.make("StableSupport/Rotate-v0")
+    fixed.reset(seed=SEED)
+    t_reset = best_time(lambda: fixed.reset(seed=SEED), repeats)
+    fixed.close()
     # The random ids' resets: per seed, over new envs (resets_and_first_frames, reset_breakdown).
-    return {"policy_us": 1e6 * t_policy, "reset_ms": 1e3 * t_reset}
+    return {
+        "policy_us": 1e6 * float(np.median(calls)),
+        "rollout_step_us": 1e6 * float(np.median(stepped)),
+        "rollout_steps": len(calls),
+        "rollout_episodes": seed - SEED - 1,
+        "reset_ms": 1e3 * t_reset,
+    }
 
 
 def resets_and_first_frames(repeats: int, episodes: int) -> dict:
@@ -364,12 +383,24 @@ _RESET_PARTS = (
 attribute, label); none calls another."""
 
 _RESET_WITHIN = (
-    ("mujoco", "MjSpec", "compile", "MuJoCo's compile (within the model)"),
+    ("mujoco", "MjSpec", "compile", "MuJoCo's compile (in the model)"),
+    (
+        "stable_support.planner.regions.build",
+        None,
+        "_compute_regions",
+        "the permissible regions (in the plan attempts)",
+    ),
+    (
+        "stable_support.planner.supports",
+        "PairSupport",
+        "margin",
+        "the supports' margins (the robust objective's)",
+    ),
     (
         "stable_support.planner.plan",
         "Plan",
-        "margins",
-        "plan margins (the robust objective's, within the plan attempts, and min_margin's)",
+        "segment_force_ratio",
+        "the segments' force ratios (the robust objective's)",
     ),
 )
 """Timed as the parts are, inside one of them (not counted again in the rest)."""
@@ -506,7 +537,7 @@ def rendering(frames: int) -> list[dict]:
     return rows
 
 
-def gymnasium_lines(g: dict, policy_us: float | None) -> list[str]:
+def gymnasium_lines(g: dict, policy: dict | None) -> list[str]:
     """The table against ``REFERENCE``, and the reset, policy and memory ratios."""
     lines = [
         f"Against Gymnasium's {REFERENCE} in the same run ({g['steps']} steps of uniform random "
@@ -530,9 +561,12 @@ def gymnasium_lines(g: dict, policy_us: float | None) -> list[str]:
         f"**{g['random_reset_ms'] / unit:.1f}** Rotate-v0 steps of random actions "
         f"({g['step_us']:.0f} us each)."
         + (
-            f" ScriptedPlanPolicy's call ({policy_us:.0f} us) is **{policy_us / g['step_us']:.2f}x** "
-            "that step."
-            if policy_us
+            f" ScriptedPlanPolicy's call (median {policy['policy_us']:.0f} us over "
+            f"{policy['rollout_steps']} calls in {policy['rollout_episodes']} scripted "
+            f"RotateRandom-v0 episodes) is **{policy['policy_us'] / policy['rollout_step_us']:.2f}x** "
+            f"the env.step it drives (median {policy['rollout_step_us']:.0f} us in the same "
+            f"rollout) and {policy['policy_us'] / g['step_us']:.2f}x that step of random actions."
+            if policy
             else ""
         ),
     ]
@@ -553,7 +587,7 @@ def markdown(r: dict, argv) -> str:
         MARKER[3:], "bench_env.py", argv, "mujoco", "gymnasium", "numpy", "imageio-ffmpeg"
     )
     if r.get("gymnasium"):
-        lines += gymnasium_lines(r["gymnasium"], r.get("policy", {}).get("policy_us"))
+        lines += gymnasium_lines(r["gymnasium"], r.get("policy"))
     lines += [
         "| timestep (ms) | frame_skip | env.step (us) | raw mj_step(nstep=frame_skip) (us) | raw / env | env steps/s |",
         "|---:|---:|---:|---:|---:|---:|",
@@ -583,7 +617,8 @@ def markdown(r: dict, argv) -> str:
     lines += [
         "",
         f"At the default timestep ({1e3 * s['timestep']:g} ms, frame_skip {s['frame_skip']}), MuJoCo takes **{100 * s['ratio']:.0f} %** of env.step.{overhead} "
-        f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call; Rotate-v0 reset (plan cached): "
+        f"ScriptedPlanPolicy: {p['policy_us']:.0f} us per call (median, scripted rollout); "
+        "Rotate-v0 reset (plan cached): "
         f"{p['reset_ms']:.2f} ms; the random ids' resets, each seed's best over new envs, are "
         "below.",
         "",
@@ -627,9 +662,14 @@ def markdown(r: dict, argv) -> str:
             f"Where a RotateRandom-v0 reset's time goes ({total:.2f} ms, the mean over the "
             f"episodes' seeds, each part timed by a wrapper): {parts}; the rest {rest:.2f} ms "
             f"({100 * rest / total:.0f} %)."
-            + "".join(
-                f" Within them, {label} {v['ms']:.2f} ms ({v['calls']:.2f} per reset)"
-                for label, v in b.get("within", {}).items()
+            + (
+                " Within them: "
+                + ", ".join(
+                    f"{label} {v['ms']:.2f} ms ({v['calls']:.2f} per reset)"
+                    for label, v in b["within"].items()
+                )
+                if b.get("within")
+                else ""
             )
             + (
                 f"; MuJoCo's compile of an empty spec takes {b['compile_floor_ms']:.2f} ms "

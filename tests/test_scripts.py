@@ -92,6 +92,10 @@ def test_bench_env_tiny(tmp_path):
     assert g["random_reset_ms"] > 0 and g["step_us"] > 0
     assert set(g["memory_mb"]) == {"StableSupport/RotateRandom-v0", "Pusher-v5"}
     assert 0 < g["memory_mb"]["StableSupport/RotateRandom-v0"] < 100
+    # The scripted policy timed call by call in its own rollout, against the steps it drove.
+    pol = data["policy"]
+    assert pol["rollout_steps"] == 50 and pol["rollout_episodes"] >= 1
+    assert pol["policy_us"] > 0 and pol["rollout_step_us"] > 0 and pol["reset_ms"] > 0
     assert {r["num_envs"] for r in data["vector"]} == {1, 2, 4}
     assert [r["size"] for r in data["render"]] == ["640x480", "320x240"]
     assert all(r["render_fps"] > 0 for r in data["render"])
@@ -106,13 +110,17 @@ def test_bench_env_tiny(tmp_path):
     assert all(v["ms"] > 0 and v["calls"] >= 1 for v in b["parts"].values())
     assert sum(v["ms"] for v in b["parts"].values()) < b["reset_ms"]
     # MuJoCo's compile, timed inside the model part, and its fixed cost: an empty spec's.
-    compile_ = b["within"]["MuJoCo's compile (within the model)"]
+    compile_ = b["within"]["MuJoCo's compile (in the model)"]
     assert compile_["calls"] >= 1 and 0 < compile_["ms"] < b["parts"]["model"]["ms"]
     assert 0 < b["compile_floor_ms"] < compile_["ms"] / compile_["calls"]
-    margins = b["within"][
-        "plan margins (the robust objective's, within the plan attempts, and min_margin's)"
-    ]
-    assert margins["calls"] >= 1 and margins["ms"] > 0
+    # The planner's own parts, timed inside the plan attempts: each ran, and within them.
+    plan_ms = b["parts"]["plan attempts"]["ms"]
+    for label in (
+        "the permissible regions (in the plan attempts)",
+        "the supports' margins (the robust objective's)",
+        "the segments' force ratios (the robust objective's)",
+    ):
+        assert b["within"][label]["calls"] >= 1 and 0 < b["within"][label]["ms"] < plan_ms
     # The Python around MuJoCo's step: a fraction of the step, each of its parts timed (one
     # round here, so a small part's figure may come out below zero).
     p = data["python"]
