@@ -145,6 +145,7 @@ def episode(job: tuple) -> dict:
         if terminated or truncated:
             break
     steps = max(1, round(u.elapsed / u.dt))
+    timestep = float(u.model.opt.timestep)
     replans = len(policy.executor.history) - 1 if policy.executor is not None else 0
     env.close()
     return {
@@ -159,6 +160,7 @@ def episode(job: tuple) -> dict:
         "max_lag_deg": math.degrees(lag),
         "force_ratio": plan.max_force_ratio,
         "hand_offs": plan.n_hand_offs,
+        "timestep": timestep,
     }
 
 
@@ -199,6 +201,7 @@ def summarise(rows: list[dict]) -> dict:
         "median_final_error_deg": float(np.median(err)),
         "median_max_lag_deg": float(np.median([r["max_lag_deg"] for r in rows])),
         "max_force_ratio": float(max(r["force_ratio"] for r in rows)),
+        "timesteps": sorted({r["timestep"] for r in rows if "timestep" in r}),
     }
 
 
@@ -210,8 +213,10 @@ def run(
     finger_mode: str,
     args,
     env_id: str = ENV_IDS[0],
+    timestep: float | None = None,
 ) -> dict:
-    """Every point's episodes on the engine ``args`` names (``_engines``)."""
+    """Every point's episodes on the engine ``args`` names (``_engines``); ``timestep`` (s)
+    replaces the finger model's default MuJoCo timestep."""
     configs = {"current": ({}, {})}
     if baseline:
         configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
@@ -221,6 +226,8 @@ def run(
         mode = pt["finger_mode"] = fingers_for(pt["dr"], finger_mode)
         for name, (env_kwargs, policy_kwargs) in configs.items():
             env_kwargs = {**env_kwargs, "finger_mode": mode}
+            if timestep is not None:
+                env_kwargs["timestep"] = timestep
             for s in seeds:
                 label = f"{pt['name']}={pt['value']!r}/{name}/{mode}/seed={s}"
                 job = (s, pt["dr"], env_kwargs, policy_kwargs)
@@ -247,6 +254,7 @@ def run(
         "episodes": episodes,
         "seeds": [seeds[0], seeds[-1]],
         "finger_mode": finger_mode,
+        "timestep": timestep,
         "points": out,
         "wall_s": time.perf_counter() - t0,
     }
@@ -269,8 +277,13 @@ def markdown(result: dict, argv: list[str] | None) -> str:
     )
     lines += [
         f"{result['episodes']} {what} per point (seeds {result['seeds'][0]} "
-        f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings, "
-        f"finger_mode `{result['finger_mode']}` (fingers: the points with fingertip friction run "
+        f"to {result['seeds'][1]}, the same at every point), scripted plan, default settings"
+        + (
+            f" but a MuJoCo timestep of {1e3 * result['timestep']:g} ms"
+            if result.get("timestep")
+            else " (the MuJoCo timestep of each finger model: 4 ms mocap, 1 ms welded)"
+        )
+        + f", finger_mode `{result['finger_mode']}` (fingers: the points with fingertip friction run "
         "on welded tips, since MuJoCo gives mocap tips no velocity and their friction would "
         "brake the object against the world). Max lag: the largest orientation error against "
         "the plan during an episode (median over the episodes). "
@@ -375,6 +388,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--finger-mode", default="mocap", choices=["mocap", "servo", "weld"], help="finger model"
     )
+    parser.add_argument(
+        "--timestep",
+        type=float,
+        help="MuJoCo timestep (s, dt kept at 20 ms; default: the finger model's, 4 ms for "
+        "mocap tips, 1 ms for welded and servo ones)",
+    )
     parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument("--plots", type=Path, help="write robustness.png into this directory")
@@ -387,6 +406,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         parser.error("argument --episodes: must be >= 1")
     engines.check_arguments(parser, args)
+    from stable_support.envs.config import MAX_TIMESTEP
+
+    if args.timestep is not None and not 0 < args.timestep <= MAX_TIMESTEP:
+        parser.error(f"argument --timestep: must be in (0, {MAX_TIMESTEP:g}] s")
     unknown = [p for p in args.points if p not in ("nominal", *SETS, *SWEEPS)]
     if unknown:
         parser.error(
@@ -400,6 +423,7 @@ def main(argv: list[str] | None = None) -> int:
         args.finger_mode,
         args,
         args.env_id,
+        args.timestep,
     )
     if args.out:
         import json

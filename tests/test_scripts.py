@@ -309,6 +309,27 @@ def test_bench_robustness_tiny(tmp_path):
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
 
 
+def test_bench_robustness_at_another_timestep(tmp_path):
+    """``--timestep`` runs every episode at that MuJoCo timestep (dt kept), and is bounded."""
+    out = tmp_path / "r.json"
+    args = ["--episodes", "1", "--points", "nominal", "--no-baseline", "--workers", "1"]
+    _run(
+        [str(SCRIPTS / "bench_robustness.py"), *args, "--timestep", "0.002", "--json", str(out)],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    assert data["timestep"] == 0.002
+    assert data["points"][0]["current"]["timesteps"] == [0.002]  # what the env ran
+    assert data["points"][0]["current"]["success_rate"] == 1.0
+    bad = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--timestep", "0.02"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert bad.returncode == 2 and "--timestep: must be in (0, 0.01] s" in bad.stderr
+
+
 def test_bench_robustness_on_tasks_given_directly(tmp_path):
     """``--env-id direct`` gives Rotate-v0 a random polygon and rotation per seed; the tasks
     the env refuses are counted as offered, not as failures, and the same seeds give the same
