@@ -577,8 +577,12 @@ class GoalTask(RotationTask):
         # compute_reward's arithmetic on this step's goals (checked as they are built), without
         # its checks of what a caller passes.
         th = float(physics.qpos[2])
-        d = _angle_between(math.cos(th), math.sin(th), math.cos(self.goal), math.sin(self.goal))
-        goal = float(self._goal_reward(d))
+        d = float(
+            _angle_between(math.cos(th), math.sin(th), math.cos(self.goal), math.sin(self.goal))
+        )
+        tc = self.task_config
+        # _goal_reward's values on one angle: -1.0 or -0.0 (sparse), -d (dense).
+        goal = (-1.0 if d > tc.distance_threshold else -0.0) if tc.reward_type == "sparse" else -d
         return {"reward_goal": goal, "reward_drop": -self.config.drop_penalty if dropped else 0.0}
 
     def _goal_reward(self, d):
@@ -594,7 +598,8 @@ def _angle_between(ac, as_, bc, bs):
     that broadcast; the same arithmetic either way)."""
     cross = ac * bs - as_ * bc
     dot = ac * bc + as_ * bs
-    return np.abs(np.arctan2(cross, dot))
+    angle = np.arctan2(cross, dot)
+    return abs(angle) if isinstance(cross, float) else np.abs(angle)
 
 
 def _random_sign(rng: np.random.Generator) -> float:

@@ -290,11 +290,15 @@ def test_domain_randomization_changes_the_model_and_is_restored():
     assert plain.randomization == {}
 
 
-@pytest.mark.parametrize("drop_penalty", [None, 10.0])
-def test_goal_env_step_reward_is_exactly_compute_reward(drop_penalty):
+@pytest.mark.parametrize(
+    ("drop_penalty", "reward_type"), [(None, None), (10.0, None), (None, "dense")]
+)
+def test_goal_env_step_reward_is_exactly_compute_reward(drop_penalty, reward_type):
     """Every step's reward equals compute_reward of its own goals and info, drops included
-    (HER recomputes rewards from what it stored)."""
+    (HER recomputes rewards from what it stored), sparse and dense."""
     kwargs = {} if drop_penalty is None else {"drop_penalty": drop_penalty}
+    if reward_type is not None:
+        kwargs["reward_type"] = reward_type
     env = gym.make("StableSupport/RotateGoal-v0", **kwargs)
     u = env.unwrapped
     rng = np.random.default_rng(0)
