@@ -29,6 +29,7 @@ from stable_support.planner import (
 from stable_support.planner.regions import pair_geometry
 from stable_support.planner.supports import pair_contacts
 
+from .compliance import PRESS_FRACTION, ContactCompliance
 from .estimation import SupportEstimator
 from .observation import ObservationLayout
 
@@ -46,6 +47,7 @@ MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects fo
 OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
 PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
 MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
+DEPTH_SPEED = 0.01  # m/s: how fast a tip's press for its planned force changes (_press)
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,8 @@ class EpisodeSpec:
             finger_radius, include_boundaries, max_force_ratio, objective), for re-planning.
         motion: the task's trajectory settings (``finger_trajectory``'s: angular_speed,
             max_finger_speed, finger_radius).
+        compliance: the nominal model's contacts (``ContactCompliance``): how far to press a
+            holding tip in for its planned force; None presses none.
     """
 
     polygon: ConvexPolygon
@@ -76,6 +80,7 @@ class EpisodeSpec:
     layout: ObservationLayout
     planning: dict | None = None
     motion: dict | None = None
+    compliance: ContactCompliance | None = None
 
     @classmethod
     def of(cls, env) -> EpisodeSpec:
@@ -105,6 +110,7 @@ class EpisodeSpec:
                 "max_finger_speed": cfg.max_finger_speed,
                 "finger_radius": cfg.finger_radius,
             },
+            compliance=u.contact_compliance,
         )
 
 
@@ -126,6 +132,7 @@ class ExecutorSettings:
     replan: bool = True
     stall_time: float = 0.6
     replan_cooldown: float = 0.5
+    press: float = PRESS_FRACTION
 
 
 class Replan(NamedTuple):
@@ -331,6 +338,58 @@ class _HandOffGuard:
         return self._contacts_at
 
 
+class _ContactPress:
+    """How far (m) to press each holding tip in along its inward edge normal: ``press`` times
+    the depth at which the nominal contacts carry the live segment's planned force (eq. 2 at
+    the plan's orientation; ``ContactCompliance``), so that a body squeezed hard sits nearer
+    where the plan has it than sunk between the tips. A finger not of the segment's pair (a
+    releaser during a hand-off) eases off; each depth moves at ``DEPTH_SPEED`` at most, as the
+    load passes from finger to finger. It starts as the env's grasp (``RotationTask.grasp``)."""
+
+    def __init__(self, spec: EpisodeSpec, press: float, pair_of):
+        self.spec, self.press, self._pair_of = spec, press, pair_of
+        self.depth = np.zeros(spec.n_fingers)
+        self.edge = [-1] * spec.n_fingers  # the edge each tip is pressed into
+        traj = spec.trajectory
+        if spec.compliance is not None:
+            held = dict(zip(traj.assignments[0], traj.plan.segments[0].edges, strict=True))
+            self.depth[:] = self._goal(traj, traj.at(0.0), held)
+            for f, e in held.items():
+                self.edge[f] = e
+
+    def _goal(self, traj, pt, holding: dict[int, int]) -> np.ndarray:
+        goal = np.zeros(len(self.depth))
+        seg = traj.plan.segments[pt.segment]
+        pair = [(slot, f) for slot, f in enumerate(traj.assignments[pt.segment])]
+        held = [(slot, f) for slot, f in pair if holding.get(f) == seg.edges[slot]]
+        if held:
+            forces = self._pair_of(seg).contact_forces(pt.theta)
+            for slot, f in held:
+                goal[f] = self.press * self.spec.compliance.depth(forces[slot])
+        return goal
+
+    def step(self, traj, pt, holding: dict[int, int]) -> np.ndarray:
+        """(n,) the depths at trajectory point ``pt`` with fingers ``holding`` their edges."""
+        if self.spec.compliance is None or self.press == 0.0:
+            return self.depth
+        goal = self._goal(traj, pt, holding)
+        limit = DEPTH_SPEED * self.spec.dt
+        for f in range(len(self.depth)):
+            e = holding.get(f, -1)
+            if e != self.edge[f]:
+                self.depth[f], self.edge[f] = 0.0, e
+        self.depth += np.clip(goal - self.depth, -limit, limit)
+        return self.depth
+
+    def pressed(self, traj, pt, holding: dict[int, int], targets: np.ndarray) -> np.ndarray:
+        """World ``targets`` with each holding tip moved in by its depth (``step``)."""
+        depth = self.step(traj, pt, holding)
+        rot = rotation_matrix(pt.theta)
+        for f, e in holding.items():
+            targets[f] += depth[f] * (rot @ traj.plan.polygon.normals[e])
+        return targets
+
+
 class PlanExecutor:
     """Executes a plan from observations: finger targets at plan times, the plan's clock, and
     the corrections learnt on the way (``ScriptedPlanPolicy`` documents the closed loop).
@@ -361,6 +420,7 @@ class PlanExecutor:
         self._ticks = 0  # control periods executed
         self._stalled = 0  # consecutive periods the clock stood still
         self._next_replan = 0  # the first period a re-plan may be tried again
+        self._press = _ContactPress(spec, settings.press, self._pair)
 
     @property
     def plan(self) -> Plan:
@@ -512,7 +572,7 @@ class PlanExecutor:
         pt = traj.at(t)
         targets = pt.fingers.copy()
         if not cfg.closed_loop:
-            return targets
+            return self._press.pressed(traj, pt, self._edges_in_contact(pt), targets)
         theta_obs, com_obs, rel = self._observe(obs)
         now, _ = traj.theta_at(self.trajectory_time(self._now))
         alpha = 1.0 if cfg.filter_time <= dt else dt / cfg.filter_time
@@ -549,7 +609,7 @@ class PlanExecutor:
         self._waiting = cfg.guarded and self._guard.step(traj, obs, pt, t, holding, targets)
         c, s = math.cos(psi_cmd), math.sin(psi_cmd)
         frames = plan.polygon.edge_frames
-        push = self._guard.push
+        push = self._guard.push + self._press.step(traj, pt, holding)
         if cfg.estimate_support:
             self._learn_support(obs, holding, theta_obs, rel)
             dx, dy = self._safe_offset(seg, pt, focus if rotating or final_hold else None)

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 from stable_support.planner import ConvexPolygon
 
+from .compliance import ContactCompliance
 from .model import build_model, update_model
 from .randomization import DomainRandomization, ModelRandomizer
 
@@ -46,6 +47,7 @@ class Physics:
         n_fingers: number of fingers.
         finger_mode: ``"mocap"`` or ``"weld"`` (see ``stable_support.envs.model``).
         randomizer: applies a ``DomainRandomization`` to the model at reset.
+        compliance: the nominal (compiled, unrandomised) model's ``ContactCompliance``.
     """
 
     def __init__(
@@ -70,6 +72,7 @@ class Physics:
         )
         self.data = d = mujoco.MjData(m)
         self.randomizer = ModelRandomizer(m, finger_radius, n_fingers, polygon)
+        self.compliance = ContactCompliance.of(m)
         names = ("object_x", "object_z", "object_theta")
         qadr = [m.joint(n).qposadr[0] for n in names]
         vadr = [m.joint(n).dofadr[0] for n in names]
@@ -117,6 +120,7 @@ class Physics:
             return False
         self.polygon = polygon
         self.randomizer = ModelRandomizer(self.model, self.finger_radius, self.n_fingers, polygon)
+        self.compliance = ContactCompliance.of(self.model)
         mujoco.mj_resetData(self.model, self.data)
         return True
 

@@ -9,6 +9,7 @@ import math
 import numpy as np
 from stable_support.planner.checks import check_bool, check_number, check_pair
 
+from .compliance import PRESS_FRACTION
 from .executor import (
     CommandLaw,
     DeadbeatVelocity,
@@ -65,6 +66,11 @@ class ScriptedPlanPolicy:
       strictly permissible). ``settle_time`` after the plan ends the remaining lag is
       integrated instead. Every finger is shifted by ``position_gain`` times the COM offset
       (clamped to 3 mm), which undoes the sinking of soft contacts.
+    * **Contact compliance** (``press``, open and closed loop): each holding tip is pressed in
+      along its edge normal by ``press`` times the depth at which the nominal model's soft
+      contacts carry its planned force (eq. 2; ``ContactCompliance``, the env's
+      ``contact_compliance``), so that a body squeezed at many times its weight does not sink
+      out of its region between the tips (``PRESS_FRACTION``, 0.5, by measurement).
     """
 
     def __init__(
@@ -83,6 +89,7 @@ class ScriptedPlanPolicy:
         guarded: bool = True,
         delay_compensation: bool = True,
         replan: bool = True,
+        press: float = PRESS_FRACTION,
     ):
         self.env = env.unwrapped
         self.delay_compensation = check_bool("delay_compensation", delay_compensation)
@@ -105,6 +112,7 @@ class ScriptedPlanPolicy:
             warp_band=(lo, hi),
             guarded=check_bool("guarded", guarded) and closed_loop,
             replan=check_bool("replan", replan) and closed_loop,
+            press=check_number("press", press, 0.0, 2.0),
         )
         self.reset()
 

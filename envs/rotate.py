@@ -273,6 +273,12 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
     n_fingers = _reader("config", "n_fingers", "Number of fingers.")
     max_finger_speed = _reader("config", "max_finger_speed", "Finger speed at action 1 (m/s).")
     domain_randomization = _reader("config", "domain_randomization", "The randomisation.")
+    contact_compliance = _reader(
+        "physics",
+        "compliance",
+        "The nominal (unrandomised) model's ``ContactCompliance``: how deep a tip sinks "
+        "into the body under a steady force, as a controller's model of its contacts.",
+    )
     width = _reader("config", "width", "Frame width (px).")
     height = _reader("config", "height", "Frame height (px).")
 
@@ -328,7 +334,7 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
         task.make_plan()
         self._set_episode_constants()
         self.randomization = task.initialize_episode(self.physics, self.np_random)
-        landed = self.actuation.reset(task.trajectory.at(0.0).fingers, self.np_random)
+        landed = self.actuation.reset(task.grasp(self.physics.compliance), self.np_random)
         task.seat(self.physics, landed)
         self.physics.set_fingers(landed)
         self.physics.place_tips(landed)

@@ -28,8 +28,11 @@ from stable_support.planner import (
     unsupportable_orientations,
 )
 from stable_support.planner.checks import check_points
+from stable_support.planner.geometry import rotation_matrix
+from stable_support.planner.regions import pair_geometry
 from stable_support.planner.trajectory import FingerTrajectory, finger_trajectory
 
+from .compliance import PRESS_FRACTION, ContactCompliance
 from .config import MASS_RANGE, POSTURE_SCALE, GoalTaskConfig, RandomTaskConfig, RotateConfig
 from .physics import Physics
 
@@ -138,6 +141,20 @@ class StepEvaluation(NamedTuple):
         for value in self.terms.values():
             total += value
         return total
+
+
+def _first_pair(task, compliance: ContactCompliance, theta: float):
+    """(finger, edge, the edge's world inward normal, depth in m) for each tip of the task's
+    first pair at orientation theta: how deep it sinks under its force of eq. 2."""
+    seg = task.plan.segments[0]
+    pair = pair_geometry(task.polygon, seg.edges, task.plan.finger_radius)
+    rot = rotation_matrix(theta)
+    return [
+        (f, seg.edges[slot], rot @ task.polygon.normals[seg.edges[slot]], compliance.depth(force))
+        for slot, (f, force) in enumerate(
+            zip(task.trajectory.assignments[0], pair.contact_forces(theta), strict=True)
+        )
+    ]
 
 
 class RotationTask:
@@ -341,26 +358,32 @@ class RotationTask:
                     return float(np.clip(delta, 0.5 * (r.psi[0] - s), 0.5 * (r.psi[1] - s)))
         return delta
 
+    def grasp(self, compliance: ContactCompliance) -> np.ndarray:
+        """(n, 2) world finger commands of the episode's start: the trajectory's, each tip of
+        the first pair pressed in along its edge's inward normal by ``PRESS_FRACTION`` of the
+        depth its planned force takes in the nominal ``compliance`` (as the executor does)."""
+        fingers = self.trajectory.at(0.0).fingers.copy()
+        for f, _, n_w, depth in _first_pair(self, compliance, self.trajectory.at(0.0).theta):
+            fingers[f] += PRESS_FRACTION * depth * n_w
+        return fingers
+
     def seat(self, physics: Physics, fingers: np.ndarray) -> None:
         """Move the object's COM (keeping its orientation) so that the first pair's tips, at
-        world-plane ``fingers`` (n, 2) where they actually landed, just touch their edges: the
-        body starts resting on the fingers it has, not pressed into them by a calibration
-        error or a tip radius the plan did not assume.
+        world-plane ``fingers`` (n, 2) where they landed, sink into their edges as deep as the
+        model's contacts as they are carry eq. 2's forces (``ContactCompliance``): the body
+        starts at rest on the fingers it has, not pressed by a calibration error or a tip
+        radius the plan did not assume nor falling until its contacts take the load.
 
-        Edge e touches a tip of radius r at p when ``n_e(theta) . (p - com) = -(d_e + r)``
-        (eq. 17's bracket along the normal); two edges with independent normals fix the COM.
+        Edge e holds a tip of radius r at p with penetration delta when
+        ``n_e(theta) . (p - com) = -(d_e + r - delta)`` (eq. 17's bracket along the normal);
+        two edges with independent normals fix the COM.
         """
-        seg = self.plan.segments[0]
         th = float(physics.qpos[2])
-        c, s = math.cos(th), math.sin(th)
         rows, rhs = [], []
-        for slot, f in enumerate(self.trajectory.assignments[0]):
-            e = seg.edges[slot]
-            nx, ny = self.polygon.normals[e]
-            n_w = np.array([c * nx - s * ny, s * nx + c * ny])
-            r = physics.tip_radius(f)
+        for f, e, n_w, depth in _first_pair(self, ContactCompliance.of(physics.model), th):
             rows.append(n_w)
-            rhs.append(float(n_w @ fingers[f]) + self.polygon.distances[e] + r)
+            gap = self.polygon.distances[e] + physics.tip_radius(f) - depth
+            rhs.append(float(n_w @ fingers[f]) + gap)
         physics.qpos[0:2] = np.linalg.solve(np.array(rows), np.array(rhs))
 
     def evaluate(

@@ -109,6 +109,7 @@ class _Controller:
         "dt",
         "max_finger_speed",
         "layout",
+        "contact_compliance",
     }
     SETTINGS = {
         "strategy",

@@ -32,9 +32,10 @@ def _focus_on(edges, psi, fraction):
 @pytest.mark.parametrize(("timestep", "focus_tol"), [(0.001, 2e-3), (None, 1e-2)])
 def test_the_support_observed_in_mujoco_is_the_plans_first_pair_and_focus(timestep, focus_tol):
     """At a 1 ms step (contacts of 2 ms time constant, sinking 0.03 mm) the observed focus
-    sits within 2 mm of the plan's; at the default 4 ms (8 ms, 0.3 mm) the softer contacts
-    move it 6.5-7 mm on this narrow wedge (measured), within 1 cm, past its region's edge (the
-    contacts' compliance holds it): the pair is the same, and a plan from it starts there."""
+    sits within 2 mm of the plan's (0.8 mm measured); at the default 4 ms (8 ms, 0.3 mm) the
+    softer contacts, half pressed for (``PRESS_FRACTION``), move it 4.4 mm on this narrow wedge
+    (6.9 mm unpressed), within 1 cm, past its region's edge (the contacts' compliance holds
+    it): the pair is the same, and a plan from it starts there."""
     env = gym.make("StableSupport/Rotate-v0", reset_noise_scale=0.0, timestep=timestep)
     obs, _ = env.reset(seed=0)
     u = env.unwrapped

@@ -105,6 +105,18 @@ class PairGeometry:
         psi = np.asarray(psi, dtype=float)
         return a0 * np.sin(psi) + a1 * np.cos(psi)
 
+    def contact_forces(self, psi: float | np.ndarray) -> np.ndarray:
+        """(..., 2) ``(f_i, f_k) / (m g)``: each contact's force balancing gravity at psi
+        (eq. 2), ``f = N^-T up`` with up = (sin psi, cos psi) in the body frame."""
+        psi = np.asarray(psi, dtype=float)
+        up = np.stack([np.sin(psi), np.cos(psi)], axis=-1)
+        return up @ self._force_matrix.T
+
+    @cached_property
+    def _force_matrix(self) -> np.ndarray:
+        """``N^-T``, which maps up to the contact forces (``contact_forces``)."""
+        return np.linalg.inv(self.normals.T)
+
     @property
     def l(self) -> float:
         """The paper's ``l = |V|``."""
