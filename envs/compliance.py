@@ -33,11 +33,11 @@ PRESS_FRACTION = 0.5
 """How much of its planned force's depth a hand presses each holding tip in by: the env's
 grasp at reset (``RotateTask.grasp``) and the scripted executor's default
 (``ExecutorSettings.press``). Chosen at the 4 ms default on development seeds (70000 on,
-disjoint from the benchmarks'): none lets a body squeezed at 13 times its weight sink out of
-its region (two suite tasks of ``scripts/bench_success.py`` dropped); all of it puts the body
-where the plan has it, which on the Fig. 12 wedge is the stiff contacts' fragile pose (under
-the realistic set 47 of 60 Fig. 12 episodes held, against 54 with none and 53 with half; on
-RotateRandom-v0 92 and 90 of 100 with none and half). Half keeps both suite tasks."""
+disjoint from the benchmarks'): none lets a body squeezed hard sink out of its region (two of
+the 29 planned tasks of ``scripts/bench_success.py`` dropped; half keeps both); all of it puts
+the body where the plan has it, which on the Fig. 12 wedge is the stiff contacts' fragile
+pose: under the realistic set 167 of 200 Fig. 12 episodes held with all of it, 181 with half,
+179 with a quarter and 182 with none."""
 
 _MIN_IMP, _MAX_IMP = 0.0001, 0.9999  # MuJoCo's clamps of the impedance (mjMINIMP, mjMAXIMP)
 _GRID = 65  # depths tabulated across solimp's transition width
