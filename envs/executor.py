@@ -381,14 +381,6 @@ class _ContactPress:
         self.depth += np.clip(goal - self.depth, -limit, limit)
         return self.depth
 
-    def pressed(self, traj, pt, holding: dict[int, int], targets: np.ndarray) -> np.ndarray:
-        """World ``targets`` with each holding tip moved in by its depth (``step``)."""
-        depth = self.step(traj, pt, holding)
-        rot = rotation_matrix(pt.theta)
-        for f, e in holding.items():
-            targets[f] += depth[f] * (rot @ traj.plan.polygon.normals[e])
-        return targets
-
 
 class PlanExecutor:
     """Executes a plan from observations: finger targets at plan times, the plan's clock, and
@@ -572,7 +564,7 @@ class PlanExecutor:
         pt = traj.at(t)
         targets = pt.fingers.copy()
         if not cfg.closed_loop:
-            return self._press.pressed(traj, pt, self._edges_in_contact(pt), targets)
+            return targets
         theta_obs, com_obs, rel = self._observe(obs)
         now, _ = traj.theta_at(self.trajectory_time(self._now))
         alpha = 1.0 if cfg.filter_time <= dt else dt / cfg.filter_time

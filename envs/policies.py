@@ -66,7 +66,7 @@ class ScriptedPlanPolicy:
       strictly permissible). ``settle_time`` after the plan ends the remaining lag is
       integrated instead. Every finger is shifted by ``position_gain`` times the COM offset
       (clamped to 3 mm), which undoes the sinking of soft contacts.
-    * **Contact compliance** (``press``, open and closed loop): each holding tip is pressed in
+    * **Contact compliance** (``press``): each holding tip is pressed in
       along its edge normal by ``press`` times the depth at which the nominal model's soft
       contacts carry its planned force (eq. 2; ``ContactCompliance``, the env's
       ``contact_compliance``), so that a body squeezed at many times its weight does not sink
