@@ -47,6 +47,7 @@ MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects fo
 OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
 PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
 MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
+NORMAL_FILTER = 0.5  # s: the time constant of a holding finger's normal offset (_HandOffGuard)
 DEPTH_SPEED = 0.01  # m/s: how fast a tip's press for its planned force changes (_press)
 
 
@@ -280,16 +281,20 @@ class _HandOffGuard:
         self.touched = [False] * n
         self._key = None
         self._contacts_at = np.zeros((n, 2))
+        self.frozen: tuple | list = ()  # the releasers held where they are this period
 
-    def step(self, traj, obs, pt, t: float, holding: dict[int, int], targets) -> bool:
+    def step(self, traj, obs, pt, t: float, holding: dict[int, int], targets, shift) -> bool:
         """Guard the hand-off's contacts with the touch sensors, as a hand does.
 
         A receiving finger that feels the body before its planned contact stops where it is
         (it lands short of its command: a calibration bias); one that reaches its planned
         contact but feels nothing when the releasers are about to let go is pushed further in
-        along its edge normal while the releasers stay, and the hand-off waits for it. The
-        normal offset found is kept while the finger holds that edge. Returns whether the
-        hand-off waits."""
+        along its edge normal while the releasers stay where they are, and the hand-off waits
+        for it. The normal offset found is measured from where the finger would be without
+        the COM ``shift`` (world, m) that the executor adds to every target afterwards; from
+        then on, and for the fingers that hold the body from the start, ``_track`` follows it
+        while the finger holds its edge. Returns whether the hand-off waits."""
+        self.frozen = ()
         lay = self.spec.layout
         forces = obs[lay.forces]
         current = obs[lay.fingers].reshape(-1, 2) + obs[lay.com]
@@ -307,6 +312,7 @@ class _HandOffGuard:
             edge = holding.get(f, receivers.get(f, -1))
             if edge != self.edge[f]:
                 self.push[f], self.edge[f], self.touched[f] = 0.0, edge, False
+        self._track(obs, holding, receivers, forces)
         if not receivers:
             return False
         rot = rotation_matrix(pt.theta)
@@ -315,7 +321,7 @@ class _HandOffGuard:
             if not pt.in_contact[f] and (self.touched[f] or forces[f] > 0.0):
                 n_w = rot @ traj.plan.polygon.normals[e]
                 if not self.touched[f]:
-                    self.push[f] = float(n_w @ (current[f] - contact[f]))
+                    self.push[f] = float(n_w @ (current[f] - shift - contact[f]))
                     self.touched[f] = True
                 targets[f] = contact[f] + self.push[f] * n_w
         releasers = [f for f in traj.assignments[j - 1] if f not in traj.assignments[j]]
@@ -324,10 +330,40 @@ class _HandOffGuard:
         if not (letting_go and missing and any(forces[f] > 0.0 for f in releasers)):
             return False
         for f in releasers:
-            targets[f] = current[f]  # stay on the body
+            targets[f] = current[f]  # stay on the body (``frozen``: no offsets added on top)
+        self.frozen = releasers
         for f in missing:
             self.push[f] = min(self.push[f] + PUSH_SPEED * self.spec.dt, MAX_PUSH)
         return True
+
+    def _track(self, obs, holding: dict[int, int], receivers, forces) -> None:
+        """Follow each holding finger's normal offset from what it senses: how far its sensed
+        tip sits inside its edge's tip-centre line (eq. 17, the nominal radius) on the observed
+        body, less the depth its touch force takes in the nominal contacts
+        (``ContactCompliance``), low-pass filtered (``NORMAL_FILTER``). What is left is what
+        moves a tip off the plan along its normal: a tip radius other than the nominal one and
+        the normal part of a calibration bias. Pressing the finger in by it puts the body back
+        where the plan has it instead of sunk (or lifted) between the tips; on a narrow wedge
+        a fraction of a millimetre moves the body by millimetres."""
+        comp = self.spec.compliance
+        lay = self.spec.layout
+        poly = self.spec.trajectory.plan.polygon
+        radius = self.spec.trajectory.finger_radius
+        s, c = (float(v) for v in obs[lay.orientation])
+        rel = obs[lay.fingers]
+        alpha = min(1.0, self.spec.dt / NORMAL_FILTER)
+        weight = comp.weight if comp is not None else 1.0
+        for f, e in holding.items():
+            force = float(forces[f])
+            if f in receivers or force <= 0.0 or self.edge[f] != e:
+                continue
+            x, y = float(rel[2 * f]), float(rel[2 * f + 1])
+            bx, by = c * x + s * y, -s * x + c * y  # world -> body: R^T p
+            nx, ny = poly.normals[e]
+            gap = nx * bx + ny * by + poly.distances[e] + radius
+            depth = comp.depth(force / weight) if comp is not None else 0.0
+            u = min(max(gap - depth, -MAX_PUSH), MAX_PUSH)
+            self.push[f] += alpha * (u - self.push[f])
 
     def _hold_contacts(self, traj, hold) -> np.ndarray:
         """The planned world contacts of every finger at the end of a hand-off hold (kept per
@@ -380,6 +416,27 @@ class _ContactPress:
                 self.depth[f], self.edge[f] = 0.0, e
         self.depth += np.clip(goal - self.depth, -limit, limit)
         return self.depth
+
+
+def _offset_targets(targets, holding, frozen, frames, push, offset, rot, shift) -> np.ndarray:
+    """``targets`` with each holding finger moved by its normal ``push`` (m) and by the
+    equilibrium ``offset``'s component along its edge (body frame, turned by ``rot`` = (cos,
+    sin)), and every finger by the COM ``shift`` (world) -- except the ``frozen`` ones, held
+    where they are: adding the offsets on top again would ratchet them into the body."""
+    (dx, dy), (c, s) = offset, rot
+    for f, e in holding.items():
+        if f in frozen:
+            continue
+        (nx, ny), (tx, ty), _ = frames[e]
+        along = dx * tx + dy * ty  # the offset's component along the edge
+        bx, by = push[f] * nx + along * tx, push[f] * ny + along * ty  # body frame
+        targets[f, 0] += bx * c - by * s + shift[0]
+        targets[f, 1] += bx * s + by * c + shift[1]
+    for f in range(len(targets)):
+        if f not in holding and f not in frozen:
+            targets[f, 0] += shift[0]
+            targets[f, 1] += shift[1]
+    return targets
 
 
 class PlanExecutor:
@@ -583,12 +640,13 @@ class PlanExecutor:
         if final_hold:
             # Once the body has settled after the plan, what lag is left is a steady offset:
             # integrate it out.
-            self._hold += dt * self._lag
+            lim = cfg.max_correction  # no wind-up past what a correction may use
+            self._hold = min(max(self._hold + dt * self._lag, -lim), lim)
         psi_cmd = pt.theta
         if rotating or final_hold:
             corr = self._hold if final_hold else cfg.orientation_gain * self._lag
             corr = min(max(corr, -cfg.max_correction), cfg.max_correction)
-            focus = self._focus_for(seg, pt.theta + corr, math.copysign(cfg.margin, corr))
+            focus, corr = self._focus_for(seg, pt.theta, corr, math.copysign(cfg.margin, corr))
             if focus is not None:
                 psi_cmd = pt.theta + corr
                 c, s = math.cos(psi_cmd), math.sin(psi_cmd)
@@ -598,7 +656,9 @@ class PlanExecutor:
                         bx, by = body[slot]
                         targets[f] = (cx + (bx * c - by * s), cy + (bx * s + by * c))
         holding = self._edges_in_contact(pt)
-        self._waiting = cfg.guarded and self._guard.step(traj, obs, pt, t, holding, targets)
+        self._waiting = cfg.guarded and self._guard.step(
+            traj, obs, pt, t, holding, targets, np.array(shift)
+        )
         c, s = math.cos(psi_cmd), math.sin(psi_cmd)
         frames = plan.polygon.edge_frames
         push = self._guard.push + self._press.step(traj, pt, holding)
@@ -607,15 +667,9 @@ class PlanExecutor:
             dx, dy = self._safe_offset(seg, pt, focus if rotating or final_hold else None)
         else:
             dx = dy = 0.0
-        for f, e in holding.items():
-            (nx, ny), (tx, ty), _ = frames[e]
-            along = dx * tx + dy * ty  # the offset's component along the edge
-            bx, by = push[f] * nx + along * tx, push[f] * ny + along * ty  # body frame
-            targets[f, 0] += bx * c - by * s
-            targets[f, 1] += bx * s + by * c
-        targets[:, 0] += shift[0]
-        targets[:, 1] += shift[1]
-        return targets
+        return _offset_targets(
+            targets, holding, self._guard.frozen, frames, push, (dx, dy), (c, s), shift
+        )
 
     def _safe_offset(self, seg, pt, focus) -> tuple[float, float]:
         """The offset to correct for: the estimate, followed at ``OFFSET_SPEED`` at most (a
@@ -671,14 +725,17 @@ class PlanExecutor:
         omega = float(obs[lay.angular_velocity])
         self._estimator.update(focus, theta_obs, omega, self.spec.dt)
 
-    def _focus_for(self, seg, psi: float, margin: float) -> np.ndarray | None:
-        """The focus on the segment's straight path, extended past its ends if need be, whose
-        orientation is psi; None unless it, and the focus ``margin`` further on, are strictly
-        permissible (a correction must not push the body to the edge of its region)."""
+    def _focus_for(self, seg, psi: float, corr: float, margin: float) -> tuple:
+        """(focus, corr): the focus on the segment's straight path (extended past its ends)
+        at orientation ``psi + corr``, corr and margin halved up to three times until it and
+        the focus ``margin`` further on are strictly permissible; (None, corr) if never."""
         geom = self._pair(seg)
-        foci = [
-            seg.focus_at_fraction(seg.fraction_at(p, clip=False)).tolist()
-            for p in (psi, psi + margin)
-        ]
-        ok = all(geom.permissible(x, y, seg.side) for x, y in foci)
-        return foci[0] if ok else None
+        for _ in range(4):
+            foci = [
+                seg.focus_at_fraction(seg.fraction_at(p, clip=False)).tolist()
+                for p in (psi + corr, psi + corr + margin)
+            ]
+            if all(geom.permissible(x, y, seg.side) for x, y in foci):
+                return foci[0], corr
+            corr, margin = 0.5 * corr, 0.5 * margin
+        return None, corr

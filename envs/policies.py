@@ -45,7 +45,10 @@ class ScriptedPlanPolicy:
       the hand-off orientation.
     * **Guarded hand-offs** (``guarded``): a receiving finger that feels the body before its
       planned contact stops there; the releasers let go only once every receiver feels it
-      (one that feels nothing reaches further in along its edge normal).
+      (one that feels nothing reaches further in along its edge normal). While a finger
+      holds an edge, its offset along the edge normal is followed from where its sensed tip
+      sits on the observed body, less the depth its touch force takes (a tip radius error
+      or the normal part of a calibration bias), and the finger is pressed in by it.
     * **Latency** (``delay_compensation``): the command law learns the delay between its
       commands and the sensed tips and sends each command from where the tips will be when it
       acts, for the target one period past the delay (``DelayCompensatingVelocity``); without

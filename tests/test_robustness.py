@@ -11,7 +11,7 @@ from stable_support.envs.estimation import SupportEstimator
 from stable_support.envs.model import SERVO_STIFFNESS
 from stable_support.envs.perturbation import ExecutionNoise
 from stable_support.envs.randomization import DomainRandomization
-from stable_support.planner import ConvexPolygon, NoPlanError
+from stable_support.planner import ConvexPolygon, NoPlanError, rotation_matrix
 
 DEG = math.pi / 180
 
@@ -324,3 +324,45 @@ def test_friction_makes_the_welded_tips_contacts_condim_3_with_their_mu():
 def test_welded_tips_execute_the_fig12_task_on_friction(mu):
     _, _, info = _episode(finger_mode="weld", domain_randomization={"finger_friction": mu}, seed=0)
     assert info["is_success"] and abs(info["angle_error"]) < DEG
+
+
+def test_a_guarded_hand_off_stops_its_fingers_where_they_are():
+    """Under a calibration bias, a receiver that feels the body before its planned contact is
+    commanded no further in along its edge normal (its offset measured without the COM shift the executor adds
+    to every target; counted twice, it drove the tip 1.4 mm on into the body), and releasers
+    held on the body while the hand-off waits are commanded exactly where they are each period
+    (adding the offsets on top again ratcheted them in, squeezing the body at 33 times its
+    weight). Checked at every such period of four biased episodes, of which some must have
+    touched early and some waited."""
+    from stable_support.envs import executor as executor_module
+
+    events = {"touch": 0, "wait": 0}
+    original = executor_module.PlanExecutor.targets
+
+    def checked(self, obs, t):
+        guard = self._guard
+        before = list(guard.touched)
+        out = original(self, obs, t)
+        lay = self.spec.layout
+        current = obs[lay.fingers].reshape(-1, 2) + obs[lay.com]
+        theta = self.trajectory.at(self.trajectory_time(t)).theta
+        for f, was in enumerate(before):
+            if guard.touched[f] and not was:
+                events["touch"] += 1
+                normal = rotation_matrix(theta) @ self.plan.polygon.normals[guard.edge[f]]
+                assert abs(float(normal @ (out[f] - current[f]))) < 1e-4
+        if self._waiting:
+            events["wait"] += 1
+            for f in guard.frozen:
+                np.testing.assert_array_equal(out[f], current[f])
+        return out
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(executor_module.PlanExecutor, "targets", checked)
+        for seed in range(4):
+            _episode(
+                env_id="StableSupport/RotateRandom-v0",
+                domain_randomization={"finger_bias": 0.002},
+                seed=seed,
+            )
+    assert events["touch"] > 0 and events["wait"] > 0, events
