@@ -18,7 +18,10 @@ The estimate lumps every effect that shifts the equilibrium the same way: a real
 and the fingers' calibration bias along their edges (the observed tip positions are where the
 fingers believe they are). Since the bias part depends on which fingers hold the body, old
 observations are forgotten with a time constant (``memory``), and a prior of standard deviation
-``prior`` pulls the estimate to zero where the data say nothing.
+``prior`` pulls the estimate to zero where the data say nothing. Each equation counts by how
+little a sensing error of the tips along their edges moves its focus (``weight``): a squeeze
+pair's nearly parallel normal lines meet far off for a slight slide of one tip, and without
+the weight one such pair's lumped estimate (several mm) was carried onto the next pair.
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ from stable_support.planner.state import focus_of_tips
 __all__ = ["SupportEstimator"]
 
 
-_NOISE = 1e-3  # m: the scatter of one focus observation
+_NOISE = 1e-3  # m: the scatter of one focus observation on a pair with perpendicular normals
+_MIN_SPREAD = 0.25  # the least spread ``weight`` divides by: no pair counts more than 4x
 
 
 class SupportEstimator:
@@ -80,15 +84,37 @@ class SupportEstimator:
         (``stable_support.planner.state.focus_of_tips``; None if nearly parallel)."""
         return focus_of_tips(self.polygon, edges, tips_body)
 
-    def update(self, focus: np.ndarray, theta: float, omega: float, dt: float) -> None:
+    def weight(self, edges: tuple[int, int], theta: float) -> float:
+        """The information of one focus observation on ``edges`` at orientation ``theta``,
+        relative to a pair with perpendicular normals.
+
+        A tip sensed ``e`` off along its edge shifts its normal line by ``e``; the lines, with
+        directions ``a`` and ``b`` (the inward normals), then meet ``e b / cross(a, b)`` away,
+        and the equation's residual ``cross(c - delta, g)`` moves by ``e cross(b, g) /
+        cross(a, b)`` (and the same with a and b exchanged for the other tip). Its variance
+        is the tips' scatter times ``(cross(a, g)^2 + cross(b, g)^2) / cross(a, b)^2``: 1 for
+        perpendicular normals, large where they are nearly parallel (a squeeze pair), whose
+        focus a calibration error of the fingers moves by many times itself."""
+        normals = self.polygon.normals
+        ax, ay = normals[edges[0]].tolist()
+        bx, by = normals[edges[1]].tolist()
+        gx, gy = -math.sin(theta), -math.cos(theta)
+        ab = ax * by - ay * bx
+        spread = (ax * gy - ay * gx) ** 2 + (bx * gy - by * gx) ** 2
+        return ab * ab / max(spread, _MIN_SPREAD)
+
+    def update(self, focus: np.ndarray, theta: float, omega: float, dt: float, edges=None) -> None:
         """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),
-        forgetting old ones by ``exp(-dt / memory)`` (the prior is kept)."""
+        forgetting old ones by ``exp(-dt / memory)`` (the prior is kept). Given the pair of
+        ``edges`` it was seen on, the equation counts by its ``weight`` there, else as one of
+        a pair with perpendicular normals."""
+        weight = 1.0 if edges is None else self.weight(edges, theta)
         gx, gy = -math.sin(theta), -math.cos(theta)
         r0, r1, r2 = gy, -gx, float(omega)  # the row: cross(delta, g) + k omega
         fx, fy = focus.tolist()
         rhs = fx * gy - fy * gx
         keep = math.exp(-dt / self.memory)
-        w = _NOISE**-2
+        w = weight * _NOISE**-2
         p0, p1, p2 = self._prior
         i00, i01, i02, i11, i12, i22 = self._info
         # info = prior + keep (info - prior) + w row row^T; vec = keep vec + w row rhs

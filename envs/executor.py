@@ -723,7 +723,7 @@ class PlanExecutor:
         if not (math.isfinite(fx) and math.isfinite(fy)) or math.hypot(fx, fy) > 0.2:
             return
         omega = float(obs[lay.angular_velocity])
-        self._estimator.update(focus, theta_obs, omega, self.spec.dt)
+        self._estimator.update(focus, theta_obs, omega, self.spec.dt, edges)
 
     def _focus_for(self, seg, psi: float, corr: float, margin: float) -> tuple:
         """(focus, corr): the focus on the segment's straight path (extended past its ends)

@@ -168,6 +168,40 @@ def test_support_estimator_separates_drag_from_the_offset():
     assert est.drag == pytest.approx(k, abs=1e-4)
 
 
+@pytest.mark.parametrize("edges", [(0, 2), (0, 3), (1, 4), (2, 6)])
+def test_support_estimator_weighs_a_focus_by_how_far_a_tip_error_moves_it(edges):
+    """The weight is 1 over the residual's spread per squared tip error along the edges: a
+    1 um slide of each tip in turn, through the real focus construction, moves the residual
+    ``cross(c, g)`` by what the derivation says (a square pair of normals counts 1, a squeeze
+    pair of nearly opposite normals almost nothing)."""
+    poly = ConvexPolygon.from_name("heptagon")
+    est = SupportEstimator(poly)
+    frames = poly.edge_frames
+    theta, slide = 0.4, 1e-6
+    g = np.array([-math.sin(theta), -math.cos(theta)])
+    tips = np.array([np.mean(poly.vertices[[e, (e + 1) % poly.n]], axis=0) for e in edges])
+    tips += 0.003 * np.array([frames[e][0] for e in edges])  # tip centres off the edge lines
+    c0 = est.focus(tips, edges)
+    spread = 0.0
+    for k, e in enumerate(edges):
+        moved = tips.copy()
+        moved[k] += slide * np.array(frames[e][1])
+        dc = est.focus(moved, edges) - c0
+        spread += (float(np.cross(dc, g)) / slide) ** 2
+    a, b = poly.normals[list(edges)]
+    sin_ab = float(np.cross(a, b))
+    # (1, 4) is a squeeze pair, its spread floored at 0.25
+    expected = sin_ab**2 / max(spread * sin_ab**2, 0.25)
+    assert est.weight(edges, theta) == pytest.approx(expected, rel=1e-4)
+
+
+def test_support_estimator_weights_are_one_for_square_normals_and_small_for_a_squeeze():
+    est = SupportEstimator(ConvexPolygon.from_name("square"))
+    for theta in np.linspace(-3.0, 3.0, 13):
+        assert est.weight((0, 1), theta) == pytest.approx(1.0, abs=1e-12)
+        assert est.weight((0, 2), theta) == pytest.approx(0.0, abs=1e-12)
+
+
 @pytest.mark.slow
 def test_executor_rejects_a_com_offset_that_the_plan_does_not_know():
     dr = {"com_offset": 0.003}
