@@ -47,6 +47,7 @@ MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects fo
 OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
 PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
 MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
+RECALL_ANGLE = 0.2  # rad: how near its orientation a finger's offset on an edge is taken up again
 NORMAL_FILTER = 0.5  # s: the time constant of a holding finger's normal offset (_HandOffGuard)
 DEPTH_SPEED = 0.01  # m/s: how fast a tip's press for its planned force changes (_press)
 
@@ -273,12 +274,21 @@ class _HandOffGuard:
     """The touch-sensor checks of the hand-offs (see ``ScriptedPlanPolicy``), and the normal
     offset ``push`` (m along each finger's inward edge normal) they find."""
 
-    def __init__(self, spec: EpisodeSpec):
+    def __init__(self, spec: EpisodeSpec, previous: _HandOffGuard | None = None):
         self.spec = spec
         n = spec.n_fingers
         self.push = np.zeros(n)
         self.edge = [-1] * n
         self.touched = [False] * n
+        # (finger, edge) -> (normal offset, orientation): what a finger found on an edge it
+        # left, taken up again if it comes back to that edge near that orientation (a re-plan
+        # that repeats a hand-off, or the releasers kept on the body).
+        self.found: dict[tuple[int, int], tuple[float, float]] = {}
+        if previous is not None:  # a re-plan: the fingers keep the offsets they found
+            self.push[:] = previous.push
+            self.edge = list(previous.edge)
+            self.touched = list(previous.touched)
+            self.found = previous.found
         self._key = None
         self._contacts_at = np.zeros((n, 2))
         self.frozen: tuple | list = ()  # the releasers held where they are this period
@@ -293,7 +303,10 @@ class _HandOffGuard:
         for it. The normal offset found is measured from where the finger would be without
         the COM ``shift`` (world, m) that the executor adds to every target afterwards; from
         then on, and for the fingers that hold the body from the start, ``_track`` follows it
-        while the finger holds its edge. Returns whether the hand-off waits."""
+        while the finger holds its edge. A finger that leaves an edge keeps what it found there
+        (``found``) and takes it up again on coming back to that edge within ``RECALL_ANGLE``
+        of that orientation; a re-plan's guard starts from the old one's. Returns whether the
+        hand-off waits."""
         self.frozen = ()
         lay = self.spec.layout
         forces = obs[lay.forces]
@@ -311,7 +324,11 @@ class _HandOffGuard:
         for f in range(len(self.push)):
             edge = holding.get(f, receivers.get(f, -1))
             if edge != self.edge[f]:
-                self.push[f], self.edge[f], self.touched[f] = 0.0, edge, False
+                if self.edge[f] >= 0:
+                    self.found[f, self.edge[f]] = (float(self.push[f]), pt.theta)
+                push, theta = self.found.get((f, edge), (0.0, math.inf))
+                start = push if edge >= 0 and abs(theta - pt.theta) < RECALL_ANGLE else 0.0
+                self.push[f], self.edge[f], self.touched[f] = start, edge, False
         self._track(obs, holding, receivers, forces)
         if not receivers:
             return False
@@ -484,7 +501,7 @@ class PlanExecutor:
         self._lag = self._hold = 0.0
         self._waiting = False
         self._stalled = 0
-        self._guard = _HandOffGuard(self.spec)
+        self._guard = _HandOffGuard(self.spec, self._guard)
         self.history.append(Replan(self._t0, reason, trajectory.plan))
 
     def replan_from(self, obs: np.ndarray, reason: str) -> bool:

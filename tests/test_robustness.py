@@ -400,3 +400,40 @@ def test_a_guarded_hand_off_stops_its_fingers_where_they_are():
                 seed=seed,
             )
     assert events["touch"] > 0 and events["wait"] > 0, events
+
+
+@pytest.mark.parametrize("seed", [70043, 70055])
+def test_fingers_keep_the_normal_offsets_they_found_through_a_re_plan(seed):
+    """Tips 1.6-1.8 mm smaller than planned: the receivers of the hand-off feel nothing at
+    their planned contacts and reach further in while the clock stands still, until the stall
+    re-plans. The new guard takes up what the old one found (the holders' tracked offsets, and
+    a receiver's reach on the edge it goes back to), so that the repeated hand-off goes on from
+    there: before, each re-plan started every finger from zero, the holders backed off their
+    1.7 mm, and the episode re-planned 42 times to its time limit."""
+    from stable_support.envs import executor as executor_module
+
+    env = gym.make(
+        "StableSupport/RotateRandom-v0", domain_randomization={"tip_radius_mismatch": 0.002}
+    )
+    obs, _ = env.reset(seed=seed)
+    assert env.unwrapped.randomization["tip_radius"] < 0.0015
+    policy = ScriptedPlanPolicy(env)
+    kept = []
+    original = executor_module.PlanExecutor.replan
+
+    def replan(self, trajectory, reason):
+        before = self._guard.push.copy()
+        original(self, trajectory, reason)
+        kept.append(np.array_equal(self._guard.push, before) and before.max() > 1e-3)
+
+    executor_module.PlanExecutor.replan = replan
+    try:
+        info = {}
+        for _ in range(2000):
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            if terminated or truncated:
+                break
+    finally:
+        executor_module.PlanExecutor.replan = original
+    assert info["is_success"], info["termination"]
+    assert 1 <= len(kept) <= 2 and all(kept)
