@@ -4,9 +4,10 @@
 control period and where each quantity sits in the observation; it never holds the env.
 ``PlanExecutor`` holds the live plan and its trajectory (at first the task's, which the env's
 ``plan`` and ``trajectory`` keep), the plan's clock, the corrections it learns and a history of
-its plans with the reasons they were made (``replan`` adds one). A ``CommandLaw`` turns the
-executor's finger targets into the env's actions. ``ScriptedPlanPolicy``
-(``stable_support.envs.policies``) is the public callable around the three.
+its plans with the reasons they were made (``replan`` adds one). A ``CommandLaw``
+(``stable_support.envs.command``) turns the executor's finger targets into the env's actions.
+``ScriptedPlanPolicy`` (``stable_support.envs.policies``) is the public callable around the
+three.
 """
 
 from __future__ import annotations
@@ -34,9 +35,6 @@ from .estimation import SupportEstimator
 from .observation import ObservationLayout
 
 __all__ = [
-    "CommandLaw",
-    "DeadbeatVelocity",
-    "DelayCompensatingVelocity",
     "EpisodeSpec",
     "ExecutorSettings",
     "PlanExecutor",
@@ -70,6 +68,8 @@ class EpisodeSpec:
             max_finger_speed, finger_radius).
         compliance: the nominal model's contacts (``ContactCompliance``): how far to press a
             holding tip in for its planned force; None presses none.
+        finger_mode: the hand's fingers (``"mocap"``, ``"weld"`` or ``"servo"``): whether its
+            tips follow their set points rigidly or on a compliant servo.
     """
 
     polygon: ConvexPolygon
@@ -83,6 +83,7 @@ class EpisodeSpec:
     planning: dict | None = None
     motion: dict | None = None
     compliance: ContactCompliance | None = None
+    finger_mode: str = "mocap"
 
     @classmethod
     def of(cls, env) -> EpisodeSpec:
@@ -113,6 +114,7 @@ class EpisodeSpec:
                 "finger_radius": cfg.finger_radius,
             },
             compliance=u.contact_compliance,
+            finger_mode=cfg.finger_mode,
         )
 
 
@@ -143,131 +145,6 @@ class Replan(NamedTuple):
     time: float
     reason: str
     plan: Plan
-
-
-class CommandLaw:
-    """Turns finger targets into the env's actions (fractions of the speed limit).
-    ``lookahead`` is how far ahead of now (s) the target of an action should lie: one
-    control period for a law without delay."""
-
-    dt: float
-
-    @property
-    def lookahead(self) -> float:
-        return self.dt
-
-    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
-        """The flat float32 action that moves tips at ``current`` (n, 2) towards ``target``."""
-        raise NotImplementedError
-
-
-class DeadbeatVelocity(CommandLaw):
-    """The velocity that reaches the target in one control period, ``(target - tip) / dt``,
-    clipped to the speed limit: exact without delay, on the unit circle with one period of it."""
-
-    def __init__(self, dt: float, max_finger_speed: float):
-        self.dt = float(dt)
-        self.max_finger_speed = float(max_finger_speed)
-
-    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
-        velocity = (target - current) / self.dt
-        return np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32).ravel()
-
-
-class DelayCompensatingVelocity(CommandLaw):
-    """A velocity law that tolerates an unknown command latency: it learns the delay from its
-    own commands and the sensed tips, and predicts where the tips will be when the command it
-    sends now starts to act.
-
-    The nominal finger integrates its velocity command over the control period. Command
-    ``u_i`` sent at period i then acts over ``[i + tau, i + 1 + tau]`` (periods) for a delay
-    ``tau``, so the tips move ``dt ((1 - f) u_{k-n} + f u_{k-n-1})`` during period k, with
-    ``tau = n + f``. Over the last ``window`` periods the law fits ``tau`` on a grid of
-    ``resolution`` periods up to ``max_delay`` (least squares of the sensed motion against its
-    own past commands; a new value is taken only where it halves the residual, and only while
-    the commands vary: a still hand tells nothing). It then sends
-
-        u_k = (target(k + 1 + tau) - (p_k + dt sum_i u_i clip(i + 1 + tau - k, 0, 1))) / dt,
-
-    the deadbeat velocity from the predicted position (a Smith predictor on its own past
-    commands) towards the target one period past the delay; ``lookahead`` is that target's
-    time ahead of now (s). With no delay this is ``DeadbeatVelocity`` exactly. The law knows
-    only its own commands and the sensed tips, never the perturbation drawn.
-    """
-
-    def __init__(
-        self,
-        dt: float,
-        max_finger_speed: float,
-        max_delay: float = 5.0,
-        resolution: float = 0.05,
-        window: int = 15,
-    ):
-        self.dt = float(dt)
-        self.max_finger_speed = float(max_finger_speed)
-        self.window = int(window)
-        self.delay = 0.0  # the estimate (control periods)
-        self._grid = np.arange(0.0, max_delay + 1e-9, resolution)
-        self._index = 0  # the estimate's place on the grid
-        self._rows: dict[int, np.ndarray] = {}  # window -> the shifted rows of each delay
-        n = np.floor(self._grid).astype(int)  # each candidate's whole periods and fraction
-        self._split = (n, self._grid - n, int(n.max()))
-        self._depth = int(math.ceil(max_delay)) + 2  # past commands a prediction reads
-        self._sent: list[np.ndarray] = []  # velocities sent (m/s), flat
-        self._sensed: list[np.ndarray] = []  # tips sensed at each call, flat
-
-    @property
-    def lookahead(self) -> float:
-        """One period past the estimated delay (s)."""
-        return (1.0 + self.delay) * self.dt
-
-    def _fit(self) -> None:
-        k = len(self._sent)
-        w = min(self.window, k - self._depth)
-        if w < 3:
-            return
-        sent = np.array(self._sent[-(w + self._depth) :])  # (w + depth, m)
-        recent = sent[-w:]
-        spread = recent.max(axis=0) - recent.min(axis=0)
-        if spread.max() < 1e-4 * self.max_finger_speed:
-            return  # the commands hardly vary: nothing to tell delays apart
-        sensed = np.array(self._sensed[-(w + 1) :])
-        moved = ((sensed[1:] - sensed[:-1]) / self.dt).ravel()  # (w m,)
-        # A delay n + f predicts the motion (1 - f) A_n + f A_{n+1}, A_n = sent[rows - n]
-        # (w, m): the squared residual is |D_n|^2 + 2 f <D_n, E_n> + f^2 |E_n|^2 with
-        # D_n = A_n - moved and E_n = A_{n+1} - A_n, three sums per whole delay n.
-        n, f, whole = self._split
-        rows = self._rows.get(w)
-        if rows is None:
-            rows = self._rows[w] = self._depth - np.arange(whole + 2)[:, None] + np.arange(w)
-        shifted = sent[rows].reshape(whole + 2, -1)  # (whole + 2, w m)
-        d = shifted[:-1] - moved
-        e = shifted[1:] - shifted[:-1]
-        dd = np.einsum("ij,ij->i", d, d)
-        de = np.einsum("ij,ij->i", d, e)
-        ee = np.einsum("ij,ij->i", e, e)
-        err = dd[n] + f * (2.0 * de[n] + f * ee[n])
-        best = int(err.argmin())
-        if err[best] < 0.5 * err[self._index]:
-            self._index = best
-            self.delay = float(self._grid[best])
-
-    def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
-        flat = np.asarray(current, dtype=float).ravel()
-        self._sensed.append(flat.copy())
-        if self._sent:
-            self._fit()
-        pending = 0.0
-        for back, u in enumerate(reversed(self._sent[-self._depth :]), start=1):
-            share = min(max(self.delay + 1.0 - back, 0.0), 1.0)  # i = k - back
-            if share:
-                pending = pending + share * u
-        velocity = (np.asarray(target, dtype=float).ravel() - flat - self.dt * pending) / self.dt
-        action = np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32)
-        self._sent.append(action.astype(float) * self.max_finger_speed)
-        if len(self._sent) > self.window + self._depth + 1:
-            del self._sent[0], self._sensed[0]
-        return action
 
 
 class _HandOffGuard:

@@ -1,6 +1,6 @@
 """Scripted execution of a plan through the env's own action space: ``ScriptedPlanPolicy``,
-the public callable around a ``PlanExecutor`` and a ``CommandLaw``
-(``stable_support.envs.executor``)."""
+the public callable around a ``PlanExecutor`` (``stable_support.envs.executor``) and a
+``CommandLaw`` (``stable_support.envs.command``)."""
 
 from __future__ import annotations
 
@@ -9,15 +9,9 @@ import math
 import numpy as np
 from stable_support.planner.checks import check_bool, check_number, check_pair
 
+from .command import CommandLaw, DeadbeatVelocity, DelayCompensatingVelocity, SetpointFeedback
 from .compliance import PRESS_FRACTION
-from .executor import (
-    CommandLaw,
-    DeadbeatVelocity,
-    DelayCompensatingVelocity,
-    EpisodeSpec,
-    ExecutorSettings,
-    PlanExecutor,
-)
+from .executor import EpisodeSpec, ExecutorSettings, PlanExecutor
 
 __all__ = ["ScriptedPlanPolicy"]
 
@@ -54,6 +48,10 @@ class ScriptedPlanPolicy:
       acts, for the target one period past the delay (``DelayCompensatingVelocity``); without
       it, the deadbeat law (``DeadbeatVelocity``) oscillates at one period of delay and
       diverges at two.
+    * **Compliant tips** (``setpoint_feedback``; None: on for welded and servo tips, off for
+      mocap ones): the law feeds back the hand's own set points less their slowly filtered
+      offset from the sensed tips (``SetpointFeedback``), not the sensed tips themselves,
+      whose deflection under a squeeze it would otherwise chase into a chatter.
     * **Re-planning** (``replan``): where execution leaves the plan's tube (the clock stood
       still for ``stall_time``, 0.6 s, with the body lagging beyond the warp band or a
       hand-off waiting for a receiver, or the body ran ahead of the plan beyond the band) the
@@ -93,9 +91,15 @@ class ScriptedPlanPolicy:
         delay_compensation: bool = True,
         replan: bool = True,
         press: float = PRESS_FRACTION,
+        setpoint_feedback: bool | None = None,
     ):
         self.env = env.unwrapped
         self.delay_compensation = check_bool("delay_compensation", delay_compensation)
+        self.setpoint_feedback = (
+            None
+            if setpoint_feedback is None
+            else check_bool("setpoint_feedback", setpoint_feedback)
+        )
         closed_loop = check_bool("closed_loop", closed_loop)
         lo, hi = check_pair("warp_band", warp_band, 0.0, math.pi, unit="rad")
         if lo >= hi:
@@ -124,6 +128,7 @@ class ScriptedPlanPolicy:
         current episode (this happens by itself when the env's episode restarts)."""
         self.executor: PlanExecutor | None = None
         self._law: CommandLaw | None = None
+        self._feedback: SetpointFeedback | None = None
 
     def _executor_for(self, elapsed: float) -> PlanExecutor:
         ex = self.executor
@@ -132,6 +137,14 @@ class ScriptedPlanPolicy:
             ex = self.executor = PlanExecutor(spec, self.settings)
             law = DelayCompensatingVelocity if self.delay_compensation else DeadbeatVelocity
             self._law = law(spec.dt, spec.max_finger_speed)
+            feedback = self.setpoint_feedback
+            if feedback is None:
+                feedback = spec.finger_mode != "mocap"
+            self._feedback = (
+                SetpointFeedback(spec.dt, spec.max_finger_speed)
+                if feedback and self.settings.closed_loop
+                else None
+            )
         return ex
 
     @property
@@ -163,4 +176,10 @@ class ScriptedPlanPolicy:
         now = ex.advance_clock(elapsed)
         layout = ex.spec.layout
         current = obs[layout.fingers].reshape(-1, 2) + obs[layout.com]
-        return self._law.action(ex.targets(obs, now + self._law.lookahead), current)
+        feedback = self._feedback
+        if feedback is not None:
+            current = feedback.current(current)
+        action = self._law.action(ex.targets(obs, now + self._law.lookahead), current)
+        if feedback is not None:
+            feedback.sent(action)
+        return action

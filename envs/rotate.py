@@ -216,7 +216,6 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
         """Build the layers from the checked configuration."""
         self.config = config
         self.task = self._make_task(config, task_config)
-        self.task.check_finger_mode()
         self.render_mode = config.render_mode
         self._renderer = None
         self._build_physics()

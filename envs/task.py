@@ -51,17 +51,6 @@ _PLAN_CACHE_SIZE = 4
 seed finds its own again; 32 held about 2 MB per RotateRandom-v0 env, where new polygons
 never repeat (scripts/bench_env.py measures the memory)."""
 
-SERVO_MAX_FORCE_RATIO = 8.0
-"""The hardest squeeze (contact forces over the weight, eq. 2) a plan may ask of the servo
-fingers (``finger_mode="servo"``): past it they lose the body. Measured: Rotate-v0's Fig. 12
-plan starts at 14.8 times the weight and the servo fingers dropped it in 10 of 10 episodes
-within the first second, while random tasks under the default bound of 8 succeed."""
-
-
-class FingerModeRefusal(NoPlanError):
-    """A plan the finger model cannot execute (see ``SERVO_MAX_FORCE_RATIO``)."""
-
-
 # When an episode ends (see the env docstring).
 DROP_HEIGHT = -0.1  # m: the COM fell 10 cm
 STRAY_DISTANCE = 0.3  # m: the COM strayed sideways
@@ -240,8 +229,8 @@ class RotationTask:
         cfg = self.config
         try:
             plan = self._plan_within_force_bound(self.goal)
-        except NoPlanError as exc:
-            if cfg.require_plan or strict or isinstance(exc, FingerModeRefusal):
+        except NoPlanError:
+            if cfg.require_plan or strict:
                 raise
             plan = self._hold_plan()
         traj = finger_trajectory(
@@ -288,20 +277,7 @@ class RotationTask:
                     f"the plan's focus comes within {margin * 1e3:.2f} mm of its region's "
                     f"boundary, less than min_margin = {cfg.min_margin * 1e3:g} mm (0 accepts it)"
                 )
-        if cfg.finger_mode == "servo" and plan.max_force_ratio > SERVO_MAX_FORCE_RATIO:
-            raise FingerModeRefusal(
-                f"finger_mode='servo' cannot execute this task: its plan squeezes at "
-                f"{plan.max_force_ratio:.1f} times the weight, past the "
-                f"{SERVO_MAX_FORCE_RATIO:g} the servo fingers hold (they drop the body); use "
-                "finger_mode='mocap', or a task whose plan squeezes less"
-            )
         return plan
-
-    def check_finger_mode(self) -> None:
-        """Refuse, at construction, a fixed task the finger model cannot execute (a task
-        that draws its tasks draws again instead)."""
-        if self.config.finger_mode == "servo" and not self.draws_tasks:
-            self.make_plan()  # FingerModeRefusal: a NoPlanError, so a ValueError
 
     def _hold_plan(self) -> Plan:
         """A zero-rotation plan that holds ``start`` (for ``require_plan=False``)."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import stable_support.envs  # noqa: F401
 from stable_support.envs import ScriptedPlanPolicy
-from stable_support.envs.executor import DeadbeatVelocity, DelayCompensatingVelocity
+from stable_support.envs.command import DeadbeatVelocity, DelayCompensatingVelocity
 
 
 def _track(delay: float, actions, every_step: bool = False) -> np.ndarray:

@@ -120,6 +120,7 @@ class _Controller:
         "angular_speed",
         "max_finger_speed",
         "finger_radius",
+        "finger_mode",  # the hand's own fingers: rigid or on compliant servos
     }
 
     def __init__(self, env):

@@ -100,22 +100,59 @@ def test_servo_fingers_deflect_by_force_over_stiffness():
     assert abs(u.object_pose()[1]) < 0.005  # still held near the hold point
 
 
-def test_servo_fingers_are_refused_a_squeeze_they_cannot_hold():
-    """Rotate-v0's own task (Fig. 12) starts at 14.8 times the weight, past what the servo
-    fingers hold: gym.make refuses the combination with the reason; a task of the same body
-    under the bound is accepted, and random draws over it are drawn again."""
-    from stable_support.envs.task import SERVO_MAX_FORCE_RATIO
+def test_servo_fingers_execute_fig12_on_their_own_set_points():
+    """Rotate-v0's own task (Fig. 12) starts on a squeeze at 14.8 times the weight. Fed back
+    the sensed tips, which the servos hold behind their set points under that load, the
+    command law chases the deflection and the body is dropped within the first second; fed
+    back the hand's own set points (``SetpointFeedback``, the default on servo tips) the
+    rotation ends within the 1 deg tolerance."""
+    ends = {}
+    for feedback in (True, False):
+        env = gym.make("StableSupport/Rotate-v0", finger_mode="servo")
+        obs, _ = env.reset(seed=3)
+        policy = ScriptedPlanPolicy(env, setpoint_feedback=feedback)
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            if terminated or truncated:
+                break
+        ends[feedback] = (info["termination"], env.unwrapped.elapsed, abs(info["angle_error"]))
+    assert ends[True][0] == "success" and ends[True][2] < math.radians(1.0)
+    assert ends[False][0] == "dropped" and ends[False][1] < 1.0
 
-    with pytest.raises(
-        ValueError,
-        match=r"finger_mode='servo' cannot execute this task: its plan squeezes at 14\.8 times the weight",
-    ):
-        gym.make("StableSupport/Rotate-v0", finger_mode="servo")
-    gym.make("StableSupport/Rotate-v0", finger_mode="servo", start=1.0, goal=1.1)
-    env = gym.make("StableSupport/RotateRandom-v0", finger_mode="servo", max_force_ratio=None)
-    for seed in range(8):
-        env.reset(seed=seed)
-        assert env.unwrapped.plan.max_force_ratio <= SERVO_MAX_FORCE_RATIO
+
+def test_servo_fingers_draw_the_same_random_tasks_as_mocap_ones():
+    """No finger model refuses a task: RotateRandom-v0 draws the same plans on servo tips as on
+    mocap ones, squeezes past 8 times the weight included when the force bound is lifted."""
+    ratios = {}
+    for mode in ("mocap", "servo"):
+        env = gym.make("StableSupport/RotateRandom-v0", finger_mode=mode, max_force_ratio=None)
+        ratios[mode] = []
+        for seed in range(12):
+            env.reset(seed=seed)
+            ratios[mode].append(env.unwrapped.plan.max_force_ratio)
+    assert ratios["servo"] == ratios["mocap"]
+    assert max(ratios["servo"]) > 8.0
+
+
+def test_setpoint_feedback_follows_the_commands_and_learns_a_steady_offset_slowly():
+    """The fed-back tips move with the hand's own commands at once, and take up an offset of
+    the sensed tips from them (a deflection, a bias) only at the filter's rate: a fraction
+    dt / time_constant the first period, all but e^-5 of it after five time constants."""
+    from stable_support.envs.command import SetpointFeedback
+
+    fb = SetpointFeedback(dt=0.02, max_finger_speed=0.1, time_constant=0.5)
+    sensed = np.array([[0.01, 0.02], [-0.03, 0.04]])
+    np.testing.assert_array_equal(fb.current(sensed), sensed)  # the tips rest at their set points
+    fb.sent(np.array([0.5, 0.0, -1.0, 0.25], dtype=np.float32))
+    moved = sensed + np.array([[0.001, 0.0], [-0.002, 0.0005]])  # 0.5 x 0.1 m/s x 20 ms, ...
+    np.testing.assert_allclose(fb.setpoints, moved, atol=1e-12)
+    deflection = np.array([[0.0, -3e-4], [2e-4, 0.0]])  # the servos held behind under a load
+    first = fb.current(moved + deflection)
+    np.testing.assert_allclose(first, moved + 0.04 * deflection, atol=1e-12)
+    for _ in range(125):  # 2.5 s: five time constants
+        late = fb.current(moved + deflection)
+    np.testing.assert_allclose(late, moved + deflection, atol=math.exp(-5) * 3e-4)
+    assert np.abs(late - (moved + deflection)).max() > 1e-7  # still converging, not snapped
 
 
 # -- plans with margins ------------------------------------------------------------------------
@@ -187,9 +224,9 @@ def test_support_estimator_weighs_a_focus_by_how_far_a_tip_error_moves_it(edges)
         moved = tips.copy()
         moved[k] += slide * np.array(frames[e][1])
         dc = est.focus(moved, edges) - c0
-        spread += (float(np.cross(dc, g)) / slide) ** 2
+        spread += (float(dc[0] * g[1] - dc[1] * g[0]) / slide) ** 2
     a, b = poly.normals[list(edges)]
-    sin_ab = float(np.cross(a, b))
+    sin_ab = float(a[0] * b[1] - a[1] * b[0])
     # (1, 4) is a squeeze pair, its spread floored at 0.25
     expected = sin_ab**2 / max(spread * sin_ab**2, 0.25)
     assert est.weight(edges, theta) == pytest.approx(expected, rel=1e-4)
