@@ -41,7 +41,11 @@ plane y = 0.
   largest lag behind the plan of 0.72 deg, servo tips on 97.5 % with 0.78 deg; under the
   realistic perturbation set mocap 84.5 %, servo 81.0 %. The finger commands move smoothly
   within each control period (``command_substeps``), which takes the blows out of stiff mocap
-  tips that a servo's compliance would otherwise have to absorb.
+  tips that a servo's compliance would otherwise have to absorb. Welded and servo tips sit
+  behind their set points by load over stiffness, so the scripted policy feeds its command
+  law the hand's own set points on them (``stable_support.envs.command.SetpointFeedback``);
+  with that, servo tips succeed on 100 % and 94.5 % of the same tasks (mocap 95.0 %) and hold
+  Rotate-v0's squeeze of 14.8 times the weight (docs/benchmarks.md).
 
   ``"mocap"`` and ``"weld"`` (then with 0.01 kg tips) were measured on the default polygon's
   -45 to 180 deg rotation at 0.4 rad/s with the open-loop trajectory (1 ms steps, the contact
