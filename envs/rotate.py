@@ -179,7 +179,7 @@ class StableSupportRotateEnv(_Snapshots, gym.Env):
     | ``timestep`` | None | MuJoCo's timestep (s, at most 0.01; None: 4 ms with mocap fingers, 1 ms with weld and servo ones, chosen by measurement, docs/benchmarks.md); the contacts' time constant is 2 ms or twice the timestep, where MuJoCo clamps it |
     | ``frame_skip`` | None | MuJoCo steps per env step (None: those of 20 ms, so that dt = 20 ms, 50 Hz control) |
     | ``command_substeps`` | None | (None: pieces of two MuJoCo steps or more, at most 5: 2 at 4 ms, 5 at 1 ms) the finger command moves to its new value in this many equal pieces within each control period, as a servo tracks a moving set point (1: it jumps at once) |
-    | ``min_margin`` | 0.0 (1.5 mm in RotateRandom-v0) | plans whose force focus comes closer than this to its region's boundary (m) are refused (``NoPlanError``; the random variant draws another task) |
+    | ``min_margin`` | 0.0 (3 mm in RotateRandom-v0) | plans whose force focus comes closer than this to its region's boundary (m) are refused (``NoPlanError``; the random variant draws another task) |
     | ``max_finger_speed`` | 0.1 | m/s at action 1 |
     | ``angular_speed`` | 0.4 | the plan's rotation speed (rad/s) |
     | ``progress_weight``, ``success_bonus``, ``drop_penalty``, ``effort_weight`` | 1, 10, 10, 0.01 | reward weights |

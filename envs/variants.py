@@ -25,9 +25,12 @@ ROTATE_ONLY_REWARD = (
 )
 """Rotate-v0's reward weights, which the goal env's reward does not use (refused there)."""
 
-MIN_MARGIN = 0.0015
+MIN_MARGIN = 0.003
 """m: random tasks whose plan brings the focus closer than this to its region's boundary are
-drawn again (a 1 mm finger bias moves the focus by about that much)."""
+drawn again (a 1 mm finger bias moves the focus by about that much, a COM offset by its
+size). Chosen by measurement on the development seeds 70000 to 70199 under the realistic
+perturbation set: 1.5, 3 and 4 mm gave 94.0, 96.5 and 99.0 % success with 22.1, 18.7 and
+14.2 % of the draws accepted; 3 mm keeps the acceptance within 5 points of 1.5 mm's."""
 
 
 class StableSupportRotateRandomEnv(StableSupportRotateEnv):
@@ -42,8 +45,8 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
       ``rotation`` (default 45 to 360 deg) and random sign, redrawn until the planner finds a
       stably supported plan for it (``env.unwrapped.plan``) whose two contact forces stay under
       ``max_force_ratio`` (default 8) times the weight and whose force focus keeps
-      ``min_margin`` (default 1.5 mm) from its region's boundary: tasks a finger servo can
-      hold, with room for a calibration error.
+      ``min_margin`` (default 3 mm) from its region's boundary: tasks a finger servo can
+      hold, with room for a calibration error and a COM offset.
 
     The env keeps one MuJoCo model and data per vertex count and turns them into each new
     polygon's in place (every array as a fresh compile would give it, ``update_model``), so
@@ -64,7 +67,7 @@ class StableSupportRotateRandomEnv(StableSupportRotateEnv):
     64), ``size`` (m, 0.03 to 0.2), ``rotation`` (rad, up to ``max_turns`` turns), ``density``
     (kg/m^2, 1 to 100; polygons outside the 4 to 300 g the fingers handle are drawn again) and
     ``max_vertices`` (default 8, from the largest vertex count to 64); ``max_force_ratio``
-    defaults to 8 and ``min_margin`` to 1.5 mm here.
+    defaults to 8 and ``min_margin`` to 3 mm here.
 
     ## Version history
 

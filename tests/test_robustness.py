@@ -446,11 +446,14 @@ def test_fingers_keep_the_normal_offsets_they_found_through_a_re_plan(seed):
     re-plans. The new guard takes up what the old one found (the holders' tracked offsets, and
     a receiver's reach on the edge it goes back to), so that the repeated hand-off goes on from
     there: before, each re-plan started every finger from zero, the holders backed off their
-    1.7 mm, and the episode re-planned 42 times to its time limit."""
+    1.7 mm, and the episode re-planned 42 times to its time limit. (The tasks of these seeds
+    as drawn with the 1.5 mm focus margin they were found with.)"""
     from stable_support.envs import executor as executor_module
 
     env = gym.make(
-        "StableSupport/RotateRandom-v0", domain_randomization={"tip_radius_mismatch": 0.002}
+        "StableSupport/RotateRandom-v0",
+        domain_randomization={"tip_radius_mismatch": 0.002},
+        min_margin=0.0015,
     )
     obs, _ = env.reset(seed=seed)
     assert env.unwrapped.randomization["tip_radius"] < 0.0015
