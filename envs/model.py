@@ -44,7 +44,7 @@ plane y = 0.
   tips that a servo's compliance would otherwise have to absorb. Welded and servo tips sit
   behind their set points by load over stiffness, so the scripted policy feeds its command
   law the hand's own set points on them (``stable_support.envs.command.SetpointFeedback``);
-  with that, servo tips succeed on 100 % and 94.5 % of the same tasks (mocap 95.0 %) and hold
+  with that, servo tips succeed on 100 % and 98.5 % of the same tasks (mocap 99.0 %) and hold
   Rotate-v0's squeeze of 14.8 times the weight (docs/benchmarks.md).
 
   ``"mocap"`` and ``"weld"`` (then with 0.01 kg tips) were measured on the default polygon's
