@@ -155,7 +155,8 @@ class SetpointFeedback:
     sensed tips treats that deflection as a position error and drives the set point on by all
     of it every control period, through a stiff contact and the squeezed body: on a hard
     squeeze the force then chatters between nothing and several weights and the body is
-    thrown (Rotate-v0's Fig. 12 task at 14.8 times the weight, every episode on servo tips).
+    thrown (Rotate-v0's Fig. 12 task at 14.8 times the weight is dropped on servo tips within
+    its first second, and rotated to its goal with this feedback: tests/test_robustness.py).
     The set points are the sum of the hand's own commands, which a controller knows; the
     filtered offset still corrects what moves a tip off its set point for good (a calibration
     bias, a steady deflection) at that rate, and leaves the transients alone. Commands with
@@ -172,12 +173,14 @@ class SetpointFeedback:
     def current(self, sensed: np.ndarray) -> np.ndarray:
         """(n, 2) the tips' positions to feed back, given the sensed ones (world, m)."""
         sensed = np.asarray(sensed, dtype=float)
-        if self.setpoints is None:  # the first call: the tips rest at their set points
+        if self.setpoints is None:  # the first call: set points counted from the sensed tips
+            # (a deflection already there stays in them; the offset measures from it)
             self.setpoints, self.offset = sensed.copy(), np.zeros_like(sensed)
         self.offset += self.alpha * ((self.setpoints - sensed) - self.offset)
         return self.setpoints - self.offset
 
     def sent(self, action: np.ndarray) -> None:
-        """Integrate the action just sent (fractions of the speed limit) into the set points."""
+        """Integrate the action just sent (fractions of the speed limit) into the set points
+        (the env's workspace clip is not repeated: the filtered offset takes it up)."""
         step = self.max_finger_speed * self.dt
         self.setpoints += np.asarray(action, dtype=float).reshape(self.setpoints.shape) * step

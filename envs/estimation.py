@@ -103,7 +103,14 @@ class SupportEstimator:
         spread = (ax * gy - ay * gx) ** 2 + (bx * gy - by * gx) ** 2
         return ab * ab / max(spread, _MIN_SPREAD)
 
-    def update(self, focus: np.ndarray, theta: float, omega: float, dt: float, edges=None) -> None:
+    def update(
+        self,
+        focus: np.ndarray,
+        theta: float,
+        omega: float,
+        dt: float,
+        edges: tuple[int, int] | None = None,
+    ) -> None:
         """Add the equation of ``focus`` at orientation ``theta`` turning at ``omega`` (rad/s),
         forgetting old ones by ``exp(-dt / memory)`` (the prior is kept). Given the pair of
         ``edges`` it was seen on, the equation counts by its ``weight`` there, else as one of

@@ -249,8 +249,8 @@ class RotationTask:
 
     def _plan_within_force_bound(self, goal: float) -> Plan:
         """The plan, with the contact forces kept under ``max_force_ratio`` times the weight
-        (eq. 2) when that is set: a plan that needs a harder squeeze is refused, since a
-        finger servo cannot hold it (a random task is then drawn again)."""
+        (eq. 2) when that is set: a plan that needs a harder squeeze is refused (a random
+        task is then drawn again)."""
         cfg = self.config
         try:
             plan = plan_rotation(
@@ -458,6 +458,7 @@ class RandomPolygonTask(RotationTask):
 
     def __init__(self, config: RotateConfig, task: RandomTaskConfig):
         self.task_config = task
+        self.tries = 0  # the tasks tried (``try_task``) over every draw so far
         super().__init__(config)
 
     @staticmethod
@@ -480,6 +481,7 @@ class RandomPolygonTask(RotationTask):
             for _ in range(10):
                 start = float(rng.uniform(-math.pi, math.pi))
                 turn = float(rng.uniform(*tc.rotation)) * _random_sign(rng)
+                self.tries += 1
                 if self.try_task(poly, start, start + turn):
                     return True
         raise NoPlanError(

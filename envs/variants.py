@@ -30,7 +30,9 @@ MIN_MARGIN = 0.003
 drawn again (a 1 mm finger bias moves the focus by about that much, a COM offset by its
 size). Chosen by measurement on the development seeds 70000 to 70199 under the realistic
 perturbation set: 1.5, 3 and 4 mm gave 94.0, 96.5 and 99.0 % success with 22.1, 18.7 and
-14.2 % of the draws accepted; 3 mm keeps the acceptance within 5 points of 1.5 mm's."""
+14.2 % of the draws accepted (``scripts/bench_robustness.py --seed 70000 --points realistic
+--no-baseline --min-margin M`` and ``--acceptance 0.0015 0.003 0.004 --seed 70000``); 3 mm
+keeps the acceptance within 5 points of 1.5 mm's."""
 
 
 class StableSupportRotateRandomEnv(StableSupportRotateEnv):

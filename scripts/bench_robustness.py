@@ -4,6 +4,7 @@ of each physical perturbation alone, and under a realistic combination.
     python scripts/bench_robustness.py --episodes 200 --record --plots docs/img
     python scripts/bench_robustness.py --env-id StableSupport/Rotate-v0 --points nominal realistic --record
     python scripts/bench_robustness.py --episodes 2 --points nominal realistic --out DIR
+    python scripts/bench_robustness.py --acceptance 0.0015 0.003 --episodes 1000 --seed 20000
 
 ``--env-id StableSupport/Rotate-v0`` runs the paper's Fig. 12 task instead (the default
 polygon from -45 to 180 deg; each seed draws its own 0.01 rad start noise), recorded in a
@@ -179,6 +180,55 @@ def _phase(policy, traj) -> str:
     return "start" if t < first and len(ex.history) == 1 else "segment"
 
 
+def acceptance(margins: list[float], episodes: int, seed: int) -> dict:
+    """The share of RotateRandom-v0's tried tasks that its sampler accepts, over ``episodes``
+    seeded resets from ``seed``, at each focus margin in ``margins`` (m; ``min_margin``)."""
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401 - registers the ids
+    from tqdm import tqdm
+
+    out = []
+    for margin in margins:
+        env = gym.make(ENV_IDS[0], min_margin=margin)
+        task = env.unwrapped.task
+        per_seed = []  # the tasks tried for each seed's draw
+        for s in tqdm(range(seed, seed + episodes), desc=f"draws at {1e3 * margin:g} mm"):
+            before = task.tries
+            env.reset(seed=s)
+            per_seed.append(task.tries - before)
+        # The same seed tries the same tasks in the same order at every margin: a seed whose
+        # count differs from the first margin's accepted another task.
+        other = sum(a != b for a, b in zip(per_seed, out[0]["per_seed"], strict=True)) if out else 0
+        out.append(
+            {
+                "min_margin": margin,
+                "accepted": episodes,
+                "tries": task.tries,
+                "per_seed": per_seed,
+                "other_task": other,
+            }
+        )
+        env.close()
+    return {"seeds": [seed, seed + episodes - 1], "margins": out}
+
+
+def acceptance_table(result: dict) -> str:
+    lo, hi = result["seeds"]
+    lines = [
+        f"RotateRandom-v0's draws, seeds {lo} to {hi}: the share of tried tasks accepted",
+        "",
+        "| min_margin (mm) | tasks | tried | accepted | seeds drawing another task than at the first |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    for m in result["margins"]:
+        share = 100 * m["accepted"] / m["tries"]
+        lines.append(
+            f"| {1e3 * m['min_margin']:g} | {m['accepted']} | {m['tries']} | {share:.1f} % | "
+            f"{m['other_task']} |"
+        )
+    return "\n".join(lines)
+
+
 def summarise(rows: list[dict]) -> dict:
     offered = len(rows)
     rows = [r for r in rows if r.get("accepted", True)]  # tasks given directly may be refused
@@ -214,9 +264,11 @@ def run(
     args,
     env_id: str = ENV_IDS[0],
     timestep: float | None = None,
+    min_margin: float | None = None,
 ) -> dict:
     """Every point's episodes on the engine ``args`` names (``_engines``); ``timestep`` (s)
-    replaces the finger model's default MuJoCo timestep."""
+    replaces the finger model's default MuJoCo timestep, ``min_margin`` (m) RotateRandom-v0's
+    task margin."""
     configs = {"current": ({}, {})}
     if baseline:
         configs["baseline"] = (BASELINE_ENV, BASELINE_POLICY)
@@ -228,6 +280,8 @@ def run(
             env_kwargs = {**env_kwargs, "finger_mode": mode}
             if timestep is not None:
                 env_kwargs["timestep"] = timestep
+            if min_margin is not None and name == "current":
+                env_kwargs["min_margin"] = min_margin
             for s in seeds:
                 label = f"{pt['name']}={pt['value']!r}/{name}/{mode}/seed={s}"
                 job = (s, pt["dr"], env_kwargs, policy_kwargs)
@@ -255,6 +309,7 @@ def run(
         "seeds": [seeds[0], seeds[-1]],
         "finger_mode": finger_mode,
         "timestep": timestep,
+        "min_margin": min_margin,
         "points": out,
         "wall_s": time.perf_counter() - t0,
     }
@@ -282,6 +337,11 @@ def markdown(result: dict, argv: list[str] | None) -> str:
             f" but a MuJoCo timestep of {1e3 * result['timestep']:g} ms"
             if result.get("timestep")
             else " (the MuJoCo timestep of each finger model: 4 ms mocap, 1 ms welded)"
+        )
+        + (
+            f", tasks drawn with min_margin = {1e3 * result['min_margin']:g} mm"
+            if result.get("min_margin") is not None
+            else ""
         )
         + f", finger_mode `{result['finger_mode']}` (fingers: the points with fingertip friction run "
         "on welded tips, since MuJoCo gives mocap tips no velocity and their friction would "
@@ -394,11 +454,24 @@ def main(argv: list[str] | None = None) -> int:
         help="MuJoCo timestep (s, dt kept at 20 ms; default: the finger model's, 4 ms for "
         "mocap tips, 1 ms for welded and servo ones)",
     )
+    parser.add_argument(
+        "--min-margin",
+        type=float,
+        help="RotateRandom-v0's task margin (m; default: the env's, 3 mm)",
+    )
     parser.add_argument("--out", type=Path, help="write robustness.json into this directory")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument("--plots", type=Path, help="write robustness.png into this directory")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
+    )
+    parser.add_argument(
+        "--acceptance",
+        type=float,
+        nargs="+",
+        metavar="MARGIN",
+        help="instead of the envelope: the share of RotateRandom-v0's tried tasks accepted "
+        "over --episodes seeded resets at each of these min_margin values (m)",
     )
     engines.add_arguments(parser)
     args = parser.parse_args(argv)
@@ -410,6 +483,20 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.timestep is not None and not 0 < args.timestep <= MAX_TIMESTEP:
         parser.error(f"argument --timestep: must be in (0, {MAX_TIMESTEP:g}] s")
+    if args.min_margin is not None and (
+        args.env_id != ENV_IDS[0] or not 0.0 <= args.min_margin <= 0.02
+    ):
+        parser.error(
+            "argument --min-margin: RotateRandom-v0's only (the default --env-id), in [0, 0.02] m"
+        )
+    if args.acceptance:
+        if args.record or args.plots or args.out:
+            parser.error("argument --acceptance: prints its table (and --json) only")
+        bad = [m for m in args.acceptance if not 0.0 <= m <= 0.02]
+        if bad:
+            parser.error(f"argument --acceptance: margins must be in [0, 0.02] m, got {bad}")
+        result = acceptance(args.acceptance, args.episodes, args.seed)
+        return finish(acceptance_table(result), result, args, MARKER)
     unknown = [p for p in args.points if p not in ("nominal", *SETS, *SWEEPS)]
     if unknown:
         parser.error(
@@ -424,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
         args,
         args.env_id,
         args.timestep,
+        args.min_margin,
     )
     if args.out:
         import json

@@ -309,6 +309,70 @@ def test_bench_robustness_tiny(tmp_path):
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
 
 
+def test_bench_robustness_counts_the_draws_each_margin_accepts(tmp_path):
+    """--acceptance resets RotateRandom-v0 over the seeds at each margin and counts the tasks
+    its sampler tried: a stricter margin accepts a subset of what a looser one does on the
+    same seeded draws, so it tries at least as many; and the counts are the env's own."""
+    import gymnasium as gym
+    import stable_support.envs  # noqa: F401
+
+    out = tmp_path / "acceptance.json"
+    res = _run(
+        [
+            str(SCRIPTS / "bench_robustness.py"),
+            "--acceptance",
+            "0",
+            "0.003",
+            "--episodes",
+            "4",
+            "--json",
+            str(out),
+        ],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    loose, strict = data["margins"]
+    assert (loose["min_margin"], strict["min_margin"]) == (0.0, 0.003)
+    assert loose["accepted"] == strict["accepted"] == 4
+    assert 4 <= loose["tries"] <= strict["tries"]
+    assert sum(loose["per_seed"]) == loose["tries"] and sum(strict["per_seed"]) == strict["tries"]
+    assert all(a <= b for a, b in zip(loose["per_seed"], strict["per_seed"], strict=True))
+    assert strict["other_task"] == sum(
+        a != b for a, b in zip(loose["per_seed"], strict["per_seed"], strict=True)
+    )
+    env = gym.make("StableSupport/RotateRandom-v0", min_margin=0.003)
+    for seed in range(10_000, 10_004):
+        env.reset(seed=seed)
+    assert env.unwrapped.task.tries == strict["tries"]
+    assert f"| 3 | 4 | {strict['tries']} |" in res.stdout
+    bad = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--acceptance", "0.5"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert bad.returncode == 2 and "margins must be in [0, 0.02] m" in bad.stderr
+    out = tmp_path / "margin.json"
+    _run(
+        [
+            str(SCRIPTS / "bench_robustness.py"),
+            *("--episodes", "2", "--points", "nominal", "--no-baseline", "--workers", "1"),
+            *("--min-margin", "0.004", "--json", str(out)),
+        ],
+        tmp_path,
+    )
+    data = json.loads(out.read_text())
+    assert data["min_margin"] == 0.004 and data["points"][0]["current"]["success_rate"] == 1.0
+    wrong = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--env-id", "direct"]
+        + ["--min-margin", "0.003"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert wrong.returncode == 2 and "RotateRandom-v0's only" in wrong.stderr
+
+
 def test_bench_robustness_at_another_timestep(tmp_path):
     """``--timestep`` runs every episode at that MuJoCo timestep (dt kept), and is bounded."""
     out = tmp_path / "r.json"
