@@ -23,6 +23,15 @@ def _run(args, tmp_path):
     return res
 
 
+def _refused(args, tmp_path) -> str:
+    """The stderr of a script that refuses its arguments (argparse's exit status 2)."""
+    res = subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, cwd=tmp_path, timeout=600
+    )
+    assert res.returncode == 2, res.stderr
+    return res.stderr
+
+
 def test_bench_planner_tiny(tmp_path):
     out = tmp_path / "planner.json"
     res = _run(
@@ -345,13 +354,8 @@ def test_bench_robustness_counts_the_draws_each_margin_accepts(tmp_path):
         env.reset(seed=seed)
     assert env.unwrapped.task.tries == strict["tries"]
     assert f"| 3 | 4 | {strict['tries']} |" in res.stdout
-    bad = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--acceptance", "0.5"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-    )
-    assert bad.returncode == 2 and "margins must be in [0, 0.02] m" in bad.stderr
+    bad = _refused([str(SCRIPTS / "bench_robustness.py"), "--acceptance", "0.5"], tmp_path)
+    assert "margins must be in [0, 0.02] m" in bad
     out = tmp_path / "margin.json"
     _run(
         [
@@ -363,14 +367,11 @@ def test_bench_robustness_counts_the_draws_each_margin_accepts(tmp_path):
     )
     data = json.loads(out.read_text())
     assert data["min_margin"] == 0.004 and data["points"][0]["current"]["success_rate"] == 1.0
-    wrong = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--env-id", "direct"]
-        + ["--min-margin", "0.003"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
+    wrong = _refused(
+        [str(SCRIPTS / "bench_robustness.py"), "--env-id", "direct", "--min-margin", "0.003"],
+        tmp_path,
     )
-    assert wrong.returncode == 2 and "RotateRandom-v0's only" in wrong.stderr
+    assert "RotateRandom-v0's only" in wrong
 
 
 def test_bench_robustness_at_another_timestep(tmp_path):
@@ -385,13 +386,8 @@ def test_bench_robustness_at_another_timestep(tmp_path):
     assert data["timestep"] == 0.002
     assert data["points"][0]["current"]["timesteps"] == [0.002]  # what the env ran
     assert data["points"][0]["current"]["success_rate"] == 1.0
-    bad = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench_robustness.py"), "--timestep", "0.02"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-    )
-    assert bad.returncode == 2 and "--timestep: must be in (0, 0.01] s" in bad.stderr
+    bad = _refused([str(SCRIPTS / "bench_robustness.py"), "--timestep", "0.02"], tmp_path)
+    assert "--timestep: must be in (0, 0.01] s" in bad
 
 
 def test_bench_robustness_on_tasks_given_directly(tmp_path):
