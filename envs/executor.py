@@ -44,7 +44,8 @@ __all__ = [
 MAX_OFFSET = 0.006  # m: the largest equilibrium offset the executor corrects for
 OFFSET_SPEED = 0.002  # m/s: how fast the applied equilibrium correction may change
 PUSH_SPEED = 0.002  # m/s: how fast a receiving finger that feels nothing reaches further in
-MAX_PUSH = 0.003  # m: how far it may reach past its planned contact
+MAX_PUSH = 0.006  # m: how far it may reach past its planned contact (a 3 mm bias per axis
+# needs up to 4.2 mm along a normal: at 3 mm, re-plans repeated one hand-off to the time limit)
 RECALL_ANGLE = 0.2  # rad: how near its orientation a finger's offset on an edge is taken up again
 NORMAL_FILTER = 0.5  # s: the time constant of a holding finger's normal offset (_HandOffGuard)
 DEPTH_SPEED = 0.01  # m/s: how fast a tip's press for its planned force changes (_press)
@@ -127,6 +128,7 @@ class ExecutorSettings:
     position_gain: float = 0.5
     filter_time: float = 0.3
     max_correction: float = math.radians(4.0)
+    hold_correction: float = math.radians(10.0)
     settle_time: float = 0.5
     margin: float = math.radians(2.0)
     estimate_support: bool = True
@@ -532,14 +534,14 @@ class PlanExecutor:
         rotating = abs(seg.rotation) > 1e-12 and any(r.t0 < t < r.t1 for r in traj.rotations)
         final_hold = t >= traj.duration + cfg.settle_time and abs(seg.rotation) > 1e-12
         if final_hold:
-            # Once the body has settled after the plan, what lag is left is a steady offset:
-            # integrate it out.
-            lim = cfg.max_correction  # no wind-up past what a correction may use
+            # Settled after the plan, what lag is left is a steady offset: integrate it out.
+            lim = cfg.hold_correction  # no wind-up past what a correction may use
             self._hold = min(max(self._hold + dt * self._lag, -lim), lim)
         psi_cmd = pt.theta
         if rotating or final_hold:
+            lim = cfg.hold_correction if final_hold else cfg.max_correction
             corr = self._hold if final_hold else cfg.orientation_gain * self._lag
-            corr = min(max(corr, -cfg.max_correction), cfg.max_correction)
+            corr = min(max(corr, -lim), lim)
             focus, corr = self._focus_for(seg, pt.theta, corr, math.copysign(cfg.margin, corr))
             if focus is not None:
                 psi_cmd = pt.theta + corr

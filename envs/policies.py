@@ -65,7 +65,8 @@ class ScriptedPlanPolicy:
       ``max_correction``), at the eq. 17 contacts of the focus a little further along its
       straight path (kept only while that focus, and the focus ``margin`` further on, are
       strictly permissible). ``settle_time`` after the plan ends the remaining lag is
-      integrated instead. Every finger is shifted by ``position_gain`` times the COM offset
+      integrated instead, up to ``hold_correction`` (10 deg: a calibration bias of 3 mm left
+      a steady 4 deg where the integrator stopped at ``max_correction``). Every finger is shifted by ``position_gain`` times the COM offset
       (clamped to 3 mm), which undoes the sinking of soft contacts.
     * **Contact compliance** (``press``): each holding tip is pressed in
       along its edge normal by ``press`` times the depth at which the nominal model's soft
@@ -82,6 +83,7 @@ class ScriptedPlanPolicy:
         position_gain: float = 0.5,
         filter_time: float = 0.3,
         max_correction: float = math.radians(4.0),
+        hold_correction: float = math.radians(10.0),
         settle_time: float = 0.5,
         margin: float = math.radians(2.0),
         estimate_support: bool = True,
@@ -111,6 +113,9 @@ class ScriptedPlanPolicy:
             filter_time=check_number("filter_time", filter_time, 0.0, 100.0, unit="s"),
             max_correction=check_number(
                 "max_correction", max_correction, 0.0, math.pi / 2, unit="rad"
+            ),
+            hold_correction=check_number(
+                "hold_correction", hold_correction, 0.0, math.pi / 2, unit="rad"
             ),
             settle_time=check_number("settle_time", settle_time, 0.0, 100.0, unit="s"),
             margin=check_number("margin", margin, 0.0, math.pi / 2, unit="rad"),

@@ -205,6 +205,26 @@ def test_no_clock_stands_still_for_ever():
     assert len(creep) > 10 and np.allclose(creep, 0.1 * env.unwrapped.dt)
 
 
+def test_the_final_hold_integrates_past_the_rotations_correction_limit():
+    """A body held 3 deg off its goal by a 3 mm calibration bias (development seed 70253:
+    its steady offset needed more than the 4 deg a rotation's correction may use) reaches the
+    goal once the final hold's integrator may go to ``hold_correction``; stopped at
+    ``max_correction`` it stays off until the time limit."""
+    kwargs = {"domain_randomization": {"finger_bias": 0.003}, "max_episode_steps": 2500}
+    outcome = {}
+    for hold in (math.radians(4.0), math.radians(10.0)):
+        env = gym.make("StableSupport/RotateRandom-v0", **kwargs)
+        obs, _ = env.reset(seed=70253)
+        policy = ScriptedPlanPolicy(env, hold_correction=hold)
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(policy(obs))
+            done = term or trunc
+        outcome[round(math.degrees(hold))] = (bool(info["is_success"]), abs(policy.executor._hold))
+    assert outcome[4][0] is False and outcome[4][1] == pytest.approx(math.radians(4.0))
+    assert outcome[10][0] is True and outcome[10][1] > math.radians(4.0)
+
+
 def test_the_executor_replans_from_what_it_observes():
     """Mid-rotation, ``replan_from`` plans from the observed orientation and the pair the
     touching fingers hold: the new plan starts on that pair within 5 deg of the body, its

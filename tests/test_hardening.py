@@ -497,6 +497,8 @@ def test_policy_arguments_are_checked():
     env = gym.make(ROTATE)
     with pytest.raises(ValueError, match=r"max_correction must be a finite number in \[0.0, 1.57"):
         ScriptedPlanPolicy(env, max_correction=10)
+    with pytest.raises(ValueError, match=r"hold_correction must be a finite number in \[0.0, 1.57"):
+        ScriptedPlanPolicy(env, hold_correction=-0.1)
     with pytest.raises(ValueError, match="guarded must be True or False"):
         ScriptedPlanPolicy(env, guarded="off")
     with pytest.raises(ValueError, match="warp_band must"):

@@ -439,6 +439,23 @@ def test_a_guarded_hand_off_stops_its_fingers_where_they_are():
     assert events["touch"] > 0 and events["wait"] > 0, events
 
 
+def test_a_receiver_reaches_past_a_calibration_bias_of_3_mm():
+    """Development seed 70218 under a 3 mm finger bias: a hand-off's receiver feels the body
+    only 3.8 mm past its planned contact. It reaches there over two re-plans and the episode
+    succeeds (reaching 3 mm at most, it re-planned the same hand-off to the time limit)."""
+    env = gym.make("StableSupport/RotateRandom-v0", domain_randomization={"finger_bias": 0.003})
+    obs, _ = env.reset(seed=70218)
+    policy = ScriptedPlanPolicy(env)
+    reach, done = 0.0, False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        reach = max(reach, float(policy.executor._guard.push.max()))
+        done = term or trunc
+    assert info["is_success"], info["termination"]
+    assert 0.003 < reach <= 0.006
+    assert len(policy.executor.history) <= 4
+
+
 @pytest.mark.parametrize("seed", [70043, 70055])
 def test_fingers_keep_the_normal_offsets_they_found_through_a_re_plan(seed):
     """Tips 1.6-1.8 mm smaller than planned: the receivers of the hand-off feel nothing at
