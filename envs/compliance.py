@@ -23,6 +23,7 @@ Checked against MuJoCo's own steady state in ``tests/test_compliance.py``.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -92,8 +93,9 @@ class ContactCompliance:
         )
 
     @cached_property
-    def _table(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """Penetrations across solimp's width, their forces (N), and the force per metre
+    def _table(self) -> tuple[list[float], list[float], float]:
+        """Penetrations across solimp's width, their forces (N), both as Python floats (the
+        controller reads them several times a control period), and the force per metre
         beyond the width (where the impedance is constant)."""
         timeconst, dampratio = self.solref
         if timeconst <= 0:
@@ -106,15 +108,20 @@ class ContactCompliance:
         d = impedance(r, self.solimp)
         forces = r * d**2 / ((1.0 - d) * scale)
         d_end = float(d[-1])
-        return r, forces, d_end**2 / ((1.0 - d_end) * scale)
+        return r.tolist(), forces.tolist(), d_end**2 / ((1.0 - d_end) * scale)
 
     def depth(self, ratio: float) -> float:
-        """Penetration (m) under a normal force of ``ratio`` times the weight (>= 0)."""
+        """Penetration (m) under a normal force of ``ratio`` times the weight (>= 0): the
+        table's linear interpolation (``np.interp``'s, in scalar arithmetic)."""
         force = max(float(ratio), 0.0) * self.weight
         r, forces, slope = self._table
-        if force <= forces[-1]:
-            return float(np.interp(force, forces, r))
-        return float(r[-1] + (force - forces[-1]) / slope)
+        if force >= forces[-1]:
+            return r[-1] + (force - forces[-1]) / slope
+        j = bisect_right(forces, force) - 1
+        if j < 0:
+            return r[0]
+        f0, f1 = forces[j], forces[j + 1]
+        return r[j] + (r[j + 1] - r[j]) * (force - f0) / (f1 - f0)
 
     def __post_init__(self):
         if not (math.isfinite(self.weight) and self.weight > 0 and self.invweight > 0):
