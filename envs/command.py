@@ -84,64 +84,92 @@ class DelayCompensatingVelocity(CommandLaw):
         self.delay = 0.0  # the estimate (control periods)
         self._grid = np.arange(0.0, max_delay + 1e-9, resolution)
         self._index = 0  # the estimate's place on the grid
-        self._rows: dict[int, np.ndarray] = {}  # window -> the shifted rows of each delay
         n = np.floor(self._grid).astype(int)  # each candidate's whole periods and fraction
         self._split = (n, self._grid - n, int(n.max()))
         self._depth = int(math.ceil(max_delay)) + 2  # past commands a prediction reads
-        self._sent: list[np.ndarray] = []  # velocities sent (m/s), flat
-        self._sensed: list[np.ndarray] = []  # tips sensed at each call, flat
+        # The last ``window + depth + 1`` velocities sent (m/s) and tips sensed (one more),
+        # oldest first, flat per period; filled on the first call.
+        self._sent = self._sensed = np.zeros((0, 0))
+        self._count = 0  # commands sent so far (at most the buffer's rows kept)
+        # Per period, the fit's three products for every whole delay (``_period_terms``):
+        # they never change once the period has passed, so each is made once.
+        self._terms = np.zeros((self.window, 3, self._split[2] + 1))
+        self._periods = 0
+        self._shares = self._shares_for(0.0)
+
+    def _shares_for(self, delay: float) -> np.ndarray:
+        """(depth,) how much of each past command (the last first) is still to act."""
+        back = np.arange(1, self._depth + 1)
+        return np.clip(delay + 1.0 - back, 0.0, 1.0)
 
     @property
     def lookahead(self) -> float:
         """One period past the estimated delay (s)."""
         return (1.0 + self.delay) * self.dt
 
-    def _fit(self) -> None:
-        k = len(self._sent)
-        w = min(self.window, k - self._depth)
-        if w < 3:
+    def _kept(self) -> tuple[np.ndarray, np.ndarray]:
+        """The commands sent and the tips sensed that are kept, oldest first (views)."""
+        k = min(self._count, len(self._sent))
+        return self._sent[len(self._sent) - k :], self._sensed[len(self._sensed) - k - 1 :]
+
+    def _period_terms(self, sent: np.ndarray, sensed: np.ndarray) -> None:
+        """The last period's terms of the fit: with ``A_n`` the command sent ``n`` periods
+        before the last (a delay of ``n`` whole periods acts it over the last period),
+        ``D_n = A_n - moved`` and ``E_n = A_{n+1} - A_n``, the products ``|D_n|^2``,
+        ``<D_n, E_n>`` and ``|E_n|^2`` for every whole delay ``n``."""
+        whole = self._split[2]
+        if len(sent) < whole + 2:
             return
-        sent = np.array(self._sent[-(w + self._depth) :])  # (w + depth, m)
-        recent = sent[-w:]
-        spread = recent.max(axis=0) - recent.min(axis=0)
-        if spread.max() < 1e-4 * self.max_finger_speed:
-            return  # the commands hardly vary: nothing to tell delays apart
-        sensed = np.array(self._sensed[-(w + 1) :])
-        moved = ((sensed[1:] - sensed[:-1]) / self.dt).ravel()  # (w m,)
-        # A delay n + f predicts the motion (1 - f) A_n + f A_{n+1}, A_n = sent[rows - n]
-        # (w, m): the squared residual is |D_n|^2 + 2 f <D_n, E_n> + f^2 |E_n|^2 with
-        # D_n = A_n - moved and E_n = A_{n+1} - A_n, three sums per whole delay n.
-        n, f, whole = self._split
-        rows = self._rows.get(w)
-        if rows is None:
-            rows = self._rows[w] = self._depth - np.arange(whole + 2)[:, None] + np.arange(w)
-        shifted = sent[rows].reshape(whole + 2, -1)  # (whole + 2, w m)
+        moved = (sensed[-1] - sensed[-2]) / self.dt
+        shifted = sent[::-1][: whole + 2]  # A_0 .. A_{whole + 1}
         d = shifted[:-1] - moved
         e = shifted[1:] - shifted[:-1]
-        dd = np.einsum("ij,ij->i", d, d)
-        de = np.einsum("ij,ij->i", d, e)
-        ee = np.einsum("ij,ij->i", e, e)
+        terms = self._terms
+        if self._periods == len(terms):
+            terms[:-1] = terms[1:]
+        else:
+            self._periods += 1
+        np.einsum("kij,kij->ki", (d, d, e), (d, e, e), out=terms[self._periods - 1])
+
+    def _fit(self, sent: np.ndarray) -> None:
+        w = min(self.window, len(sent) - self._depth)
+        if w < 3:
+            return
+        recent = sent[-w:]
+        if np.ptp(recent, axis=0).max() < 1e-4 * self.max_finger_speed:
+            return  # the commands hardly vary: nothing to tell delays apart
+        # A delay n + f predicts the motion (1 - f) A_n + f A_{n+1} in each period: the
+        # squared residual over the last w periods sums |D_n|^2 + 2 f <D_n, E_n> + f^2 |E_n|^2
+        # (``_period_terms``), three sums per whole delay n.
+        dd, de, ee = self._terms[self._periods - w : self._periods].sum(axis=0)
+        n, f, _ = self._split
         err = dd[n] + f * (2.0 * de[n] + f * ee[n])
         best = int(err.argmin())
         if err[best] < 0.5 * err[self._index]:
             self._index = best
             self.delay = float(self._grid[best])
+            self._shares = self._shares_for(self.delay)
 
     def action(self, target: np.ndarray, current: np.ndarray) -> np.ndarray:
         flat = np.asarray(current, dtype=float).ravel()
-        self._sensed.append(flat.copy())
-        if self._sent:
-            self._fit()
-        pending = 0.0
-        for back, u in enumerate(reversed(self._sent[-self._depth :]), start=1):
-            share = min(max(self.delay + 1.0 - back, 0.0), 1.0)  # i = k - back
-            if share:
-                pending = pending + share * u
+        if self._sent.size == 0:
+            rows = self.window + self._depth + 1
+            self._sent, self._sensed = np.zeros((rows, flat.size)), np.zeros((rows + 1, flat.size))
+        self._sensed[:-1] = self._sensed[1:]
+        self._sensed[-1] = flat
+        sent, sensed = self._kept()
+        if len(sent):
+            self._period_terms(sent, sensed)
+            self._fit(sent)
+        last = sent[::-1][: self._depth]  # the last command first
+        pending = self._shares[: len(last)] @ last
         velocity = (np.asarray(target, dtype=float).ravel() - flat - self.dt * pending) / self.dt
-        action = np.clip(velocity / self.max_finger_speed, -1.0, 1.0).astype(np.float32)
-        self._sent.append(action.astype(float) * self.max_finger_speed)
-        if len(self._sent) > self.window + self._depth + 1:
-            del self._sent[0], self._sensed[0]
+        ratio = velocity / self.max_finger_speed
+        action = np.minimum(np.maximum(ratio, -1.0), 1.0).astype(np.float32)  # np.clip's
+        self._sent[:-1] = self._sent[1:]
+        self._sent[-1] = action
+        self._sent[-1] *= self.max_finger_speed
+        self._count += 1
         return action
 
 

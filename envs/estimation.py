@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 from stable_support.planner import ConvexPolygon
-from stable_support.planner.state import focus_of_tips
+from stable_support.planner.state import focus_of_tip_centres, focus_of_tips
 
 __all__ = ["SupportEstimator"]
 
@@ -84,6 +84,10 @@ class SupportEstimator:
         (``stable_support.planner.state.focus_of_tips``; None if nearly parallel)."""
         return focus_of_tips(self.polygon, edges, tips_body)
 
+    def focus_xy(self, edges: tuple[int, int], px, py, qx, qy) -> tuple[float, float] | None:
+        """``focus`` of the tip centres ``(px, py)`` and ``(qx, qy)`` (Python floats)."""
+        return focus_of_tip_centres(self.polygon, edges, px, py, qx, qy)
+
     def weight(self, edges: tuple[int, int], theta: float) -> float:
         """The information of one focus observation on ``edges`` at orientation ``theta``,
         relative to a pair with perpendicular normals.
@@ -95,17 +99,43 @@ class SupportEstimator:
         is the tips' scatter times ``(cross(a, g)^2 + cross(b, g)^2) / cross(a, b)^2``: 1 for
         perpendicular normals, large where they are nearly parallel (a squeeze pair), whose
         focus a calibration error of the fingers moves by many times itself."""
-        normals = self.polygon.normals
-        ax, ay = normals[edges[0]].tolist()
-        bx, by = normals[edges[1]].tolist()
+        frames = self.polygon.edge_frames
+        (ax, ay), _, _ = frames[edges[0]]
+        (bx, by), _, _ = frames[edges[1]]
         gx, gy = -math.sin(theta), -math.cos(theta)
         ab = ax * by - ay * bx
         spread = (ax * gy - ay * gx) ** 2 + (bx * gy - by * gx) ** 2
         return ab * ab / max(spread, _MIN_SPREAD)
 
+    def observe(self, forces, holding: dict[int, int], theta: float, rel, omega: float, dt: float):
+        """Add the focus of the two fingers holding the body, while exactly two touch (a
+        four-finger hand-off over-constrains it) and on two edges: ``forces`` (n,) their touch
+        forces, ``holding`` finger -> the edge it holds, ``rel`` (n, 2) the sensed tips less
+        the COM (world), ``theta`` and ``omega`` the observed orientation and its rate. A
+        focus off at infinity (nearly parallel normals) or beyond 0.2 m is not added."""
+        touching = [f for f, force in enumerate(forces) if force > 0]
+        if len(touching) != 2 or any(f not in holding for f in touching):
+            return
+        f0, f1 = touching
+        edges = (holding[f0], holding[f1])
+        if edges[0] == edges[1]:
+            return
+        c, s = math.cos(theta), math.sin(theta)
+        (x0, y0), (x1, y1) = rel[f0].tolist(), rel[f1].tolist()
+        # world -> body: R^T p
+        focus = self.focus_xy(
+            edges, c * x0 + s * y0, c * y0 - s * x0, c * x1 + s * y1, c * y1 - s * x1
+        )
+        if focus is None:
+            return
+        fx, fy = focus
+        if not (math.isfinite(fx) and math.isfinite(fy)) or math.hypot(fx, fy) > 0.2:
+            return
+        self.update(focus, theta, omega, dt, edges)
+
     def update(
         self,
-        focus: np.ndarray,
+        focus: np.ndarray | tuple[float, float],
         theta: float,
         omega: float,
         dt: float,
@@ -118,7 +148,7 @@ class SupportEstimator:
         weight = 1.0 if edges is None else self.weight(edges, theta)
         gx, gy = -math.sin(theta), -math.cos(theta)
         r0, r1, r2 = gy, -gx, float(omega)  # the row: cross(delta, g) + k omega
-        fx, fy = focus.tolist()
+        fx, fy = focus.tolist() if isinstance(focus, np.ndarray) else focus
         rhs = fx * gy - fy * gx
         keep = math.exp(-dt / self.memory)
         w = weight * _NOISE**-2

@@ -245,18 +245,19 @@ class _HandOffGuard:
         lay = self.spec.layout
         poly = self.spec.trajectory.plan.polygon
         radius = self.spec.trajectory.finger_radius
-        s, c = (float(v) for v in obs[lay.orientation])
-        rel = obs[lay.fingers]
+        s, c = obs[lay.orientation].tolist()
+        rel = obs[lay.fingers].tolist()
         alpha = min(1.0, self.spec.dt / NORMAL_FILTER)
         weight = comp.weight if comp is not None else 1.0
+        frames = poly.edge_frames
         for f, e in holding.items():
             force = float(forces[f])
             if f in receivers or force <= 0.0 or self.edge[f] != e:
                 continue
-            x, y = float(rel[2 * f]), float(rel[2 * f + 1])
+            x, y = rel[2 * f], rel[2 * f + 1]
             bx, by = c * x + s * y, -s * x + c * y  # world -> body: R^T p
-            nx, ny = poly.normals[e]
-            gap = nx * bx + ny * by + poly.distances[e] + radius
+            (nx, ny), _, d = frames[e]
+            gap = nx * bx + ny * by + d + radius
             depth = comp.depth(force / weight) if comp is not None else 0.0
             u = min(max(gap - depth, -MAX_PUSH), MAX_PUSH)
             self.push[f] += alpha * (u - self.push[f])
@@ -295,7 +296,7 @@ class _ContactPress:
         pair = [(slot, f) for slot, f in enumerate(traj.assignments[pt.segment])]
         held = [(slot, f) for slot, f in pair if holding.get(f) == seg.edges[slot]]
         if held:
-            forces = self._pair_of(seg).contact_forces(pt.theta)
+            forces = self._pair_of(seg).contact_forces_at(pt.theta)
             for slot, f in held:
                 goal[f] = self.press * self.spec.compliance.depth(forces[slot])
         return goal
@@ -310,7 +311,7 @@ class _ContactPress:
             e = holding.get(f, -1)
             if e != self.edge[f]:
                 self.depth[f], self.edge[f] = 0.0, e
-        self.depth += np.clip(goal - self.depth, -limit, limit)
+        self.depth += np.minimum(np.maximum(goal - self.depth, -limit), limit)  # np.clip's
         return self.depth
 
 
@@ -583,7 +584,7 @@ class PlanExecutor:
         if size > MAX_OFFSET:
             dx, dy = dx * (MAX_OFFSET / size), dy * (MAX_OFFSET / size)
         if focus is None:
-            focus = seg.focus_at_fraction(seg.fraction_at(pt.theta)).tolist()
+            focus = seg.focus_xy_at_fraction(seg.fraction_at(pt.theta))
         geom = self._pair(seg)
         fx, fy = focus
         for _ in range(5):
@@ -601,25 +602,11 @@ class PlanExecutor:
         return geom
 
     def _learn_support(self, obs, holding, theta_obs, rel) -> None:
-        """Feed the estimator with the focus of the two fingers holding the body, while
-        exactly two touch (a four-finger hand-off over-constrains it)."""
+        """Feed the estimator with what the touching fingers show (``SupportEstimator.observe``)."""
         lay = self.spec.layout
-        forces = obs[lay.forces].tolist()
-        touching = [f for f, force in enumerate(forces) if force > 0]
-        if len(touching) != 2 or any(f not in holding for f in touching):
-            return
-        edges = (holding[touching[0]], holding[touching[1]])
-        if edges[0] == edges[1]:
-            return
-        tips = rel[touching] @ rotation_matrix(theta_obs)  # world -> body: R^T p
-        focus = self._estimator.focus(tips, edges)
-        if focus is None:
-            return
-        fx, fy = focus.tolist()
-        if not (math.isfinite(fx) and math.isfinite(fy)) or math.hypot(fx, fy) > 0.2:
-            return
         omega = float(obs[lay.angular_velocity])
-        self._estimator.update(focus, theta_obs, omega, self.spec.dt, edges)
+        forces = obs[lay.forces].tolist()
+        self._estimator.observe(forces, holding, theta_obs, rel, omega, self.spec.dt)
 
     def _focus_for(self, seg, psi: float, corr: float, margin: float) -> tuple:
         """(focus, corr): the focus on the segment's straight path (extended past its ends)
@@ -628,7 +615,7 @@ class PlanExecutor:
         geom = self._pair(seg)
         for _ in range(4):
             foci = [
-                seg.focus_at_fraction(seg.fraction_at(p, clip=False)).tolist()
+                seg.focus_xy_at_fraction(seg.fraction_at(p, clip=False))
                 for p in (psi + corr, psi + corr + margin)
             ]
             if all(geom.permissible(x, y, seg.side) for x, y in foci):

@@ -123,8 +123,12 @@ class Segment:
 
     def focus_at_fraction(self, s: float) -> np.ndarray:
         """The focus a fraction s in [0, 1] of the way along the straight path."""
+        return np.array(self.focus_xy_at_fraction(s))
+
+    def focus_xy_at_fraction(self, s: float) -> tuple[float, float]:
+        """``focus_at_fraction`` as two Python floats (the executor's hot path)."""
         (x0, y0), (x1, y1) = self.focus_start, self.focus_end
-        return np.array([(1.0 - s) * x0 + s * x1, (1.0 - s) * y0 + s * y1])
+        return (1.0 - s) * x0 + s * x1, (1.0 - s) * y0 + s * y1
 
     def psi_at_fraction(self, s: float) -> float:
         """The equilibrium orientation (eq. 12) of the focus at path fraction s, unwrapped

@@ -22,7 +22,7 @@ from .planning import plan_rotation
 from .polygon import ConvexPolygon
 from .regions import equilibrium_orientation
 
-__all__ = ["SupportState", "focus_of_tips", "nearest_edge", "plan_from"]
+__all__ = ["SupportState", "focus_of_tip_centres", "focus_of_tips", "nearest_edge", "plan_from"]
 
 _FOCUS_ORIENTATION_TOL = math.radians(5.0)
 """How far (rad) the held focus's equilibrium orientation may lie from the observed one for
@@ -109,16 +109,23 @@ def focus_of_tips(poly: ConvexPolygon, edges, tips: np.ndarray) -> np.ndarray | 
     edges' inward normal lines through the tips meet (paper sec. 2), or None where the normals
     are nearly parallel. A tip centre lies on its contact's normal line, so round tips give the
     same focus as their contact points."""
-    normals = poly.normals
-    ax, ay = normals[edges[0]].tolist()
-    bx, by = normals[edges[1]].tolist()
-    (px, py), (qx, qy) = tips[0].tolist(), tips[1].tolist()
+    (px, py), (qx, qy) = np.asarray(tips, dtype=float).tolist()
+    focus = focus_of_tip_centres(poly, edges, px, py, qx, qy)
+    return None if focus is None else np.array(focus)
+
+
+def focus_of_tip_centres(poly: ConvexPolygon, edges, px, py, qx, qy) -> tuple | None:
+    """``focus_of_tips`` of the tip centres ``(px, py)`` and ``(qx, qy)`` (body frame, Python
+    floats), as a pair of floats: the executor asks it every control period."""
+    frames = poly.edge_frames
+    (ax, ay), _, _ = frames[edges[0]]
+    (bx, by), _, _ = frames[edges[1]]
     # p + a n_0 = q + b n_1 (Cramer's rule on the 2x2 system [n_0, -n_1] (a, b) = q - p).
     det = bx * ay - ax * by
     if abs(det) < 1e-3:
         return None
     a = (by * (px - qx) - bx * (py - qy)) / det
-    return np.array([px + a * ax, py + a * ay])
+    return px + a * ax, py + a * ay
 
 
 def plan_from(

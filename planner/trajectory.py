@@ -171,13 +171,10 @@ class FingerTrajectory:
             raise ValueError("t must be a time (s), got nan")
         t = min(max(t, 0.0), self.duration)  # np.clip's value
         theta, seg_idx = self.theta_at(t)
-        n = self.n_fingers
-        fingers = np.empty((n, 2))
-        in_contact = np.zeros(n, dtype=bool)
         shared: dict = {}  # (segment, time) -> the support's contacts: both its fingers read them
-        for f in range(n):
-            fingers[f], in_contact[f] = self._finger_at(f, t, shared)
-        return TrajectoryPoint(t, theta, fingers, in_contact, seg_idx)
+        rows = [self._finger_at(f, t, shared) for f in range(self.n_fingers)]
+        points, contacts = zip(*rows, strict=True)
+        return TrajectoryPoint(t, theta, np.array(points), np.array(contacts), seg_idx)
 
     def velocity_at(self, t: float, h: float = 1e-3) -> np.ndarray:
         """(n, 2) the fingers' planned velocities at time t (m/s), for a feed-forward term: the
@@ -189,8 +186,8 @@ class FingerTrajectory:
             return np.zeros((self.n_fingers, 2))
         return (self.at(hi).fingers - self.at(lo).fingers) / (hi - lo)
 
-    def _finger_at(self, f: int, t: float, shared: dict | None = None) -> tuple[np.ndarray, bool]:
-        """Finger f's planned tip centre at time t, and whether it is at a contact then
+    def _finger_at(self, f: int, t: float, shared: dict | None = None) -> tuple[tuple, bool]:
+        """Finger f's planned tip centre (x, y) at time t, and whether it is at a contact then
         (``shared``: contacts already evaluated at this time, see ``_eval``)."""
         last = None
         for leg in self.legs[f]:
@@ -200,19 +197,22 @@ class FingerTrajectory:
             if t <= leg.t1:
                 return self._eval(leg, t, shared)
         if last is None:
-            return self.start_positions[f].copy(), f in self.assignments[0]
+            return tuple(self.start_positions[f].tolist()), f in self.assignments[0]
         # Between legs a finger holds the end of its last one.
         return self._eval(last, last.t1, shared)
 
-    def _eval(self, leg: _Leg, t: float, shared: dict | None = None) -> tuple[np.ndarray, bool]:
-        """A leg's point at time t; a contact leg's support contacts (every slot) are kept in
-        ``shared`` by segment and time for the other fingers of that support."""
+    def _eval(self, leg: _Leg, t: float, shared: dict | None = None) -> tuple[tuple, bool]:
+        """A leg's point (x, y) at time t, in Python floats; a contact leg's support contacts
+        (every slot) are kept in ``shared`` by segment and time for the other fingers of that
+        support."""
         u = 1.0 if leg.t1 <= leg.t0 else (t - leg.t0) / (leg.t1 - leg.t0)
         if leg.kind == "line":
-            return (1 - u) * leg.p0 + u * leg.p1, leg.in_contact
+            (x0, y0), (x1, y1) = leg.p0.tolist(), leg.p1.tolist()
+            return ((1 - u) * x0 + u * x1, (1 - u) * y0 + u * y1), leg.in_contact
         if leg.kind == "arc":
             a = leg.a0 + u * (leg.a1 - leg.a0)
-            return leg.centre + leg.radius * np.array([math.cos(a), math.sin(a)]), False
+            (x, y), r = leg.centre.tolist(), leg.radius
+            return (x + r * math.cos(a), y + r * math.sin(a)), False
         key = (leg.segment, t)
         got = None if shared is None else shared.get(key)
         if got is None:
@@ -231,7 +231,7 @@ class FingerTrajectory:
                 shared[key] = got
         (bx, by), cos, sin = got[0][leg.slot], got[1], got[2]
         cx, cy = self._com
-        return np.array([cx + (bx * cos - by * sin), cy + (bx * sin + by * cos)]), True
+        return (cx + (bx * cos - by * sin), cy + (bx * sin + by * cos)), True
 
     def sample(self, dt: float) -> dict[str, np.ndarray]:
         """Arrays sampled every dt and at the end: ``times`` (T,), ``theta`` (T,),

@@ -112,6 +112,17 @@ class PairGeometry:
         up = np.stack([np.sin(psi), np.cos(psi)], axis=-1)
         return up @ self._force_matrix.T
 
+    def contact_forces_at(self, psi: float) -> tuple[float, float]:
+        """``contact_forces`` at one orientation, as two Python floats (the executor asks
+        this every control period)."""
+        (m00, m01), (m10, m11) = self._force_rows
+        up0, up1 = math.sin(psi), math.cos(psi)
+        return up0 * m00 + up1 * m01, up0 * m10 + up1 * m11
+
+    @cached_property
+    def _force_rows(self) -> tuple:
+        return tuple(tuple(row) for row in self._force_matrix.tolist())
+
     @cached_property
     def _force_matrix(self) -> np.ndarray:
         """``N^-T``, which maps up to the contact forces (``contact_forces``)."""
