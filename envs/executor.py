@@ -189,7 +189,6 @@ class _HandOffGuard:
         self.frozen = ()
         lay = self.spec.layout
         forces = obs[lay.forces]
-        current = obs[lay.fingers].reshape(-1, 2) + obs[lay.com]
         j = pt.segment
         hold = next((h for h in traj.holds if h[0] <= t <= h[1]), None)
         receivers: dict[int, int] = {}
@@ -211,6 +210,7 @@ class _HandOffGuard:
         self._track(obs, holding, receivers, forces)
         if not receivers:
             return False
+        current = obs[lay.fingers].reshape(-1, 2) + obs[lay.com]
         rot = rotation_matrix(pt.theta)
         contact = self._hold_contacts(traj, hold)
         for f, e in receivers.items():
@@ -320,20 +320,23 @@ def _offset_targets(targets, holding, frozen, frames, push, offset, rot, shift) 
     equilibrium ``offset``'s component along its edge (body frame, turned by ``rot`` = (cos,
     sin)), and every finger by the COM ``shift`` (world) -- except the ``frozen`` ones, held
     where they are: adding the offsets on top again would ratchet them into the body."""
-    (dx, dy), (c, s) = offset, rot
+    (dx, dy), (c, s), (sx, sy) = offset, rot, shift
+    out = targets.tolist()
+    pushes = push.tolist()
     for f, e in holding.items():
         if f in frozen:
             continue
         (nx, ny), (tx, ty), _ = frames[e]
         along = dx * tx + dy * ty  # the offset's component along the edge
-        bx, by = push[f] * nx + along * tx, push[f] * ny + along * ty  # body frame
-        targets[f, 0] += bx * c - by * s + shift[0]
-        targets[f, 1] += bx * s + by * c + shift[1]
-    for f in range(len(targets)):
+        bx, by = pushes[f] * nx + along * tx, pushes[f] * ny + along * ty  # body frame
+        row = out[f]
+        row[0] += bx * c - by * s + sx
+        row[1] += bx * s + by * c + sy
+    for f, row in enumerate(out):
         if f not in holding and f not in frozen:
-            targets[f, 0] += shift[0]
-            targets[f, 1] += shift[1]
-    return targets
+            row[0] += sx
+            row[1] += sy
+    return np.array(out)
 
 
 class PlanExecutor:
