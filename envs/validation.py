@@ -16,7 +16,7 @@ from stable_support.planner.regions import pair_geometry
 
 from .physics import Physics
 
-__all__ = ["HoldResult", "hold_test"]
+__all__ = ["HoldResult", "hold_test", "hold_test_three"]
 
 
 @dataclass(frozen=True)
@@ -63,8 +63,36 @@ def hold_test(
     physics.qpos[2] = psi
     physics.qvel[2] = kick
     physics.forward()
-    m, d = physics.model, physics.data
-    steps = int(round(seconds / m.opt.timestep))
+    return _simulate_hold(physics, psi, seconds, tolerance_deg)
+
+
+def hold_test_three(
+    poly: ConvexPolygon,
+    hold,
+    finger_radius: float = 0.003,
+    kick: float = 0.05,
+    seconds: float = 3.0,
+    tolerance_deg: float = 3.0,
+    finger_mode: str = "mocap",
+    timestep: float = 0.001,
+) -> HoldResult:
+    """``hold_test`` of a three-contact support (``planner.three.ThreeContactHold``): three
+    fixed tips at its contacts with the body at its orientation, kicked by ``kick`` rad/s;
+    held when after ``seconds`` the body is within ``tolerance_deg`` of that orientation and
+    1 cm of its position."""
+    physics = Physics(poly, 3, finger_radius, finger_mode, timestep)
+    world = hold.tips(poly, finger_radius) @ rotation_matrix(hold.psi).T
+    physics.set_fingers(world)
+    physics.place_tips(world)
+    physics.qpos[2] = hold.psi
+    physics.qvel[2] = kick
+    physics.forward()
+    return _simulate_hold(physics, hold.psi, seconds, tolerance_deg)
+
+
+def _simulate_hold(physics: Physics, psi: float, seconds: float, tolerance_deg: float):
+    d = physics.data
+    steps = int(round(seconds / physics.model.opt.timestep))
     chunk = 100
     for _ in range(0, steps, chunk):
         physics.step(chunk)

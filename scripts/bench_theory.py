@@ -1,6 +1,7 @@
 """Does MuJoCo confirm the theory's stable / unstable verdict? A confusion matrix on random foci.
 
     python scripts/bench_theory.py [--foci 200] [--seed 0] [--radii 0.5 5] [--timesteps 1 4] [--json out.json] [--record]
+    python scripts/bench_theory.py --three [...]
 
 For random convex polygons (3-8 vertices, 6-12 cm) and random edge pairs, foci are drawn in
 the body frame and kept where an equilibrium exists with both contacts on their edges (at least
@@ -13,6 +14,13 @@ within 5 deg of the equilibrium cone's edge) are reported apart: near them an un
 equilibrium diverges too slowly for a finite simulation to call. Each focus is drawn from its
 own seed, ``(--seed, k)``, so ``--engine serial|process|ray`` give the same matrix; ``--results
 FILE.jsonl`` and ``--resume`` as in scripts/_engines.py.
+
+``--three`` asks the same of three-contact supports (``stable_support.planner.three``): three
+distinct edges of a random polygon, a random orientation and random contact positions on the
+edges, forces from the three equilibrium equations (at most 10 weights in all); the theory
+calls the support stable where every force is positive, MuJoCo's verdict is
+``hold_test_three`` (the same kick, 3 s). Supports whose smallest force is within 5 % of the
+weight of 0 are reported apart.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ import _engines as engines  # noqa: E402
 from _common import check_outputs, finish, header  # noqa: E402
 
 MARKER = "## Theory against physics: stability verdicts on random foci"
+THREE_MARKER = "## Theory against physics: three-contact supports"
 
 
 def draw_focus(rng, radius):
@@ -74,20 +83,63 @@ def verdict(job: tuple) -> dict:
     return {"near": bool(near), "theory": theory, "sim": sim}
 
 
-def run(n: int, seed: int, radii_mm: list[float], args, steps_ms=(1.0,)) -> dict:
+def draw_three(rng, radius):
+    """A random (polygon, ``ThreeContactHold``, near_boundary): three distinct edges of a
+    random polygon, an orientation uniform on the circle and contact positions uniform on the
+    edges (1 mm plus the tip radius from their ends), kept where the normal lines are not
+    concurrent and the forces sum to at most 10 weights. Near a boundary: the smallest force
+    within ``MIN_FORCE`` (5 % of the weight) of 0, where the contact may open or not."""
+    from stable_support.planner import random_convex_polygon
+    from stable_support.planner.three import MIN_FORCE, ThreeContactHold, three_contact_forces
+
+    while True:
+        poly = random_convex_polygon(rng)
+        edges = tuple(sorted(int(e) for e in rng.choice(poly.n, 3, replace=False)))
+        psi = float(rng.uniform(-math.pi, math.pi))
+        idx = list(edges)
+        t = poly.tangents[idx]
+        lo = np.einsum("jk,jk->j", t, poly.vertices[idx]) + 1e-3 + radius
+        hi = (
+            np.einsum("jk,jk->j", t, poly.vertices[[(e + 1) % poly.n for e in idx]]) - 1e-3 - radius
+        )
+        if (hi <= lo).any():
+            continue
+        along = rng.uniform(lo, hi)
+        forces = three_contact_forces(poly, edges, along, psi)
+        if np.isnan(forces).any() or forces.sum() > 10:
+            continue
+        hold = ThreeContactHold(psi, edges, tuple(along.tolist()), tuple(forces.tolist()))
+        return poly, hold, abs(float(forces.min())) < MIN_FORCE
+
+
+def verdict_three(job: tuple) -> dict:
+    """``verdict`` of the k-th random three-contact support (``draw_three``): the theory's
+    (every force positive) and MuJoCo's (``hold_test_three``)."""
+    from stable_support.envs.validation import hold_test_three
+
+    seed, k, radius_mm, step_ms = job
+    radius = radius_mm / 1000.0
+    poly, hold, near = draw_three(np.random.default_rng((seed, k)), radius)
+    held = hold_test_three(poly, hold, finger_radius=radius, timestep=step_ms / 1000.0)
+    return {"near": bool(near), "theory": hold.margin > 0, "sim": bool(held.held)}
+
+
+def run(n: int, seed: int, radii_mm: list[float], args, steps_ms=(1.0,), three=False) -> dict:
     """Per tip radius and timestep (``"R mm, T ms"``): the confusion cells, clear of and near
-    a boundary."""
+    a boundary, of random foci (two contacts) or, with ``three``, random three-contact
+    supports."""
     cases = [(r, t) for r in radii_mm for t in steps_ms]
     tasks = [
         (
-            f"{radius_mm:g}mm/seed={seed}/focus={k}"
+            f"{radius_mm:g}mm/seed={seed}/{'three' if three else 'focus'}={k}"
             + ("" if step_ms == 1.0 else f"/timestep={step_ms:g}ms"),
             (seed, k, radius_mm, step_ms),
         )
         for radius_mm, step_ms in cases
         for k in range(n)
     ]
-    verdicts = iter(engines.run(verdict, tasks, args, desc="foci"))
+    job = verdict_three if three else verdict
+    verdicts = iter(engines.run(job, tasks, args, desc="supports" if three else "foci"))
     out = {}
     for radius_mm, step_ms in cases:
         cells = {"clear": np.zeros((2, 2), int), "near": np.zeros((2, 2), int)}
@@ -98,11 +150,13 @@ def run(n: int, seed: int, radii_mm: list[float], args, steps_ms=(1.0,)) -> dict
     return out
 
 
-def markdown(result: dict, argv) -> str:
-    lines = header(MARKER[3:], "bench_theory.py", argv, "mujoco", "shapely") + [
+def markdown(result: dict, argv, three: bool = False) -> str:
+    marker = THREE_MARKER if three else MARKER
+    what = "supports" if three else "foci"
+    lines = header(marker[3:], "bench_theory.py", argv, "mujoco", "shapely") + [
         "Rows: the theory's verdict; columns: MuJoCo's. Agreement = (stable-held + unstable-lost) / all.",
         "",
-        "| tips, MuJoCo timestep | foci | theory stable: held / lost | theory unstable: held / lost | stable held | unstable lost | agreement |",
+        f"| tips, MuJoCo timestep | {what} | theory stable: held / lost | theory unstable: held / lost | stable held | unstable lost | agreement |",
         "|---|---|---:|---:|---:|---:|---:|",
     ]
     for radius, cells in result.items():
@@ -135,6 +189,12 @@ def main(argv: list[str] | None = None) -> int:
         help="MuJoCo timesteps in ms (default 1 4: the weld and servo fingers' and the mocap "
         "fingers' defaults)",
     )
+    parser.add_argument(
+        "--three",
+        action="store_true",
+        help="three-contact supports instead of the paper's pairs (planner.three; --foci "
+        "counts supports)",
+    )
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument(
         "--record", action="store_true", help="write the table into docs/benchmarks.md"
@@ -149,9 +209,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("argument --radii: tip radii must be in (0, 20] mm")
     if any(not (0 < t <= 10) for t in args.timesteps):
         parser.error("argument --timesteps: timesteps must be in (0, 10] ms")
-    result = run(args.foci, args.seed, args.radii, args, args.timesteps)
-    table = markdown(result, argv)
-    return finish(table, result, args, MARKER)
+    result = run(args.foci, args.seed, args.radii, args, args.timesteps, args.three)
+    table = markdown(result, argv, args.three)
+    return finish(table, result, args, THREE_MARKER if args.three else MARKER)
 
 
 if __name__ == "__main__":

@@ -190,6 +190,23 @@ def test_bench_theory_tiny(tmp_path):
         assert clear[0, 0] >= 1 and clear[1, 1] >= 1 and np.trace(clear) >= 4
 
 
+def test_bench_theory_three_contacts_tiny(tmp_path):
+    """``--three``: the same confusion cells for random three-contact supports; MuJoCo holds
+    each support the theory calls stable clear of a boundary."""
+    out = tmp_path / "three.json"
+    res = _run(
+        [str(SCRIPTS / "bench_theory.py"), "--three", "--foci", "12", "--radii", "3"]
+        + ["--timesteps", "1", "--json", str(out)],
+        tmp_path,
+    )
+    assert "three-contact supports" in res.stdout
+    (case,) = json.loads(out.read_text()).values()
+    clear, near = np.array(case["clear"]), np.array(case["near"])
+    assert clear.sum() + near.sum() == 12
+    assert clear[0, 0] >= 1 and clear[0, 1] == 0  # stable: all held
+    assert clear[1].sum() >= 1  # some drawn with a force that would have to pull
+
+
 def test_scripts_have_help():
     for script in ("bench_planner.py", "bench_env.py", "bench_success.py", "bench_theory.py"):
         res = subprocess.run(
