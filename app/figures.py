@@ -4,7 +4,7 @@
   polygon, the stability circle and the equilibrium cone (paper Figs. 4-7).
 * ``plot_graph``: the four-finger planning graph as psi intervals with their overlaps (Fig. 9).
 * ``plot_orientations``: supportable orientations per edge pair and their union with the gaps
-  (Fig. 10d).
+  (Fig. 10d), and beyond the paper the orientations three contacts hold (``planner.three``).
 * ``plot_plan``: a plan's focus trajectories drawn in their regions (Fig. 12).
 
 Each returns a matplotlib Figure; ``save_figures`` writes all four as PNG files.
@@ -26,10 +26,12 @@ from stable_support.planner import (
     unsupportable_orientations,
 )
 from stable_support.planner.output import atomic_output
+from stable_support.planner.three import MAX_FORCE_RATIO, MIN_FORCE, three_contact_coverage
 
 __all__ = ["pyplot", "plot_graph", "plot_orientations", "plot_plan", "plot_regions", "save_figures"]
 
 _ABOVE_COLOR = "#3b7dd8"
+_THREE_COLOR = "#7b3fa0"
 _BELOW_COLOR = "#e07b39"
 
 
@@ -307,11 +309,19 @@ def plot_orientations(
     for lo, hi in gaps:
         t = np.linspace(lo, max(hi, lo + 1e-3), 50)
         ax.plot(t, np.full_like(t, outer), color="#d62728", lw=6)
+    # Beyond the paper: where three tips hold the body (planner.three), sampled every degree.
+    three = outer + 0.2
+    psis = np.radians(np.arange(0.0, 360.0, 1.0))
+    held = three_contact_coverage(poly, psis, grid=7) > 0
+    for run in np.split(np.arange(len(psis)), np.flatnonzero(np.diff(held.astype(int))) + 1):
+        if held[run[0]]:
+            t = np.linspace(psis[run[0]], psis[run[-1]] + math.radians(1.0), 30)
+            ax.plot(t, np.full_like(t, three), color=_THREE_COLOR, lw=4, gid="three_contact")
     # psi grows counter-clockwise from the x axis, as theta does in the simulation.
     ax.set_theta_zero_location("E")
     ax.set_theta_direction(1)
     ax.set_yticks([])
-    ax.set_ylim(0, outer + 0.1)
+    ax.set_ylim(0, three + 0.1)
     points = sum(1 for lo, hi in gaps if hi - lo < 1e-9)
     ax.set_title(
         f"Supportable orientations psi of {poly.name or 'the polygon'} (deg, counter-clockwise)",
@@ -328,6 +338,14 @@ def plot_orientations(
             color="#d62728",
             lw=6,
             label=f"unsupportable: {len(gaps) - points} range(s), {points} single orientation(s)",
+        ),
+        Line2D(
+            [],
+            [],
+            color=_THREE_COLOR,
+            lw=4,
+            label=f"three contacts (beyond the paper; each force >= {MIN_FORCE:.0%} of the "
+            f"weight, sum <= {MAX_FORCE_RATIO:g}): {held.mean():.0%} of the circle",
         ),
     ]
     fig.legend(handles=handles, loc="lower center", fontsize=7, ncol=1, frameon=False)

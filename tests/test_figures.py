@@ -105,6 +105,25 @@ def test_regions_panels_stay_near_the_polygon_and_say_when_they_clip():
     pyplot().close(fig)
 
 
+def test_the_orientations_figure_draws_three_contact_coverage_over_the_gaps():
+    """triangle_gaps: the outer ring (three contacts, ``planner.three``) spans every
+    two-contact gap, and its legend says how much of the circle it covers."""
+    from stable_support.planner.regions import unsupportable_orientations
+
+    poly = ConvexPolygon.from_name("triangle_gaps")
+    fig = plot_orientations(poly, R)
+    ax = fig.axes[0]
+    arcs = [line for line in ax.lines if line.get_gid() == "three_contact"]
+    assert arcs
+    for lo, hi in unsupportable_orientations(poly, R):
+        for psi in (lo, 0.5 * (lo + hi), hi):
+            psi = psi % (2 * math.pi)
+            assert any(a.get_xdata().min() <= psi <= a.get_xdata().max() for a in arcs), psi
+    (legend,) = fig.legends
+    assert any("three contacts" in t.get_text() for t in legend.get_texts())
+    pyplot().close(fig)
+
+
 def test_ring_labels_sit_on_their_rings():
     fig = plot_orientations(POLY, R)
     ax = fig.axes[0]
