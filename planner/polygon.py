@@ -377,6 +377,18 @@ class ConvexPolygon:
         lengths.flags.writeable = False
         return lengths
 
+    @cached_property
+    def edge_extents(self) -> np.ndarray:
+        """(n, 2) the tangent coordinates ``t_j . v`` of each edge's start and end vertex: a
+        contact on edge j at tangent coordinate u lies on the edge where they bracket u."""
+        t = self.tangents
+        ext = np.stack(
+            [np.sum(t * self._vertices, axis=1), np.sum(t * next_rows(self._vertices), axis=1)],
+            axis=1,
+        )
+        ext.flags.writeable = False
+        return ext
+
     @property
     def circumradius(self) -> float:
         """Largest distance from the centre of mass to a vertex (m)."""

@@ -96,12 +96,8 @@ def draw_three(rng, radius):
         poly = random_convex_polygon(rng)
         edges = tuple(sorted(int(e) for e in rng.choice(poly.n, 3, replace=False)))
         psi = float(rng.uniform(-math.pi, math.pi))
-        idx = list(edges)
-        t = poly.tangents[idx]
-        lo = np.einsum("jk,jk->j", t, poly.vertices[idx]) + 1e-3 + radius
-        hi = (
-            np.einsum("jk,jk->j", t, poly.vertices[[(e + 1) % poly.n for e in idx]]) - 1e-3 - radius
-        )
+        lo, hi = poly.edge_extents[list(edges)].T
+        lo, hi = lo + 1e-3 + radius, hi - 1e-3 - radius
         if (hi <= lo).any():
             continue
         along = rng.uniform(lo, hi)

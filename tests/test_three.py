@@ -32,10 +32,7 @@ def _random_support(rng):
     """A random polygon, three distinct edges, an orientation and contacts on the edges."""
     poly = random_convex_polygon(rng)
     edges = tuple(sorted(int(e) for e in rng.choice(poly.n, 3, replace=False)))
-    idx = list(edges)
-    t = poly.tangents[idx]
-    lo = np.einsum("jk,jk->j", t, poly.vertices[idx])
-    hi = np.einsum("jk,jk->j", t, poly.vertices[[(e + 1) % poly.n for e in idx]])
+    lo, hi = poly.edge_extents[list(edges)].T
     return poly, edges, rng.uniform(lo, hi), float(rng.uniform(-math.pi, math.pi))
 
 
@@ -100,10 +97,7 @@ def test_mujoco_holds_what_the_theory_calls_stable_and_drops_most_of_the_rest():
     held = {"stable": [], "unstable": []}
     while min(len(v) for v in held.values()) < 40:
         poly, edges, along, psi = _random_support(rng)
-        idx = list(edges)
-        t = poly.tangents[idx]
-        lo = np.einsum("jk,jk->j", t, poly.vertices[idx]) + 0.004
-        hi = np.einsum("jk,jk->j", t, poly.vertices[[(e + 1) % poly.n for e in idx]]) - 0.004
+        lo, hi = poly.edge_extents[list(edges)].T + np.array([[0.004], [-0.004]])
         if (hi <= lo).any():
             continue
         along = rng.uniform(lo, hi)
@@ -117,6 +111,17 @@ def test_mujoco_holds_what_the_theory_calls_stable_and_drops_most_of_the_rest():
         held[kind].append(hold_test_three(poly, hold).held)
     assert all(held["stable"])
     assert sum(held["unstable"]) <= 10  # a body that loses one contact may rest on two
+
+
+def test_edge_extents_bracket_each_edge():
+    """``edge_extents``: the tangent coordinates of each edge's end vertices, their difference
+    the edge's length."""
+    poly = random_convex_polygon(np.random.default_rng(3))
+    lo, hi = poly.edge_extents.T
+    np.testing.assert_allclose(hi - lo, poly.edge_lengths, rtol=1e-12)
+    for j in range(poly.n):
+        a, b = poly.edge_endpoints(j)
+        np.testing.assert_allclose([poly.tangents[j] @ a, poly.tangents[j] @ b], [lo[j], hi[j]])
 
 
 def test_coverage_and_tips():
