@@ -477,3 +477,18 @@ def test_force_windows_hold_the_orientations_whose_forces_meet_the_bound():
             cut += windows != [(0.0, geom.psi_span)]
         assert force_windows(geom, None) == [(0.0, geom.psi_span)]
     assert total > 500 and 0 < cut < total
+
+
+@given(convex_polygons(), st.floats(-7.0, 7.0), st.floats(0.0, 0.005))
+def test_the_control_loops_scalar_queries_match_the_batched_kernels(poly, psi, radius):
+    """The executor's per-period scalar paths give the batched kernels' values:
+    ``contact_forces_at`` eq. 2's forces (to 1e-12 of their size) and ``permissible`` the
+    strict stability mask, for every independent pair."""
+    for edges in poly.independent_pairs():
+        geom = pair_geometry(poly, edges, radius)
+        batched = geom.contact_forces(psi)
+        scale = max(1.0, float(np.abs(batched).max()))
+        np.testing.assert_allclose(geom.contact_forces_at(psi), batched, atol=1e-12 * scale)
+        focus = 0.5 * geom.virtual_vertex
+        for side in (-1, 1):
+            assert geom.permissible(*focus.tolist(), side) == bool(geom.stable_mask(focus, side))
