@@ -107,7 +107,9 @@ class SupportEstimator:
         spread = (ax * gy - ay * gx) ** 2 + (bx * gy - by * gx) ** 2
         return ab * ab / max(spread, _MIN_SPREAD)
 
-    def observe(self, forces, holding: dict[int, int], theta: float, rel, omega: float, dt: float):
+    def observe(
+        self, forces, holding: dict[int, int], theta: float, rel, omega: float, dt: float
+    ) -> None:
         """Add the focus of the two fingers holding the body, while exactly two touch (a
         four-finger hand-off over-constrains it) and on two edges: ``forces`` (n,) their touch
         forces, ``holding`` finger -> the edge it holds, ``rel`` (n, 2) the sensed tips less
