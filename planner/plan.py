@@ -170,6 +170,21 @@ class Segment:
         return contact_points(poly, self.edges, focus, finger_radius)
 
     def to_dict(self) -> dict:
+        """The segment as JSON data. A segment held by a support other than its edge pair's
+        (``support``), or keeping other contacts than ``kept_edge`` says (``kept``), has no
+        JSON form yet: a ValueError says so rather than writing a plan that reads back as
+        another."""
+        support = self.support
+        pair = type(support) is PairSupport and (
+            tuple(support.edges) == tuple(self.edges) and support.side == self.side
+        )
+        one = () if self.kept_edge is None else (self.kept_edge,)
+        if not pair or (self.kept is not None and tuple(self.kept) != one):
+            raise ValueError(
+                f"a segment held by {support.to_dict()} (contacts {list(support.contacts)}, "
+                f"keeping {list(self.kept_contacts)}) has no JSON form: plans round-trip JSON "
+                "only with the paper's edge-pair supports and at most one kept contact"
+            )
         return {
             "edges": list(self.edges),
             "side": str(self.side) if self.side in (BELOW, ABOVE) else self.side,

@@ -313,3 +313,9 @@ def test_a_support_of_three_contacts_runs_through_the_unchanged_trajectory_build
     )
     with pytest.raises(PlanValidationError, match="segment 1: a contact force is"):
         bad.validate()
+    # No JSON form for it yet: to_json refuses rather than write a plan that reads back as a
+    # pair plan; the pair segments alone still round-trip.
+    with pytest.raises(ValueError, match=r"has no JSON form: plans round-trip JSON only"):
+        plan.to_json()
+    alone = Plan(POLY, (first,), first.psi_start, first.psi_end, "three_finger", R)
+    assert Plan.from_json(alone.to_json()).to_dict() == alone.to_dict()
