@@ -57,13 +57,7 @@ def hold_test(
     physics = Physics(poly, 2, finger_radius, finger_mode, timestep)
     edges = pair_geometry(poly, edges, finger_radius).edges
     tips = contact_points(poly, edges, np.asarray(focus, dtype=float), finger_radius)
-    world = tips @ rotation_matrix(psi).T
-    physics.set_fingers(world)
-    physics.place_tips(world)
-    physics.qpos[2] = psi
-    physics.qvel[2] = kick
-    physics.forward()
-    return _simulate_hold(physics, psi, seconds, tolerance_deg)
+    return _hold(physics, tips, psi, kick, seconds, tolerance_deg)
 
 
 def hold_test_three(
@@ -81,16 +75,18 @@ def hold_test_three(
     held when after ``seconds`` the body is within ``tolerance_deg`` of that orientation and
     1 cm of its position."""
     physics = Physics(poly, 3, finger_radius, finger_mode, timestep)
-    world = hold.tips(poly, finger_radius) @ rotation_matrix(hold.psi).T
+    return _hold(physics, hold.tips(poly, finger_radius), hold.psi, kick, seconds, tolerance_deg)
+
+
+def _hold(physics: Physics, tips, psi: float, kick: float, seconds: float, tolerance_deg: float):
+    """Fix the tips at body-frame ``tips`` with the body at ``psi``, kick it, simulate and
+    judge the hold (``hold_test``'s verdict)."""
+    world = tips @ rotation_matrix(psi).T
     physics.set_fingers(world)
     physics.place_tips(world)
-    physics.qpos[2] = hold.psi
+    physics.qpos[2] = psi
     physics.qvel[2] = kick
     physics.forward()
-    return _simulate_hold(physics, hold.psi, seconds, tolerance_deg)
-
-
-def _simulate_hold(physics: Physics, psi: float, seconds: float, tolerance_deg: float):
     d = physics.data
     steps = int(round(seconds / physics.model.opt.timestep))
     chunk = 100

@@ -56,11 +56,12 @@ from itertools import combinations
 import numpy as np
 
 from .checks import check_number
-from .polygon import ConvexPolygon
+from .polygon import ConvexPolygon, random_convex_polygon
 
 __all__ = [
     "ThreeContactHold",
     "best_three_contact",
+    "random_three_contact",
     "three_contact_coverage",
     "three_contact_forces",
     "three_contact_tips",
@@ -218,11 +219,24 @@ def three_contact_coverage(
     return np.array(out)
 
 
-def _check_equilibrium(poly: ConvexPolygon, hold: ThreeContactHold) -> float:
-    """The largest residual (weights) of the equilibrium's three equations at ``hold``."""
-    n, _, _ = _edge_arrays(poly, hold.edges)
-    f = np.array(hold.forces)
-    up = np.array([math.sin(hold.psi), math.cos(hold.psi)])
-    force = f @ n - up
-    moment = float(f @ np.array(hold.along))
-    return float(max(np.abs(force).max(), abs(moment)))
+def random_three_contact(
+    rng: np.random.Generator, edge_margin: float = 0.001, max_force_ratio: float = 10.0
+) -> tuple[ConvexPolygon, ThreeContactHold]:
+    """A random three-contact support, stable or not: three distinct edges of a
+    ``random_convex_polygon``, an orientation uniform on the circle and contact positions
+    uniform on the edges ``edge_margin`` (m) from their ends, drawn again where the normal
+    lines are concurrent or the forces sum to more than ``max_force_ratio`` weights (its
+    ``margin`` is then the smallest force, negative where a contact would have to pull)."""
+    while True:
+        poly = random_convex_polygon(rng)
+        edges = tuple(sorted(int(e) for e in rng.choice(poly.n, 3, replace=False)))
+        psi = float(rng.uniform(-math.pi, math.pi))
+        lo, hi = poly.edge_extents[list(edges)].T
+        lo, hi = lo + edge_margin, hi - edge_margin
+        if (hi <= lo).any():
+            continue
+        along = rng.uniform(lo, hi)
+        forces = three_contact_forces(poly, edges, along, psi)
+        if np.isnan(forces).any() or forces.sum() > max_force_ratio:
+            continue
+        return poly, ThreeContactHold(psi, edges, tuple(along.tolist()), tuple(forces.tolist()))

@@ -89,23 +89,10 @@ def draw_three(rng, radius):
     edges (1 mm plus the tip radius from their ends), kept where the normal lines are not
     concurrent and the forces sum to at most 10 weights. Near a boundary: the smallest force
     within ``MIN_FORCE`` (5 % of the weight) of 0, where the contact may open or not."""
-    from stable_support.planner import random_convex_polygon
-    from stable_support.planner.three import MIN_FORCE, ThreeContactHold, three_contact_forces
+    from stable_support.planner.three import MIN_FORCE, random_three_contact
 
-    while True:
-        poly = random_convex_polygon(rng)
-        edges = tuple(sorted(int(e) for e in rng.choice(poly.n, 3, replace=False)))
-        psi = float(rng.uniform(-math.pi, math.pi))
-        lo, hi = poly.edge_extents[list(edges)].T
-        lo, hi = lo + 1e-3 + radius, hi - 1e-3 - radius
-        if (hi <= lo).any():
-            continue
-        along = rng.uniform(lo, hi)
-        forces = three_contact_forces(poly, edges, along, psi)
-        if np.isnan(forces).any() or forces.sum() > 10:
-            continue
-        hold = ThreeContactHold(psi, edges, tuple(along.tolist()), tuple(forces.tolist()))
-        return poly, hold, abs(float(forces.min())) < MIN_FORCE
+    poly, hold = random_three_contact(rng, edge_margin=1e-3 + radius, max_force_ratio=10.0)
+    return poly, hold, abs(hold.margin) < MIN_FORCE
 
 
 def verdict_three(job: tuple) -> dict:

@@ -11,8 +11,8 @@ from stable_support.planner import ConvexPolygon, random_convex_polygon
 from stable_support.planner.regions import unsupportable_orientations
 from stable_support.planner.three import (
     MIN_FORCE,
-    ThreeContactHold,
     best_three_contact,
+    random_three_contact,
     three_contact_coverage,
     three_contact_forces,
     three_contact_tips,
@@ -90,24 +90,18 @@ def test_three_contacts_cover_the_two_contact_gaps_and_mujoco_holds_them():
 
 
 def test_mujoco_holds_what_the_theory_calls_stable_and_drops_most_of_the_rest():
-    """Random supports (random polygons, edges, orientations and contacts; forces at most 10
-    weights): all 40 whose every force is at least 5 % of the weight are held; of 40 with a
+    """Random supports (``random_three_contact``: random polygons, edges, orientations and
+    contacts 4 mm inside the edges; forces at most 10 weights): all 40 whose every force is at least 5 % of the weight are held; of 40 with a
     force below -5 % (the contact would have to pull) most are lost."""
     rng = np.random.default_rng(71000)
     held = {"stable": [], "unstable": []}
     while min(len(v) for v in held.values()) < 40:
-        poly, edges, along, psi = _random_support(rng)
-        lo, hi = poly.edge_extents[list(edges)].T + np.array([[0.004], [-0.004]])
-        if (hi <= lo).any():
-            continue
-        along = rng.uniform(lo, hi)
-        f = three_contact_forces(poly, edges, along, psi)
-        if np.isnan(f).any() or f.sum() > 10:
-            continue
-        kind = "stable" if f.min() >= MIN_FORCE else "unstable" if f.min() < -MIN_FORCE else None
+        poly, hold = random_three_contact(rng, edge_margin=0.004)
+        m = hold.margin
+        kind = "stable" if m >= MIN_FORCE else "unstable" if m < -MIN_FORCE else None
         if kind is None or len(held[kind]) >= 40:
             continue
-        hold = ThreeContactHold(psi, edges, tuple(along.tolist()), tuple(f.tolist()))
+        assert sum(hold.forces) <= 10.0
         held[kind].append(hold_test_three(poly, hold).held)
     assert all(held["stable"])
     assert sum(held["unstable"]) <= 10  # a body that loses one contact may rest on two
